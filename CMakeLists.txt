@@ -1,0 +1,20 @@
+cmake_minimum_required(VERSION 3.25)
+project(ukfpano VERSION 0.1.0 LANGUAGES CXX)
+
+option(UKFPANO_WERROR "Treat compiler warnings as errors" OFF)
+option(UKFPANO_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(UkfpanoWarnings)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_subdirectory(filter)
+add_subdirectory(io)
+add_subdirectory(data)
+add_subdirectory(apps)
+
+if(UKFPANO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

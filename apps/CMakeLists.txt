@@ -1,0 +1,16 @@
+find_package(CLI11 REQUIRED)
+include(UkfpanoOpenCV)
+
+add_executable(ukfpano
+  main.cpp
+  inputs.cpp
+  cmd_estimate.cpp
+  cmd_calibrate.cpp
+  cmd_tune.cpp
+  cmd_bench.cpp
+  cmd_demo.cpp
+  rpy_plot.cpp
+)
+target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::opencv CLI11::CLI11)
+ukfpano_warnings(ukfpano)
+install(TARGETS ukfpano RUNTIME DESTINATION bin)

@@ -1,0 +1,87 @@
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "ukfpano/filter/estimator.hpp"
+#include "ukfpano/filter/simulator.hpp"
+
+namespace ukfpano::app {
+namespace {
+
+struct BenchArgs {
+  bool json = false;
+  double samples = 1e6;
+  int repeats = 5;
+};
+
+struct Figure {
+  double median, min, max;
+};
+
+Figure timeRuns(const PreparedImu& imu, const FilterParams& p, FilterMode mode, int repeats) {
+  std::vector<double> rates;
+  runFilter(imu, p, mode);  // warm-up
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const FilterResult res = runFilter(imu, p, mode);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rates.push_back(static_cast<double>(res.t.size()) / s);
+  }
+  std::sort(rates.begin(), rates.end());
+  return {rates[rates.size() / 2], rates.front(), rates.back()};
+}
+
+int runBenchEstimate(const BenchArgs& a) {
+  SimulatorOptions so;
+  so.duration_s = a.samples / so.rate_hz;
+  const SimulatedRecording sim = simulateImu(so);
+  const PreparedImu imu = prepareImu(sim.raw, so.sensor);
+  nlohmann::json results = nlohmann::json::array();
+  FilterParams p;
+  struct Variant {
+    const char* name;
+    bool bias;
+    FilterMode mode;
+  };
+  for (const Variant v : {Variant{"ukf_bias_state", true, FilterMode::kUkf},
+                          Variant{"ukf_3d", false, FilterMode::kUkf},
+                          Variant{"predict", false, FilterMode::kPredict}}) {
+    p.bias_state = v.bias;
+    const Figure f = timeRuns(imu, p, v.mode, a.repeats);
+    results.push_back({{"variant", v.name},
+                       {"samples", imu.samples.size()},
+                       {"samples_per_s_median", f.median},
+                       {"samples_per_s_min", f.min},
+                       {"samples_per_s_max", f.max}});
+    if (!a.json)
+      std::printf("%-16s %10zu samples  %12.0f samples/s (min %.0f, max %.0f)\n", v.name,
+                  imu.samples.size(), f.median, f.min, f.max);
+  }
+  if (a.json) {
+    const nlohmann::json out = {{"benchmark", "estimate"},
+                                {"workload", "simulated 100 Hz recording, one thread"},
+                                {"repeats", a.repeats},
+                                {"warmup_runs", 1},
+                                {"results", results}};
+    std::printf("%s\n", out.dump(2).c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Action addBenchCommand(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks (figures, not tests)");
+  bench->require_subcommand(1);
+  CLI::App* est = bench->add_subcommand("estimate", "UKF and prediction throughput, one core");
+  est->add_flag("--json", args->json, "machine-readable output");
+  est->add_option("--samples", args->samples, "length of the simulated recording")->check(CLI::Range(1e3, 1e8));
+  est->add_option("--repeats", args->repeats, "timed runs after one warm-up")->check(CLI::Range(1, 100));
+  return [args] { return runBenchEstimate(*args); };
+}
+
+}  // namespace ukfpano::app

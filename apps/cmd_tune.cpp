@@ -1,0 +1,96 @@
+#include <cstdio>
+
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "ukfpano/filter/tuning.hpp"
+#include "ukfpano/io/atomic_file.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/json_io.hpp"
+
+namespace ukfpano::app {
+namespace {
+
+struct TuneArgs {
+  std::vector<std::string> imu, vicon;
+  std::string calib, start, out, loo;
+  std::string bias_state = "true";
+  int passes = 3;
+};
+
+void progress(const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); }
+
+nlohmann::json looJson(const std::vector<LeaveOneOutEntry>& entries) {
+  nlohmann::json sets = nlohmann::json::array();
+  double sum = 0, worst = 0, pred_sum = 0;
+  for (const auto& e : entries) {
+    sets.push_back({{"name", e.name}, {"vicon_lag_s", e.vicon_lag_s}, {"ukf", io::toJson(e.ukf)},
+                    {"predict", io::toJson(e.predict)}, {"params", io::toJson(e.params)}});
+    sum += e.ukf.geodesic_mean_deg;
+    pred_sum += e.predict.geodesic_mean_deg;
+    worst = std::max(worst, e.ukf.geodesic_mean_deg);
+  }
+  const double n = static_cast<double>(entries.size());
+  return {{"sets", sets},
+          {"ukf_geodesic_mean_deg", sum / n},
+          {"ukf_worst_set_geodesic_mean_deg", worst},
+          {"predict_geodesic_mean_deg", pred_sum / n}};
+}
+
+int runTune(const TuneArgs& a) {
+  if (a.imu.size() != a.vicon.size() || a.imu.size() < 2)
+    throw io::InputError(a.imu.empty() ? "--imu" : a.imu.front(),
+                         "give at least two --imu files, each with its --vicon");
+  FilterParams start = filterParamsOrDefault(a.start);
+  start.bias_state = a.bias_state == "true";
+  std::vector<TrainingSet> sets;
+  for (std::size_t i = 0; i < a.imu.size(); ++i) sets.push_back(loadTrainingSet(a.imu[i], a.vicon[i]));
+  const TuningOptions options{.passes = a.passes, .progress = progress};
+  if (!a.loo.empty()) {
+    const auto entries = leaveOneOut(sets, start, options);
+    std::fprintf(stderr, "%-10s %9s %9s %9s %9s %9s\n", "set", "ukf_mean", "roll_rms", "pitch_rms",
+                 "yaw_rms", "pred_mean");
+    for (const auto& e : entries)
+      std::fprintf(stderr, "%-10s %9.2f %9.2f %9.2f %9.2f %9.2f\n", e.name.c_str(),
+                   e.ukf.geodesic_mean_deg, e.ukf.roll_rms_deg, e.ukf.pitch_rms_deg,
+                   e.ukf.yaw_rms_deg, e.predict.geodesic_mean_deg);
+    const nlohmann::json j = looJson(entries);
+    std::fprintf(stderr, "leave-one-out mean geodesic error: UKF %.2f deg (worst set %.2f), gyro only %.2f deg\n",
+                 j["ukf_geodesic_mean_deg"].get<double>(), j["ukf_worst_set_geodesic_mean_deg"].get<double>(),
+                 j["predict_geodesic_mean_deg"].get<double>());
+    io::writeTextAtomically(a.loo, j.dump(2) + "\n");
+    std::fprintf(stderr, "wrote %s\n", a.loo.c_str());
+  }
+  if (!a.out.empty()) {
+    const Calibration cal = calibrationOrDefault(a.calib);
+    std::vector<EvaluationSet> eval;
+    for (const TrainingSet& s : sets) eval.push_back(prepareEvaluationSet(s, cal));
+    const TuningResult r = tuneFilter(eval, start, options);
+    io::writeTextAtomically(a.out, io::toJson(r.params).dump(2) + "\n");
+    std::fprintf(stderr, "wrote %s (objective %.3f deg after %d runs)\n", a.out.c_str(), r.objective,
+                 r.evaluations);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Action addTuneCommand(CLI::App& app) {
+  auto args = std::make_shared<TuneArgs>();
+  CLI::App* c = app.add_subcommand("tune", "Tune Q, R and the adaptive-R parameters against Vicon");
+  c->add_option("--imu", args->imu, "imuRawN.mat, repeatable")->required();
+  c->add_option("--vicon", args->vicon, "viconRotN.mat, one per --imu")->required();
+  c->add_option("--calib", args->calib, "calibration JSON for --out (default: shipped)");
+  c->add_option("--start", args->start, "starting parameters JSON (default: shipped)");
+  c->add_option("--bias-state", args->bias_state, "estimate gyro bias in the state (6-D)")
+      ->check(CLI::IsMember({"true", "false"}));
+  c->add_option("--passes", args->passes, "coordinate-descent sweeps")->check(CLI::Range(1, 10));
+  c->add_option("--out", args->out, "tuned parameters JSON (tuned on all given sets)");
+  c->add_option("--loo", args->loo, "leave-one-out report JSON: calibration and tuning without each set");
+  return [args] {
+    if (args->out.empty() && args->loo.empty())
+      throw io::InputError("--out", "nothing to do: give --out and/or --loo");
+    return runTune(*args);
+  };
+}
+
+}  // namespace ukfpano::app

@@ -1,0 +1,50 @@
+#include "inputs.hpp"
+
+#include <cstdio>
+
+#include "ukfpano/filter/faults.hpp"
+#include "ukfpano/filter/prepare.hpp"
+#include "ukfpano/io/csv.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
+
+namespace ukfpano::app {
+
+PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration) {
+  if (path.extension() == ".csv") return prepareCalibratedImu(io::loadImuCsv(path));
+  const RawImuLog raw = io::loadEse650Imu(path);
+  if (raw.size() < 2) throw io::InputError(path.string(), "needs at least 2 samples");
+  return prepareImu(raw, calibration);
+}
+
+RotationLog loadViconChecked(const std::filesystem::path& path, std::vector<FaultInterval>& faults) {
+  io::ViconLog v = io::loadVicon(path);
+  const auto found = detectViconFaults(v.rotations, v.matrices);
+  faults.insert(faults.end(), found.begin(), found.end());
+  return std::move(v.rotations);
+}
+
+TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesystem::path& vicon) {
+  std::vector<FaultInterval> ignored;
+  return {imu.stem().string(), io::loadEse650Imu(imu), loadViconChecked(vicon, ignored)};
+}
+
+Calibration calibrationOrDefault(const std::string& path) {
+  return path.empty() ? io::defaultCalibration() : io::calibrationFromJson(io::readJsonFile(path), path);
+}
+
+FilterParams filterParamsOrDefault(const std::string& path) {
+  return path.empty() ? io::defaultFilterParams() : io::filterParamsFromJson(io::readJsonFile(path), path);
+}
+
+void printFaultSummary(const std::string& label, const std::vector<FaultInterval>& faults, double t0) {
+  std::fprintf(stderr, "%s: %zu fault interval%s detected\n", label.c_str(), faults.size(),
+               faults.size() == 1 ? "" : "s");
+  for (const FaultInterval& f : faults)
+    std::fprintf(stderr, "  %-5s %-8s %-12s t=%8.3f..%8.3f s  (%zu %s)\n", f.source.c_str(),
+                 f.channel.c_str(), f.kind.c_str(), f.t_start - t0, f.t_end - t0, f.count,
+                 f.source == "imu" ? "samples" : "frames");
+}
+
+}  // namespace ukfpano::app

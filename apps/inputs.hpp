@@ -1,0 +1,32 @@
+#pragma once
+/// Loading of command-line inputs shared by the subcommands.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "ukfpano/filter/calibration.hpp"
+#include "ukfpano/filter/estimator.hpp"
+
+namespace ukfpano::app {
+
+/// Exit codes (documented in README.md).
+enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitInputError = 2, kExitNumerical = 3 };
+
+/// An ESE650 .mat (raw counts, calibrated with `calibration`) or a CSV in physical units.
+PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration);
+
+/// Vicon file with NaN frames, non-rotations and jumps marked invalid; faults appended.
+RotationLog loadViconChecked(const std::filesystem::path& path, std::vector<FaultInterval>& faults);
+
+/// A raw ESE650 IMU file paired with its Vicon file.
+TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesystem::path& vicon);
+
+/// `path` if non-empty, else the embedded default.
+Calibration calibrationOrDefault(const std::string& path);
+FilterParams filterParamsOrDefault(const std::string& path);
+
+/// "3 faults: imu wz flat_line 12.34-14.56 s (283 samples), ..." on stderr.
+void printFaultSummary(const std::string& label, const std::vector<FaultInterval>& faults,
+                       double t0);
+
+}  // namespace ukfpano::app

@@ -1,0 +1,20 @@
+add_library(ukfpano_filter
+  src/quaternion.cpp
+  src/static_interval.cpp
+  src/faults.cpp
+  src/calibration.cpp
+  src/estimator.cpp
+  src/evaluation.cpp
+  src/interpolation.cpp
+  src/tuning.cpp
+  src/simulator.cpp
+)
+add_library(ukfpano::filter ALIAS ukfpano_filter)
+target_compile_features(ukfpano_filter PUBLIC cxx_std_20)
+target_include_directories(ukfpano_filter PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(ukfpano_filter PUBLIC Eigen3::Eigen)
+ukfpano_warnings(ukfpano_filter)
+# errno from libm is never read here; without it sqrt inlines and sin/cos fuse (UKF hot path).
+target_compile_options(ukfpano_filter PRIVATE -fno-math-errno)

@@ -1,0 +1,75 @@
+#include "ukfpano/filter/evaluation.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "ukfpano/filter/interpolation.hpp"
+
+namespace ukfpano {
+namespace {
+constexpr double kDeg = 180.0 / std::numbers::pi;
+}
+
+Quat rotateHeading(const Quat& q, double yaw) {
+  return Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ())) * q;
+}
+
+std::optional<Metrics> evaluate(const RotationLog& estimate, const RotationLog& vicon,
+                                const EvaluationOptions& o) {
+  if (estimate.size() == 0) return std::nullopt;
+  double sin_sum = 0, cos_sum = 0;
+  const double t_end_heading =
+      o.heading_window_s > 0.0 ? estimate.t.front() + o.heading_window_s : estimate.t.back();
+  for (std::size_t i = 0; i < vicon.size(); ++i) {
+    if (!vicon.valid[i]) continue;
+    const double t = vicon.t[i] - o.vicon_lag_s;
+    if (t > t_end_heading) break;
+    const auto q = interpolateRotation(estimate, t, o.max_gap_s);
+    if (!q) continue;
+    // Relative heading from the rotation between the two, projected on world z.
+    const Quat d = vicon.q_world_body[i] * q->conjugate();
+    const double yaw = 2.0 * std::atan2(d.z(), d.w());
+    sin_sum += std::sin(yaw);
+    cos_sum += std::cos(yaw);
+  }
+  const double heading = sin_sum == 0.0 && cos_sum == 0.0 ? 0.0 : std::atan2(sin_sum, cos_sum);
+
+  Metrics m;
+  m.heading_offset_deg = heading * kDeg;
+  double sum = 0, sum_sq = 0, roll_sq = 0, pitch_sq = 0, yaw_sq = 0;
+  for (std::size_t i = 0; i < vicon.size(); ++i) {
+    const auto q = vicon.valid[i]
+                       ? interpolateRotation(estimate, vicon.t[i] - o.vicon_lag_s, o.max_gap_s)
+                       : std::nullopt;
+    if (!q) {
+      ++m.frames_skipped;
+      continue;
+    }
+    const Quat est = rotateHeading(*q, heading);
+    const double e = angleBetween(est, vicon.q_world_body[i]) * kDeg;
+    sum += e;
+    sum_sq += e * e;
+    m.geodesic_max_deg = std::max(m.geodesic_max_deg, e);
+    const Vec3 a = rollPitchYaw(est);
+    const Vec3 b = rollPitchYaw(vicon.q_world_body[i]);
+    pitch_sq += std::pow(wrapAngle(a[1] - b[1]) * kDeg, 2);
+    ++m.frames_evaluated;
+    if (std::abs(b[1]) * kDeg > o.gimbal_pitch_limit_deg) {
+      ++m.gimbal_frames;
+      continue;
+    }
+    roll_sq += std::pow(wrapAngle(a[0] - b[0]) * kDeg, 2);
+    yaw_sq += std::pow(wrapAngle(a[2] - b[2]) * kDeg, 2);
+  }
+  if (m.frames_evaluated == 0) return std::nullopt;
+  const double n = static_cast<double>(m.frames_evaluated);
+  m.geodesic_mean_deg = sum / n;
+  m.geodesic_rms_deg = std::sqrt(sum_sq / n);
+  const double n_euler = std::max(1.0, n - static_cast<double>(m.gimbal_frames));
+  m.roll_rms_deg = std::sqrt(roll_sq / n_euler);
+  m.pitch_rms_deg = std::sqrt(pitch_sq / n);
+  m.yaw_rms_deg = std::sqrt(yaw_sq / n_euler);
+  return m;
+}
+
+}  // namespace ukfpano

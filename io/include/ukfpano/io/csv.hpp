@@ -1,0 +1,16 @@
+#pragma once
+#include <filesystem>
+
+#include "ukfpano/filter/imu_types.hpp"
+
+namespace ukfpano::io {
+
+/// IMU log from another device: header `t,gx,gy,gz,ax,ay,az`, t in seconds (strictly
+/// increasing), gyro in rad/s, accel in m/s^2 (converted to g with g0 = 9.80665).
+ImuLog loadImuCsv(const std::filesystem::path& path);
+
+/// Orientation CSV `t,qw,qx,qy,qz` (Hamilton, body -> world), written atomically.
+void writeRotationCsv(const std::filesystem::path& path, const RotationLog& rotations);
+RotationLog loadRotationCsv(const std::filesystem::path& path);
+
+}  // namespace ukfpano::io

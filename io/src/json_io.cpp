@@ -1,0 +1,153 @@
+#include "ukfpano/io/json_io.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include "ukfpano/io/errors.hpp"
+
+namespace ukfpano::io {
+namespace embedded {
+extern const char* const kCalibrationJson;
+extern const char* const kFilterParamsJson;
+}  // namespace embedded
+
+namespace {
+
+using nlohmann::json;
+
+json matrixJson(const Mat3& m) {
+  return json::array({{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}, {m(2, 0), m(2, 1), m(2, 2)}});
+}
+json vectorJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+double number(const json& j, const char* key, const std::string& origin) {
+  if (!j.is_object() || !j.contains(key)) throw InputError(origin, std::string("missing key '") + key + "'");
+  const json& v = j.at(key);
+  if (!v.is_number()) throw InputError(origin, std::string("'") + key + "' must be a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw InputError(origin, std::string("'") + key + "' is not finite");
+  return d;
+}
+
+Vec3 vector3(const json& j, const char* key, const std::string& origin) {
+  if (!j.contains(key) || !j.at(key).is_array() || j.at(key).size() != 3)
+    throw InputError(origin, std::string("'") + key + "' must be an array of 3 numbers");
+  Vec3 v;
+  for (int i = 0; i < 3; ++i) {
+    const json& e = j.at(key)[static_cast<std::size_t>(i)];
+    if (!e.is_number() || !std::isfinite(e.get<double>()))
+      throw InputError(origin, std::string("'") + key + "' must hold finite numbers");
+    v[i] = e.get<double>();
+  }
+  return v;
+}
+
+Mat3 matrix3(const json& j, const char* key, const std::string& origin) {
+  if (!j.contains(key) || !j.at(key).is_array() || j.at(key).size() != 3)
+    throw InputError(origin, std::string("'") + key + "' must be a 3 x 3 array");
+  Mat3 m;
+  for (int r = 0; r < 3; ++r) {
+    json row = j.at(key)[static_cast<std::size_t>(r)];
+    const Vec3 v = vector3(json{{"row", row}}, "row", origin + " ('" + key + "')");
+    m.row(r) = v.transpose();
+  }
+  return m;
+}
+
+}  // namespace
+
+json toJson(const Calibration& c) {
+  return {{"accel_matrix", matrixJson(c.accel_matrix)},
+          {"accel_offset_g", vectorJson(c.accel_offset_g)},
+          {"gyro_matrix", matrixJson(c.gyro_matrix)},
+          {"gyro_bias_counts", vectorJson(c.gyro_bias_counts)},
+          {"vicon_lag_s", c.vicon_lag_s},
+          {"method", c.method}};
+}
+
+Calibration calibrationFromJson(const json& j, const std::string& origin) {
+  if (!j.is_object()) throw InputError(origin, "calibration must be a JSON object");
+  Calibration c;
+  c.accel_matrix = matrix3(j, "accel_matrix", origin);
+  c.accel_offset_g = vector3(j, "accel_offset_g", origin);
+  c.gyro_matrix = matrix3(j, "gyro_matrix", origin);
+  c.gyro_bias_counts = vector3(j, "gyro_bias_counts", origin);
+  c.vicon_lag_s = number(j, "vicon_lag_s", origin);
+  c.method = j.contains("method") && j["method"].is_string() ? j["method"].get<std::string>() : "file";
+  if (std::abs(c.accel_matrix.determinant()) < 1e-12 || std::abs(c.gyro_matrix.determinant()) < 1e-15)
+    throw InputError(origin, "calibration matrices are singular");
+  return c;
+}
+
+json toJson(const FilterParams& p) {
+  return {{"bias_state", p.bias_state},
+          {"gyro_noise", p.gyro_noise},
+          {"bias_walk", p.bias_walk},
+          {"accel_noise", p.accel_noise},
+          {"magnitude_tolerance", p.magnitude_tolerance},
+          {"nis_gate", p.nis_gate},
+          {"min_accel_g", p.min_accel_g},
+          {"fault_rate_noise", p.fault_rate_noise},
+          {"initial_attitude_sigma", p.initial_attitude_sigma},
+          {"initial_bias_sigma", p.initial_bias_sigma}};
+}
+
+FilterParams filterParamsFromJson(const json& j, const std::string& origin) {
+  if (!j.is_object()) throw InputError(origin, "filter parameters must be a JSON object");
+  FilterParams p;
+  if (!j.contains("bias_state") || !j["bias_state"].is_boolean())
+    throw InputError(origin, "'bias_state' must be true or false");
+  p.bias_state = j["bias_state"].get<bool>();
+  p.gyro_noise = number(j, "gyro_noise", origin);
+  p.bias_walk = number(j, "bias_walk", origin);
+  p.accel_noise = number(j, "accel_noise", origin);
+  p.magnitude_tolerance = number(j, "magnitude_tolerance", origin);
+  p.nis_gate = number(j, "nis_gate", origin);
+  p.min_accel_g = number(j, "min_accel_g", origin);
+  p.fault_rate_noise = number(j, "fault_rate_noise", origin);
+  p.initial_attitude_sigma = number(j, "initial_attitude_sigma", origin);
+  p.initial_bias_sigma = number(j, "initial_bias_sigma", origin);
+  for (double v : {p.gyro_noise, p.bias_walk, p.accel_noise, p.magnitude_tolerance, p.nis_gate,
+                   p.fault_rate_noise, p.initial_attitude_sigma, p.initial_bias_sigma})
+    if (v <= 0.0) throw InputError(origin, "noise parameters must be positive");
+  return p;
+}
+
+json toJson(const Metrics& m) {
+  return {{"geodesic_mean_deg", m.geodesic_mean_deg}, {"geodesic_rms_deg", m.geodesic_rms_deg},
+          {"geodesic_max_deg", m.geodesic_max_deg},   {"roll_rms_deg", m.roll_rms_deg},
+          {"pitch_rms_deg", m.pitch_rms_deg},         {"yaw_rms_deg", m.yaw_rms_deg},
+          {"heading_offset_deg", m.heading_offset_deg},
+          {"frames_evaluated", m.frames_evaluated},   {"frames_skipped", m.frames_skipped},
+          {"gimbal_frames_excluded_from_roll_yaw", m.gimbal_frames}};
+}
+
+json toJson(const std::vector<FaultInterval>& faults) {
+  json a = json::array();
+  for (const FaultInterval& f : faults)
+    a.push_back({{"source", f.source}, {"channel", f.channel}, {"kind", f.kind},
+                 {"t_start", f.t_start}, {"t_end", f.t_end}, {"first", f.first}, {"count", f.count}});
+  return a;
+}
+
+json readJsonFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(path.string(), "no such file");
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string(), "cannot open for reading");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), std::string("invalid JSON: ") + e.what());
+  }
+}
+
+Calibration defaultCalibration() {
+  return calibrationFromJson(json::parse(embedded::kCalibrationJson), "embedded data/calibration.json");
+}
+
+FilterParams defaultFilterParams() {
+  return filterParamsFromJson(json::parse(embedded::kFilterParamsJson), "embedded data/filter_params.json");
+}
+
+}  // namespace ukfpano::io

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package ukfpano needs (skipping what is present), then configures
+# and builds into ./build. Idempotent: a second run installs nothing and rebuilds incrementally.
+#   scripts/setup.sh            # install + build (Release)
+#   BUILD_DIR=dir scripts/setup.sh
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${BUILD_DIR:-$root/build}
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libeigen3-dev libmatio-dev libcli11-dev nlohmann-json3-dev
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  libgtest-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release ${UKFPANO_CMAKE_ARGS:-}
+cmake --build "$build" --parallel "$(nproc)"
