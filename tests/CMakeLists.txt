@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(UKFPANO_TEST_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
+
+function(ukfpano_test name)
+  add_executable(${name} ${name}.cpp ${ARGN})
+  target_link_libraries(${name} PRIVATE ukfpano::filter ukfpano::io GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    UKFPANO_TEST_DATA_DEFAULT="${UKFPANO_TEST_DATA_DEFAULT}"
+    UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
+  ukfpano_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+ukfpano_test(test_quaternion)
+ukfpano_test(test_ukf)
+ukfpano_test(test_simulator)
+ukfpano_test(test_faults)
+ukfpano_test(test_loaders)
+ukfpano_test(test_cli)
+add_dependencies(test_cli ukfpano)
+ukfpano_test(test_real_data)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO_TESTS REQUIRED IMPORTED_TARGET matio)
+target_link_libraries(test_loaders PRIVATE PkgConfig::MATIO_TESTS)
+target_link_libraries(test_cli PRIVATE PkgConfig::MATIO_TESTS)

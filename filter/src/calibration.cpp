@@ -314,7 +314,8 @@ PreparedImu prepareCalibratedImu(const ImuLog& log) {
   p.gyro_bias_counts = rest.tail<3>();
   p.faults = detectImuFlatLines(units, rest, p.fault_mask,
                                 {.band_counts = 1e-9, .min_duration_s = 0.3,
-                                 .gyro_min_offset_counts = 0.05, .accel_moving_fraction = 0.2,
+                                 .gyro_min_offset_counts = 0.05, .accel_band_counts = 1e-9,
+                                 .accel_min_duration_s = 1.0, .accel_moving_fraction = 0.5,
                                  .moving_gyro_counts = 0.17});
   p.samples = log;
   for (ImuSample& s : p.samples) s.gyro_rad_s -= p.gyro_bias_counts;

@@ -38,7 +38,7 @@ FilterResult run(const PreparedImu& imu, const FilterParams& p, FilterMode mode)
   out.t.reserve(n);
   out.q_world_body.reserve(n);
   out.gyro_bias_rad_s.reserve(n);
-  out.attitude_sigma_rad.reserve(n);
+  out.attitude_covariance.reserve(n);
   if (n == 0) return out;
 
   Vec3 accel0 = s[0].accel_g;
@@ -55,7 +55,7 @@ FilterResult run(const PreparedImu& imu, const FilterParams& p, FilterMode mode)
     out.t.push_back(t);
     out.q_world_body.push_back(ukf.state().q_world_body);
     out.gyro_bias_rad_s.push_back(ukf.state().gyro_bias_rad_s);
-    out.attitude_sigma_rad.push_back(ukf.covariance().template topLeftCorner<3, 3>().diagonal().cwiseSqrt());
+    out.attitude_covariance.push_back(ukf.covariance().template topLeftCorner<3, 3>());
   };
   record(s[0].t);
   for (std::size_t k = 1; k < n; ++k) {

@@ -6,12 +6,17 @@
 namespace ukfpano {
 namespace {
 
-bool rotatingDuring(const RawImuLog& log, const Vec6& rest, std::size_t first, std::size_t end,
-                    const FlatLineOptions& o) {
+/// Whether working (unmasked) gyro channels show rotation during [first, end).
+bool rotatingDuring(const RawImuLog& log, const Vec6& rest, const ChannelFaultMask& mask,
+                    std::size_t first, std::size_t end, const FlatLineOptions& o) {
   std::size_t moving = 0;
   for (std::size_t k = first; k < end; ++k) {
-    const Vec3 w = (log.counts[k] - rest).tail<3>();
-    if (w.cwiseAbs().maxCoeff() > o.moving_gyro_counts) ++moving;
+    for (int c = kWx; c <= kWz; ++c) {
+      if (!isFaulty(mask[k], c) && std::abs(log.counts[k][c] - rest[c]) > o.moving_gyro_counts) {
+        ++moving;
+        break;
+      }
+    }
   }
   return static_cast<double>(moving) >= o.accel_moving_fraction * static_cast<double>(end - first);
 }
@@ -37,7 +42,11 @@ std::vector<FaultInterval> detectImuFlatLines(const RawImuLog& log, const Vec6& 
   mask.assign(log.size(), 0);
   std::vector<FaultInterval> faults;
   const std::size_t n = log.size();
-  for (int c = 0; c < kChannelCount; ++c) {
+  // Gyro channels first: their mask decides whether a flat accelerometer is plausible.
+  for (int c : {kWx, kWy, kWz, kAx, kAy, kAz}) {
+    const bool gyro = c >= kWx;
+    const double band = gyro ? options.band_counts : options.accel_band_counts;
+    const double min_duration = gyro ? options.min_duration_s : options.accel_min_duration_s;
     std::size_t s = 0;
     while (s < n) {
       // Greedy maximal run from s whose values stay within the dither band.
@@ -46,19 +55,18 @@ std::vector<FaultInterval> detectImuFlatLines(const RawImuLog& log, const Vec6& 
       std::size_t e = s + 1;
       while (e < n) {
         const double v = log.counts[e][c];
-        if (std::max(hi, v) - std::min(lo, v) > options.band_counts) break;
+        if (std::max(hi, v) - std::min(lo, v) > band) break;
         lo = std::min(lo, v);
         hi = std::max(hi, v);
         ++e;
       }
-      if (log.t[e - 1] - log.t[s] < options.min_duration_s) {
+      if (log.t[e - 1] - log.t[s] < min_duration) {
         ++s;
         continue;
       }
       const double level = 0.5 * (lo + hi);
-      const bool gyro = c >= kWx;
       const bool fault = gyro ? std::abs(level - rest_counts[c]) > options.gyro_min_offset_counts
-                              : rotatingDuring(log, rest_counts, s, e, options);
+                              : rotatingDuring(log, rest_counts, mask, s, e, options);
       if (fault) {
         for (std::size_t k = s; k < e; ++k) mask[k] |= static_cast<std::uint8_t>(1u << c);
         addInterval(faults, "imu", channelName(c), "flat_line", log.t, s, e);
@@ -86,17 +94,25 @@ std::vector<FaultInterval> detectViconFaults(RotationLog& vicon,
       kind[i] = "not_rotation";
     }
   }
-  for (std::size_t i = 1; i + 1 < n; ++i) {
-    if (kind[i - 1] || kind[i] || kind[i + 1]) continue;
-    const Quat& a = vicon.q_world_body[i - 1];
-    const Quat& b = vicon.q_world_body[i];
-    const Quat& c = vicon.q_world_body[i + 1];
-    const double to_prev = angleBetween(a, b);
-    const double to_next = angleBetween(b, c);
-    // An isolated jump: far from both neighbours, which agree with each other.
-    if (to_prev > options.jump_threshold_rad && to_next > options.jump_threshold_rad &&
-        angleBetween(a, c) < 0.5 * std::min(to_prev, to_next))
-      kind[i] = "jump";
+  // A swap shows as a step away and, within max_swap_frames, a step back onto the track: the
+  // frames in between are marked (a single frame is the common case).
+  auto step = [&](std::size_t a, std::size_t b) {
+    return angleBetween(vicon.q_world_body[a], vicon.q_world_body[b]);
+  };
+  for (std::size_t j = 1; j < n; ++j) {
+    if (kind[j - 1] || kind[j] || step(j - 1, j) <= options.jump_threshold_rad) continue;
+    const std::size_t last = std::min(n - 1, j + options.max_swap_frames);
+    for (std::size_t k = j + 1; k <= last; ++k) {
+      if (kind[k] || kind[k - 1]) break;
+      // Back on track: across the run the track moved as much as it did inside it (a
+      // constant swap offset leaves the relative motion's angle unchanged).
+      if (step(k - 1, k) > options.jump_threshold_rad &&
+          std::abs(step(j - 1, k) - step(j, k - 1)) < 0.5 * options.jump_threshold_rad) {
+        for (std::size_t i = j; i < k; ++i) kind[i] = "jump";
+        j = k;
+        break;
+      }
+    }
   }
   std::vector<FaultInterval> faults;
   for (std::size_t i = 0; i < n; ++i) {

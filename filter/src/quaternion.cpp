@@ -52,8 +52,10 @@ Quat boxplus(const Quat& q, const Vec3& d) { return q * expMap(d); }
 Vec3 boxminus(const Quat& a, const Quat& b) { return logMap(b.conjugate() * a); }
 
 double angleBetween(const Quat& a, const Quat& b) {
-  const double c = std::abs(a.dot(b)) / (a.norm() * b.norm());
-  return 2.0 * std::acos(std::min(1.0, c));
+  // atan2 of the relative rotation keeps full precision for tiny angles, where acos(dot) loses
+  // half the digits (1e-8 rad resolution).
+  const Quat d = a.conjugate() * b;
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
 Quat slerp(const Quat& a, const Quat& b, double s) {

@@ -3,6 +3,8 @@
 #include <matio.h>
 
 #include <cmath>
+#include <cstdint>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -20,11 +22,32 @@ struct VarFreer {
 using MatFile = std::unique_ptr<mat_t, MatCloser>;
 using MatVar = std::unique_ptr<matvar_t, VarFreer>;
 
+/// matio reads a cut-off compressed element as zeros without an error, so the top-level
+/// element tags of a MAT 5 file (128-byte header, then 8-byte tags: type, byte count) are
+/// walked first: each element must fit in the file.
+void checkNotTruncated(const std::filesystem::path& path, std::uintmax_t size) {
+  std::ifstream in(path, std::ios::binary);
+  char header[128];
+  if (!in.read(header, sizeof header)) throw InputError(path.string(), "truncated file (no MAT header)");
+  if (header[126] != 'I' || header[127] != 'M') return;  // big-endian or v4: left to matio
+  std::uintmax_t offset = 128;
+  while (offset < size) {
+    std::uint32_t tag[2];
+    in.seekg(static_cast<std::streamoff>(offset));
+    if (!in.read(reinterpret_cast<char*>(tag), sizeof tag) || offset + 8 + tag[1] > size)
+      throw InputError(path.string(), "truncated file (element at byte " + std::to_string(offset) +
+                                          " runs past the end)");
+    offset += 8 + tag[1] + (tag[0] == 14 ? (8 - tag[1] % 8) % 8 : 0);  // matrices pad to 8
+  }
+}
+
 MatFile open(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path.string(), "no such file");
   if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "is a directory");
-  if (std::filesystem::file_size(path, ec) == 0) throw InputError(path.string(), "empty file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || size == 0) throw InputError(path.string(), "empty file");
+  checkNotTruncated(path, size);
   MatFile f(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
   if (!f) throw InputError(path.string(), "not a readable MATLAB .mat file");
   return f;

@@ -36,7 +36,7 @@ struct FilterResult {
   std::vector<double> t;
   std::vector<Quat> q_world_body;
   std::vector<Vec3> gyro_bias_rad_s;
-  std::vector<Vec3> attitude_sigma_rad;  ///< sqrt of the rotation block's diagonal
+  std::vector<Mat3> attitude_covariance;  ///< rotation block of P, rad^2, body frame
   std::size_t updates = 0;
   std::size_t rejected_updates = 0;  ///< skipped: free fall or faulty accelerometer
   std::size_t numerical_resets = 0;  ///< Cholesky/mean failures recovered by re-initialising P

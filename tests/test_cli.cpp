@@ -1,0 +1,116 @@
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+
+#include "mat_writer.hpp"
+#include "test_support.hpp"
+
+namespace ukfpano {
+namespace {
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code;
+  std::string output;  // stdout + stderr
+};
+
+CliRun runCli(const std::string& args) {
+  const std::string cmd = std::string(UKFPANO_CLI) + " " + args + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  CliRun r{-1, ""};
+  if (!pipe) return r;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ukfpano_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  /// No temporary file left behind by an aborted atomic write.
+  void expectNoTemporaries() const {
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "left behind: " << e.path();
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, BadImuInputsGiveOneClearErrorAndNoOutput) {
+  test::writeImuMat(path("dup.mat"), 3, {1.0, 1.01, 1.01});
+  std::ofstream(path("empty.mat")).close();
+  std::ofstream(path("in_bad.csv")) << "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0,1,0,0,0,0,9.8\n";
+  struct Case {
+    std::string file, problem;
+  };
+  for (const Case& c : {Case{path("missing.mat"), "no such file"},
+                        Case{path("dup.mat"), "(duplicate)"},
+                        Case{path("empty.mat"), "empty file"},
+                        Case{path("in_bad.csv"), "time duplicates"}}) {
+    const CliRun r = runCli("estimate --imu " + c.file + " --out " + path("rot.csv") + " --metrics " + path("m.json"));
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("ukfpano: error: " + c.file + ": "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("rot.csv")));
+    EXPECT_FALSE(fs::exists(path("m.json")));
+  }
+  expectNoTemporaries();
+}
+
+TEST_F(Cli, BadViconLeavesNoPartialOutput) {
+  test::writeImuMat(path("imu.mat"), 300);
+  const CliRun r = runCli("estimate --imu " + path("imu.mat") + " --vicon " + path("nope.mat") + " --out " + path("rot.csv"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("nope.mat: no such file"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("rot.csv")));
+}
+
+TEST_F(Cli, UsageErrorsExitWithOne) {
+  EXPECT_EQ(runCli("estimate --out x.csv").exit_code, 1);
+  EXPECT_EQ(runCli("estimate --imu a.mat --out x.csv --mode fast").exit_code, 1);
+  EXPECT_EQ(runCli("frobnicate").exit_code, 1);
+}
+
+TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
+  test::writeImuMat(path("imu.mat"), 300);
+  const CliRun r = runCli("estimate --imu " + path("imu.mat") + " --out " + path("rot.csv") + " --metrics " + path("m.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(path("rot.csv"));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "t,qw,qx,qy,qz");
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 300);
+  EXPECT_TRUE(fs::exists(path("m.json")));
+}
+
+TEST_F(Cli, DemoRunsWithoutInputFiles) {
+  const CliRun r = runCli("demo --out-dir " + path("demo"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"rot.csv", "rpy.png", "metrics.json"}) EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
+}
+
+TEST_F(Cli, EstimateOnRealDataReportsFaultsAndAccuracy) {
+  UKFPANO_REQUIRE_DATA(test::imuFile(4));
+  const CliRun r = runCli("estimate --imu " + test::imuFile(4).string() + " --vicon " + test::viconFile(4).string() +
+                       " --out " + path("rot.csv") + " --metrics " + path("m.json") + " --plot " + path("rpy.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("wz       flat_line"), std::string::npos) << r.output;
+  std::ifstream in(path("m.json"));
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* key : {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg", "faults", "flat_line"})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  EXPECT_GT(fs::file_size(path("rpy.png")), 10000u);
+}
+
+}  // namespace
+}  // namespace ukfpano

@@ -1,0 +1,170 @@
+#include <fstream>
+
+#include "mat_writer.hpp"
+#include "test_support.hpp"
+#include "ukfpano/io/csv.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
+
+namespace ukfpano {
+namespace {
+namespace fs = std::filesystem;
+
+class Loaders : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ukfpano_loaders_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path file(const std::string& name) const { return dir_ / name; }
+  fs::path dir_;
+};
+
+/// Expects InputError whose message names the file and contains `problem`.
+template <class F>
+void expectInputError(F&& load, const fs::path& path, const std::string& problem) {
+  try {
+    load(path);
+    ADD_FAILURE() << "no error for " << path << " (expected '" << problem << "')";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(problem), std::string::npos) << e.what();
+  }
+}
+
+void writeText(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+TEST_F(Loaders, ImuMatValidFileLoadsAndReordersGyro) {
+  std::vector<std::uint16_t> vals(6 * 3);
+  for (size_t k = 0; k < 3; ++k)
+    for (size_t r = 0; r < 6; ++r) vals[k * 6 + r] = static_cast<std::uint16_t>(100 * r + k);
+  std::vector<double> ts = {1.0, 1.01, 1.02};
+  test::writeMat(file("ok.mat"), {{"vals", MAT_C_UINT16, MAT_T_UINT16, {6, 3}, vals.data()},
+                                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 3}, ts.data()}});
+  const RawImuLog log = io::loadEse650Imu(file("ok.mat"));
+  ASSERT_EQ(log.size(), 3u);
+  EXPECT_EQ(log.counts[1][kAx], 1);
+  EXPECT_EQ(log.counts[1][kWz], 301);  // file row 3 is Wz
+  EXPECT_EQ(log.counts[1][kWx], 401);
+  EXPECT_EQ(log.counts[1][kWy], 501);
+}
+
+TEST_F(Loaders, ImuMatBadInputs) {
+  auto load = [](const fs::path& p) { io::loadEse650Imu(p); };
+  expectInputError(load, file("missing.mat"), "no such file");
+  writeText(file("empty.mat"), "");
+  expectInputError(load, file("empty.mat"), "empty file");
+  writeText(file("text.mat"), "this is not a mat file at all, just some text padding it out to 128 bytes..........................................................");
+  expectInputError(load, file("text.mat"), "not a readable MATLAB");
+
+  std::vector<double> ts = {1.0, 1.01, 1.02};
+  test::writeMat(file("novals.mat"), {{"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 3}, ts.data()}});
+  expectInputError(load, file("novals.mat"), "missing variable 'vals'");
+
+  std::vector<std::uint16_t> five(5 * 3, 500);
+  test::writeMat(file("shape.mat"), {{"vals", MAT_C_UINT16, MAT_T_UINT16, {5, 3}, five.data()},
+                                     {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 3}, ts.data()}});
+  expectInputError(load, file("shape.mat"), "'vals' must be 6 x N, found 5x3");
+
+  std::vector<float> fl(18, 500.f);
+  test::writeMat(file("type.mat"), {{"vals", MAT_C_SINGLE, MAT_T_SINGLE, {6, 3}, fl.data()},
+                                    {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 3}, ts.data()}});
+  expectInputError(load, file("type.mat"), "'vals' must be uint16");
+
+  test::writeImuMat(file("dup.mat"), 3, {1.0, 1.01, 1.01});
+  expectInputError(load, file("dup.mat"), "not strictly increasing at index 2 (duplicate)");
+  test::writeImuMat(file("back.mat"), 3, {1.0, 1.02, 1.01});
+  expectInputError(load, file("back.mat"), "not strictly increasing at index 2");
+  test::writeImuMat(file("nan.mat"), 3, {1.0, std::nan(""), 1.02});
+  expectInputError(load, file("nan.mat"), "non-finite value at index 1");
+  test::writeImuMat(file("count.mat"), 3, {1.0, 1.01, 1.02, 1.03});
+  expectInputError(load, file("count.mat"), "'vals' has 3 samples but 'ts' has 4");
+
+  std::vector<double> big(18, 5000.0);
+  test::writeMat(file("range.mat"), {{"vals", MAT_C_DOUBLE, MAT_T_DOUBLE, {6, 3}, big.data()},
+                                     {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 3}, ts.data()}});
+  expectInputError(load, file("range.mat"), "not a 10-bit count");
+
+  // Truncated: a valid file cut in half.
+  test::writeImuMat(file("full.mat"), 2000);
+  const auto size = fs::file_size(file("full.mat"));
+  fs::copy_file(file("full.mat"), file("trunc.mat"));
+  fs::resize_file(file("trunc.mat"), size / 2);
+  expectInputError(load, file("trunc.mat"), "truncated");
+}
+
+TEST_F(Loaders, ViconMatBadInputsAndNanFrames) {
+  auto load = [](const fs::path& p) { io::loadVicon(p); };
+  std::vector<double> ts = {1.0, 1.01};
+  std::vector<double> rots(18, 0.0);
+  for (int k = 0; k < 2; ++k) rots[k * 9 + 0] = rots[k * 9 + 4] = rots[k * 9 + 8] = 1.0;
+  rots[9] = std::nan("");
+  test::writeMat(file("v.mat"), {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {3, 3, 2}, rots.data()},
+                                 {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  const io::ViconLog v = io::loadVicon(file("v.mat"));
+  EXPECT_TRUE(v.rotations.valid[0]);
+  EXPECT_FALSE(v.rotations.valid[1]);
+
+  test::writeMat(file("v2.mat"), {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {9, 2}, rots.data()},
+                                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  expectInputError(load, file("v2.mat"), "'rots' must be 3 x 3 x N, found 9x2");
+  test::writeMat(file("v3.mat"), {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {3, 3, 2}, rots.data()}});
+  expectInputError(load, file("v3.mat"), "missing variable 'ts'");
+}
+
+TEST_F(Loaders, ImuCsv) {
+  writeText(file("ok.csv"), "t,gx,gy,gz,ax,ay,az\n0.0,0.1,0.2,0.3,0,0,9.80665\n0.01,0,0,0,0,0,9.80665\n");
+  const ImuLog log = io::loadImuCsv(file("ok.csv"));
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_NEAR(log[0].accel_g.z(), 1.0, 1e-12);
+  EXPECT_NEAR(log[0].gyro_rad_s.y(), 0.2, 1e-12);
+
+  auto load = [](const fs::path& p) { io::loadImuCsv(p); };
+  expectInputError(load, file("none.csv"), "no such file");
+  writeText(file("empty.csv"), "");
+  expectInputError(load, file("empty.csv"), "empty file");
+  writeText(file("hdr.csv"), "time,gx\n1,2\n");
+  expectInputError(load, file("hdr.csv"), "header must be 't,gx,gy,gz,ax,ay,az'");
+  writeText(file("rows.csv"), "t,gx,gy,gz,ax,ay,az\n");
+  expectInputError(load, file("rows.csv"), "no data rows");
+  writeText(file("nan.csv"), "t,gx,gy,gz,ax,ay,az\n0,nan,0,0,0,0,9.8\n");
+  expectInputError(load, file("nan.csv"), "line 2: field 2 is not a finite number");
+  writeText(file("short.csv"), "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0\n");
+  expectInputError(load, file("short.csv"), "line 2: expected 7 comma-separated fields");
+  writeText(file("dup.csv"), "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0,0,0,0,0,0,9.8\n");
+  expectInputError(load, file("dup.csv"), "line 3: time duplicates the previous row");
+  writeText(file("trunc.csv"), "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0.");
+  expectInputError(load, file("trunc.csv"), "line 3");
+}
+
+TEST_F(Loaders, RotationCsvRoundTrip) {
+  RotationLog r{{1.0, 2.0}, {Quat::Identity(), expMap(Vec3(0.1, 0.2, 0.3))}, {true, true}};
+  io::writeRotationCsv(file("rot.csv"), r);
+  const RotationLog back = io::loadRotationCsv(file("rot.csv"));
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_TRUE(test::IsNear(back.q_world_body[1], r.q_world_body[1], 1e-8));
+  std::ifstream in(file("rot.csv"));
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "t,qw,qx,qy,qz");
+}
+
+TEST_F(Loaders, CalibrationJsonRoundTripAndErrors) {
+  const Calibration c = io::defaultCalibration();
+  const Calibration back = io::calibrationFromJson(io::toJson(c), "x");
+  EXPECT_LT((back.gyro_matrix - c.gyro_matrix).norm(), 1e-15);
+  nlohmann::json j = io::toJson(c);
+  j.erase("gyro_matrix");
+  EXPECT_THROW(io::calibrationFromJson(j, "x"), io::InputError);
+  j = io::toJson(c);
+  j["vicon_lag_s"] = "soon";
+  EXPECT_THROW(io::calibrationFromJson(j, "x"), io::InputError);
+  writeText(file("bad.json"), "{ not json");
+  expectInputError([](const fs::path& p) { io::readJsonFile(p); }, file("bad.json"), "invalid JSON");
+  EXPECT_NO_THROW(io::defaultFilterParams());
+}
+
+}  // namespace
+}  // namespace ukfpano

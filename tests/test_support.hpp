@@ -1,0 +1,56 @@
+#pragma once
+/// Shared test helpers: named tolerances, IsNear for rotations, and the dataset location.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "ukfpano/filter/quaternion.hpp"
+
+namespace ukfpano::test {
+
+/// Named tolerances (radians unless stated).
+namespace tol {
+constexpr double kRoundOff = 1e-12;   ///< exact math, double round-off only
+constexpr double kIterative = 1e-8;   ///< results of iterative solvers
+constexpr double kCovariance = 1e-10; ///< reproduced covariance entries
+}  // namespace tol
+
+inline ::testing::AssertionResult IsNear(const Quat& a, const Quat& b, double tolerance) {
+  const double angle = angleBetween(a, b);
+  if (angle <= tolerance) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "rotations differ by " << angle << " rad > " << tolerance;
+}
+
+inline ::testing::AssertionResult IsNear(const Vec3& a, const Vec3& b, double tolerance) {
+  const double d = (a - b).norm();
+  if (d <= tolerance) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "[" << a.transpose() << "] vs [" << b.transpose()
+                                       << "] differ by " << d << " > " << tolerance;
+}
+
+/// UKFPANO_DATA, else ../shared/data beside the project.
+inline std::filesystem::path dataDir() {
+  const char* env = std::getenv("UKFPANO_DATA");
+  return env && *env ? std::filesystem::path(env) : std::filesystem::path(UKFPANO_TEST_DATA_DEFAULT);
+}
+
+inline bool inCi() {
+  const char* ci = std::getenv("CI");
+  return ci && *ci && std::string(ci) != "0" && std::string(ci) != "false";
+}
+
+/// Dataset tests skip on a developer machine without the data, and fail under CI.
+#define UKFPANO_REQUIRE_DATA(path)                                                            \
+  do {                                                                                        \
+    if (!std::filesystem::exists(path)) {                                                     \
+      if (::ukfpano::test::inCi()) FAIL() << "dataset file missing under CI: " << (path);     \
+      GTEST_SKIP() << "dataset file missing: " << (path) << " (set UKFPANO_DATA)";            \
+    }                                                                                         \
+  } while (false)
+
+inline std::filesystem::path imuFile(int n) { return dataDir() / "ese650/imu" / ("imuRaw" + std::to_string(n) + ".mat"); }
+inline std::filesystem::path viconFile(int n) { return dataDir() / "ese650/vicon" / ("viconRot" + std::to_string(n) + ".mat"); }
+
+}  // namespace ukfpano::test
