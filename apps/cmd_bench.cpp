@@ -79,8 +79,10 @@ Action addBenchCommand(CLI::App& app) {
   bench->require_subcommand(1);
   CLI::App* est = bench->add_subcommand("estimate", "UKF and prediction throughput, one core");
   est->add_flag("--json", args->json, "machine-readable output");
-  est->add_option("--samples", args->samples, "length of the simulated recording")->check(CLI::Range(1e3, 1e8));
-  est->add_option("--repeats", args->repeats, "timed runs after one warm-up")->check(CLI::Range(1, 100));
+  est->add_option("--samples", args->samples, "length of the simulated recording")
+      ->check(CLI::Range(1e3, 1e8));
+  est->add_option("--repeats", args->repeats, "timed runs after one warm-up")
+      ->check(CLI::Range(1, 100));
   return [args] { return runBenchEstimate(*args); };
 }
 

@@ -25,7 +25,8 @@ int runDemo(const DemoArgs& a) {
   if (ec) throw io::InputError(a.out_dir, "cannot create output folder: " + ec.message());
   SimulatorOptions so;
   so.seed = a.seed;
-  std::fprintf(stderr, "demo: simulating %.0f s of raw ESE650-format IMU data (seed %u)\n", so.duration_s, a.seed);
+  std::fprintf(stderr, "demo: simulating %.0f s of raw ESE650-format IMU data (seed %u)\n",
+               so.duration_s, a.seed);
   const SimulatedRecording sim = simulateImu(so);
   const PreparedImu imu = prepareImu(sim.raw, so.sensor);
   const FilterParams params = io::defaultFilterParams();
@@ -38,9 +39,16 @@ int runDemo(const DemoArgs& a) {
   if (!m_ukf || !m_pred) throw std::runtime_error("demo: evaluation failed");
   const std::filesystem::path dir(a.out_dir);
   io::writeRotationCsv(dir / "rot.csv", ukf_log);
-  writeRpyPlot(dir / "rpy.png", "demo: simulated motion", {{"truth", &sim.truth}, {"gyro only", &pred_log, 0, m_pred->heading_offset_deg * 3.14159265358979323846 / 180}, {"UKF", &ukf_log, 0, m_ukf->heading_offset_deg * 3.14159265358979323846 / 180}}, sim.raw.t.front());
-  nlohmann::json j = {{"ukf", io::toJson(*m_ukf)}, {"predict", io::toJson(*m_pred)},
-                      {"samples", ukf.t.size()}, {"faults", io::toJson(imu.faults)}};
+  writeRpyPlot(
+      dir / "rpy.png", "demo: simulated motion",
+      {{"truth", &sim.truth},
+       {"gyro only", &pred_log, 0, m_pred->heading_offset_deg * 3.14159265358979323846 / 180},
+       {"UKF", &ukf_log, 0, m_ukf->heading_offset_deg * 3.14159265358979323846 / 180}},
+      sim.raw.t.front());
+  nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
+                      {"predict", io::toJson(*m_pred)},
+                      {"samples", ukf.t.size()},
+                      {"faults", io::toJson(imu.faults)}};
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
   std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
               m_ukf->geodesic_mean_deg, m_pred->geodesic_mean_deg, ukf.t.size());
@@ -53,7 +61,8 @@ int runDemo(const DemoArgs& a) {
 
 Action addDemoCommand(CLI::App& app) {
   auto args = std::make_shared<DemoArgs>();
-  CLI::App* c = app.add_subcommand("demo", "Run the whole pipeline on built-in simulated data (no input files)");
+  CLI::App* c = app.add_subcommand(
+      "demo", "Run the whole pipeline on built-in simulated data (no input files)");
   c->add_option("--out-dir", args->out_dir, "where to write rot.csv, rpy.png, metrics.json");
   c->add_option("--seed", args->seed, "simulation seed");
   return [args] { return runDemo(*args); };

@@ -40,7 +40,8 @@ int runEstimate(const EstimateArgs& a) {
                             {"numerical_resets", result.numerical_resets},
                             {"faults", io::toJson(faults)}};
   if (imu.static_interval)
-    metrics["static_interval_s"] = {imu.static_interval->t_start - t0, imu.static_interval->t_end - t0};
+    metrics["static_interval_s"] = {imu.static_interval->t_start - t0,
+                                    imu.static_interval->t_end - t0};
   std::optional<Metrics> m;
   double lag = 0.0;
   FilterResult other;
@@ -64,7 +65,8 @@ int runEstimate(const EstimateArgs& a) {
   io::writeRotationCsv(a.out, estimate);
   std::fprintf(stderr, "wrote %s (%zu rows)\n", a.out.c_str(), estimate.size());
   if (!a.plot.empty()) {
-    const FilterMode other_mode = mode == FilterMode::kUkf ? FilterMode::kPredict : FilterMode::kUkf;
+    const FilterMode other_mode =
+        mode == FilterMode::kUkf ? FilterMode::kPredict : FilterMode::kUkf;
     other = runFilter(imu, params, other_mode);
     const RotationLog other_log = other.asRotationLog();
     const double heading = m ? m->heading_offset_deg * 3.14159265358979323846 / 180.0 : 0.0;
@@ -89,10 +91,13 @@ int runEstimate(const EstimateArgs& a) {
 Action addEstimateCommand(CLI::App& app) {
   auto args = std::make_shared<EstimateArgs>();
   CLI::App* c = app.add_subcommand("estimate", "Estimate orientation from an IMU log");
-  c->add_option("--imu", args->imu, "imuRawN.mat (raw counts) or CSV t,gx,gy,gz,ax,ay,az")->required();
+  c->add_option("--imu", args->imu, "imuRawN.mat (raw counts) or CSV t,gx,gy,gz,ax,ay,az")
+      ->required();
   c->add_option("--vicon", args->vicon, "viconRotN.mat ground truth: adds accuracy to the metrics");
-  c->add_option("--calib", args->calib, "calibration JSON (default: the shipped one, learned on sets 1-9)");
-  c->add_option("--params", args->params, "filter parameters JSON (default: the shipped tuned ones)");
+  c->add_option("--calib", args->calib,
+                "calibration JSON (default: the shipped one, learned on sets 1-9)");
+  c->add_option("--params", args->params,
+                "filter parameters JSON (default: the shipped tuned ones)");
   c->add_option("--mode", args->mode, "ukf or predict (gyro integration only)")
       ->check(CLI::IsMember({"ukf", "predict"}));
   c->add_option("--out", args->out, "output CSV t,qw,qx,qy,qz (body -> world)")->required();

@@ -23,8 +23,11 @@ nlohmann::json looJson(const std::vector<LeaveOneOutEntry>& entries) {
   nlohmann::json sets = nlohmann::json::array();
   double sum = 0, worst = 0, pred_sum = 0;
   for (const auto& e : entries) {
-    sets.push_back({{"name", e.name}, {"vicon_lag_s", e.vicon_lag_s}, {"ukf", io::toJson(e.ukf)},
-                    {"predict", io::toJson(e.predict)}, {"params", io::toJson(e.params)}});
+    sets.push_back({{"name", e.name},
+                    {"vicon_lag_s", e.vicon_lag_s},
+                    {"ukf", io::toJson(e.ukf)},
+                    {"predict", io::toJson(e.predict)},
+                    {"params", io::toJson(e.params)}});
     sum += e.ukf.geodesic_mean_deg;
     pred_sum += e.predict.geodesic_mean_deg;
     worst = std::max(worst, e.ukf.geodesic_mean_deg);
@@ -43,7 +46,8 @@ int runTune(const TuneArgs& a) {
   FilterParams start = filterParamsOrDefault(a.start);
   start.bias_state = a.bias_state == "true";
   std::vector<TrainingSet> sets;
-  for (std::size_t i = 0; i < a.imu.size(); ++i) sets.push_back(loadTrainingSet(a.imu[i], a.vicon[i]));
+  for (std::size_t i = 0; i < a.imu.size(); ++i)
+    sets.push_back(loadTrainingSet(a.imu[i], a.vicon[i]));
   const TuningOptions options{.passes = a.passes, .progress = progress};
   if (!a.loo.empty()) {
     const auto entries = leaveOneOut(sets, start, options);
@@ -54,9 +58,12 @@ int runTune(const TuneArgs& a) {
                    e.ukf.geodesic_mean_deg, e.ukf.roll_rms_deg, e.ukf.pitch_rms_deg,
                    e.ukf.yaw_rms_deg, e.predict.geodesic_mean_deg);
     const nlohmann::json j = looJson(entries);
-    std::fprintf(stderr, "leave-one-out mean geodesic error: UKF %.2f deg (worst set %.2f), gyro only %.2f deg\n",
-                 j["ukf_geodesic_mean_deg"].get<double>(), j["ukf_worst_set_geodesic_mean_deg"].get<double>(),
-                 j["predict_geodesic_mean_deg"].get<double>());
+    std::fprintf(
+        stderr,
+        "leave-one-out mean geodesic error: UKF %.2f deg (worst set %.2f), gyro only %.2f deg\n",
+        j["ukf_geodesic_mean_deg"].get<double>(),
+        j["ukf_worst_set_geodesic_mean_deg"].get<double>(),
+        j["predict_geodesic_mean_deg"].get<double>());
     io::writeTextAtomically(a.loo, j.dump(2) + "\n");
     std::fprintf(stderr, "wrote %s\n", a.loo.c_str());
   }
@@ -66,8 +73,8 @@ int runTune(const TuneArgs& a) {
     for (const TrainingSet& s : sets) eval.push_back(prepareEvaluationSet(s, cal));
     const TuningResult r = tuneFilter(eval, start, options);
     io::writeTextAtomically(a.out, io::toJson(r.params).dump(2) + "\n");
-    std::fprintf(stderr, "wrote %s (objective %.3f deg after %d runs)\n", a.out.c_str(), r.objective,
-                 r.evaluations);
+    std::fprintf(stderr, "wrote %s (objective %.3f deg after %d runs)\n", a.out.c_str(),
+                 r.objective, r.evaluations);
   }
   return kExitOk;
 }
@@ -85,7 +92,8 @@ Action addTuneCommand(CLI::App& app) {
       ->check(CLI::IsMember({"true", "false"}));
   c->add_option("--passes", args->passes, "coordinate-descent sweeps")->check(CLI::Range(1, 10));
   c->add_option("--out", args->out, "tuned parameters JSON (tuned on all given sets)");
-  c->add_option("--loo", args->loo, "leave-one-out report JSON: calibration and tuning without each set");
+  c->add_option("--loo", args->loo,
+                "leave-one-out report JSON: calibration and tuning without each set");
   return [args] {
     if (args->out.empty() && args->loo.empty())
       throw io::InputError("--out", "nothing to do: give --out and/or --loo");

@@ -18,7 +18,8 @@ PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibr
   return prepareImu(raw, calibration);
 }
 
-RotationLog loadViconChecked(const std::filesystem::path& path, std::vector<FaultInterval>& faults) {
+RotationLog loadViconChecked(const std::filesystem::path& path,
+                             std::vector<FaultInterval>& faults) {
   io::ViconLog v = io::loadVicon(path);
   const auto found = detectViconFaults(v.rotations, v.matrices);
   faults.insert(faults.end(), found.begin(), found.end());
@@ -31,14 +32,17 @@ TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesys
 }
 
 Calibration calibrationOrDefault(const std::string& path) {
-  return path.empty() ? io::defaultCalibration() : io::calibrationFromJson(io::readJsonFile(path), path);
+  return path.empty() ? io::defaultCalibration()
+                      : io::calibrationFromJson(io::readJsonFile(path), path);
 }
 
 FilterParams filterParamsOrDefault(const std::string& path) {
-  return path.empty() ? io::defaultFilterParams() : io::filterParamsFromJson(io::readJsonFile(path), path);
+  return path.empty() ? io::defaultFilterParams()
+                      : io::filterParamsFromJson(io::readJsonFile(path), path);
 }
 
-void printFaultSummary(const std::string& label, const std::vector<FaultInterval>& faults, double t0) {
+void printFaultSummary(const std::string& label, const std::vector<FaultInterval>& faults,
+                       double t0) {
   std::fprintf(stderr, "%s: %zu fault interval%s detected\n", label.c_str(), faults.size(),
                faults.size() == 1 ? "" : "s");
   for (const FaultInterval& f : faults)

@@ -64,29 +64,40 @@ void writeRpyPlot(const std::filesystem::path& path, const std::string& title,
         lo = std::min(lo, p[panel + 1]);
         hi = std::max(hi, p[panel + 1]);
       }
-    if (hi <= lo) { lo -= 1; hi += 1; }
+    if (hi <= lo) {
+      lo -= 1;
+      hi += 1;
+    }
     const double step = niceStep(hi - lo, 5);
     lo = std::floor(lo / step) * step;
     hi = std::ceil(hi / step) * step;
-    auto X = [&](double t) { return kLeft + static_cast<int>((t - t_min) / (t_max - t_min) * plot_w); };
-    auto Y = [&](double v) { return y0 + kPanelHeight - static_cast<int>((v - lo) / (hi - lo) * kPanelHeight); };
+    auto X = [&](double t) {
+      return kLeft + static_cast<int>((t - t_min) / (t_max - t_min) * plot_w);
+    };
+    auto Y = [&](double v) {
+      return y0 + kPanelHeight - static_cast<int>((v - lo) / (hi - lo) * kPanelHeight);
+    };
     for (double v = lo; v <= hi + 1e-9; v += step) {
       cv::line(img, {kLeft, Y(v)}, {kLeft + plot_w, Y(v)}, {225, 225, 225}, 1);
-      cv::putText(img, label(v), {8, Y(v) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {60, 60, 60}, 1, cv::LINE_AA);
+      cv::putText(img, label(v), {8, Y(v) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {60, 60, 60}, 1,
+                  cv::LINE_AA);
     }
     const double tstep = niceStep(t_max - t_min, 10);
     for (double t = std::ceil(t_min / tstep) * tstep; t <= t_max + 1e-9; t += tstep) {
       cv::line(img, {X(t), y0}, {X(t), y0 + kPanelHeight}, {235, 235, 235}, 1);
       if (panel == 2)
-        cv::putText(img, label(t), {X(t) - 10, y0 + kPanelHeight + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {60, 60, 60}, 1, cv::LINE_AA);
+        cv::putText(img, label(t), {X(t) - 10, y0 + kPanelHeight + 20}, cv::FONT_HERSHEY_SIMPLEX,
+                    0.45, {60, 60, 60}, 1, cv::LINE_AA);
     }
     cv::rectangle(img, {kLeft, y0}, {kLeft + plot_w, y0 + kPanelHeight}, {120, 120, 120}, 1);
-    cv::putText(img, names[panel], {kLeft + 6, y0 + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
+    cv::putText(img, names[panel], {kLeft + 6, y0 + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0},
+                1, cv::LINE_AA);
     for (std::size_t s = 0; s < rpy.size(); ++s) {
       std::vector<cv::Point> pts;
       double prev = 0;
       auto flush = [&] {
-        if (pts.size() > 1) cv::polylines(img, pts, false, kColours[s % 4], s == 0 ? 2 : 1, cv::LINE_AA);
+        if (pts.size() > 1)
+          cv::polylines(img, pts, false, kColours[s % 4], s == 0 ? 2 : 1, cv::LINE_AA);
         pts.clear();
       };
       for (const auto& p : rpy[s]) {
@@ -102,9 +113,11 @@ void writeRpyPlot(const std::filesystem::path& path, const std::string& title,
   int lx = kWidth - kRight - 170 * static_cast<int>(series.size());
   for (std::size_t s = 0; s < series.size(); ++s, lx += 170) {
     cv::line(img, {lx, 26}, {lx + 30, 26}, kColours[s % 4], 3, cv::LINE_AA);
-    cv::putText(img, series[s].label, {lx + 36, 31}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
+    cv::putText(img, series[s].label, {lx + 36, 31}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1,
+                cv::LINE_AA);
   }
-  cv::putText(img, "time (s)", {kLeft + plot_w / 2 - 30, height - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, "time (s)", {kLeft + plot_w / 2 - 30, height - 10}, cv::FONT_HERSHEY_SIMPLEX,
+              0.5, {0, 0, 0}, 1, cv::LINE_AA);
 
   std::vector<uchar> bytes;
   const std::string ext = path.extension().string().empty() ? ".png" : path.extension().string();

@@ -22,8 +22,9 @@ inline void writeMat(const std::filesystem::path& path, const std::vector<MatVar
   if (!mat) throw std::runtime_error("cannot create " + path.string());
   for (const MatVariable& v : vars) {
     std::vector<size_t> dims = v.dims;
-    matvar_t* var = Mat_VarCreate(v.name.c_str(), v.class_type, v.data_type,
-                                  static_cast<int>(dims.size()), dims.data(), const_cast<void*>(v.data), 0);
+    matvar_t* var =
+        Mat_VarCreate(v.name.c_str(), v.class_type, v.data_type, static_cast<int>(dims.size()),
+                      dims.data(), const_cast<void*>(v.data), 0);
     Mat_VarWrite(mat, var, MAT_COMPRESSION_ZLIB);
     Mat_VarFree(var);
   }

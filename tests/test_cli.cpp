@@ -51,11 +51,11 @@ TEST_F(Cli, BadImuInputsGiveOneClearErrorAndNoOutput) {
   struct Case {
     std::string file, problem;
   };
-  for (const Case& c : {Case{path("missing.mat"), "no such file"},
-                        Case{path("dup.mat"), "(duplicate)"},
-                        Case{path("empty.mat"), "empty file"},
-                        Case{path("in_bad.csv"), "time duplicates"}}) {
-    const CliRun r = runCli("estimate --imu " + c.file + " --out " + path("rot.csv") + " --metrics " + path("m.json"));
+  for (const Case& c :
+       {Case{path("missing.mat"), "no such file"}, Case{path("dup.mat"), "(duplicate)"},
+        Case{path("empty.mat"), "empty file"}, Case{path("in_bad.csv"), "time duplicates"}}) {
+    const CliRun r = runCli("estimate --imu " + c.file + " --out " + path("rot.csv") +
+                            " --metrics " + path("m.json"));
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(r.output.find("ukfpano: error: " + c.file + ": "), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(c.problem), std::string::npos) << r.output;
@@ -67,7 +67,8 @@ TEST_F(Cli, BadImuInputsGiveOneClearErrorAndNoOutput) {
 
 TEST_F(Cli, BadViconLeavesNoPartialOutput) {
   test::writeImuMat(path("imu.mat"), 300);
-  const CliRun r = runCli("estimate --imu " + path("imu.mat") + " --vicon " + path("nope.mat") + " --out " + path("rot.csv"));
+  const CliRun r = runCli("estimate --imu " + path("imu.mat") + " --vicon " + path("nope.mat") +
+                          " --out " + path("rot.csv"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("nope.mat: no such file"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(path("rot.csv")));
@@ -81,7 +82,8 @@ TEST_F(Cli, UsageErrorsExitWithOne) {
 
 TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
   test::writeImuMat(path("imu.mat"), 300);
-  const CliRun r = runCli("estimate --imu " + path("imu.mat") + " --out " + path("rot.csv") + " --metrics " + path("m.json"));
+  const CliRun r = runCli("estimate --imu " + path("imu.mat") + " --out " + path("rot.csv") +
+                          " --metrics " + path("m.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(path("rot.csv"));
   std::string line;
@@ -96,18 +98,21 @@ TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
 TEST_F(Cli, DemoRunsWithoutInputFiles) {
   const CliRun r = runCli("demo --out-dir " + path("demo"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"rot.csv", "rpy.png", "metrics.json"}) EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
+  for (const char* f : {"rot.csv", "rpy.png", "metrics.json"})
+    EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
 }
 
 TEST_F(Cli, EstimateOnRealDataReportsFaultsAndAccuracy) {
   UKFPANO_REQUIRE_DATA(test::imuFile(4));
-  const CliRun r = runCli("estimate --imu " + test::imuFile(4).string() + " --vicon " + test::viconFile(4).string() +
-                       " --out " + path("rot.csv") + " --metrics " + path("m.json") + " --plot " + path("rpy.png"));
+  const CliRun r = runCli("estimate --imu " + test::imuFile(4).string() + " --vicon " +
+                          test::viconFile(4).string() + " --out " + path("rot.csv") +
+                          " --metrics " + path("m.json") + " --plot " + path("rpy.png"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("wz       flat_line"), std::string::npos) << r.output;
   std::ifstream in(path("m.json"));
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  for (const char* key : {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg", "faults", "flat_line"})
+  for (const char* key : {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg",
+                          "yaw_rms_deg", "faults", "flat_line"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   EXPECT_GT(fs::file_size(path("rpy.png")), 10000u);
 }

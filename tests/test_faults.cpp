@@ -50,8 +50,10 @@ TEST(Faults, FilterSurvivesGyroFaultBetterThanIntegratingIt) {
   PreparedImu ignored = handled;
   std::fill(ignored.fault_mask.begin(), ignored.fault_mask.end(), 0);
   const FilterParams p = io::defaultFilterParams();
-  const Metrics with = *evaluate(runFilter(handled, p, FilterMode::kUkf).asRotationLog(), sim.truth);
-  const Metrics without = *evaluate(runFilter(ignored, p, FilterMode::kUkf).asRotationLog(), sim.truth);
+  const Metrics with =
+      *evaluate(runFilter(handled, p, FilterMode::kUkf).asRotationLog(), sim.truth);
+  const Metrics without =
+      *evaluate(runFilter(ignored, p, FilterMode::kUkf).asRotationLog(), sim.truth);
   // Heading through a 3 s gap of fast motion is lost either way; tilt must stay sane.
   EXPECT_LT(with.roll_rms_deg + with.pitch_rms_deg, without.roll_rms_deg + without.pitch_rms_deg);
   EXPECT_LT(with.roll_rms_deg, 3.0);
@@ -69,7 +71,7 @@ TEST(Faults, DetectsViconNanNonRotationAndJumps) {
     mats.push_back(q.toRotationMatrix());
   }
   for (int i = 20; i < 25; ++i) mats[i].setConstant(std::numeric_limits<double>::quiet_NaN());
-  mats[40] *= 2.0;  // not a rotation
+  mats[40] *= 2.0;                                                    // not a rotation
   v.q_world_body[60] = boxplus(v.q_world_body[60], Vec3(0.4, 0, 0));  // marker swap
   mats[60] = v.q_world_body[60].toRotationMatrix();
   const auto faults = detectViconFaults(v, mats);
@@ -99,8 +101,8 @@ TEST(FaultsRealData, GyroFlatLinesInSetFour) {
 
 TEST(FaultsRealData, ViconNanRunsAndMarkerSwaps) {
   // Set 2 has two swapped runs: frames 3475-3519 and 3524-3528, each 16 deg off the track.
-  for (const auto& [set, kind, frames] : {std::tuple{6, "nan", 129u}, std::tuple{7, "nan", 130u},
-                                          std::tuple{2, "jump", 50u}}) {
+  for (const auto& [set, kind, frames] :
+       {std::tuple{6, "nan", 129u}, std::tuple{7, "nan", 130u}, std::tuple{2, "jump", 50u}}) {
     UKFPANO_REQUIRE_DATA(test::viconFile(set));
     io::ViconLog v = io::loadVicon(test::viconFile(set));
     std::size_t count = 0;

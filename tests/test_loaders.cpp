@@ -56,7 +56,9 @@ TEST_F(Loaders, ImuMatBadInputs) {
   expectInputError(load, file("missing.mat"), "no such file");
   writeText(file("empty.mat"), "");
   expectInputError(load, file("empty.mat"), "empty file");
-  writeText(file("text.mat"), "this is not a mat file at all, just some text padding it out to 128 bytes..........................................................");
+  writeText(file("text.mat"),
+            "this is not a mat file at all, just some text padding it out to 128 "
+            "bytes..........................................................");
   expectInputError(load, file("text.mat"), "not a readable MATLAB");
 
   std::vector<double> ts = {1.0, 1.01, 1.02};
@@ -115,7 +117,8 @@ TEST_F(Loaders, ViconMatBadInputsAndNanFrames) {
 }
 
 TEST_F(Loaders, ImuCsv) {
-  writeText(file("ok.csv"), "t,gx,gy,gz,ax,ay,az\n0.0,0.1,0.2,0.3,0,0,9.80665\n0.01,0,0,0,0,0,9.80665\n");
+  writeText(file("ok.csv"),
+            "t,gx,gy,gz,ax,ay,az\n0.0,0.1,0.2,0.3,0,0,9.80665\n0.01,0,0,0,0,0,9.80665\n");
   const ImuLog log = io::loadImuCsv(file("ok.csv"));
   ASSERT_EQ(log.size(), 2u);
   EXPECT_NEAR(log[0].accel_g.z(), 1.0, 1e-12);
@@ -162,7 +165,8 @@ TEST_F(Loaders, CalibrationJsonRoundTripAndErrors) {
   j["vicon_lag_s"] = "soon";
   EXPECT_THROW(io::calibrationFromJson(j, "x"), io::InputError);
   writeText(file("bad.json"), "{ not json");
-  expectInputError([](const fs::path& p) { io::readJsonFile(p); }, file("bad.json"), "invalid JSON");
+  expectInputError([](const fs::path& p) { io::readJsonFile(p); }, file("bad.json"),
+                   "invalid JSON");
   EXPECT_NO_THROW(io::defaultFilterParams());
 }
 

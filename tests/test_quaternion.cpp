@@ -36,7 +36,8 @@ TEST(Quaternion, TinyAnglesAreExact) {
 }
 
 TEST(Quaternion, PiRotationsHaveLogNormPi) {
-  for (const Vec3& axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(Vec3(1, 1, 1).normalized())}) {
+  for (const Vec3& axis :
+       {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(Vec3(1, 1, 1).normalized())}) {
     const Quat q(Eigen::AngleAxisd(std::numbers::pi, axis));
     const Vec3 v = logMap(q);
     EXPECT_NEAR(v.norm(), std::numbers::pi, 1e-12);
@@ -99,7 +100,8 @@ TEST(Quaternion, MeanOfSymmetricSetIsItsCentre) {
 TEST(Quaternion, MeanReportsNonConvergence) {
   const std::vector<Quat> qs = {Quat::Identity(), expMap(Vec3(3.0, 0, 0))};
   const std::vector<double> w = {0.5, 0.5};
-  EXPECT_FALSE(iterativeMean(qs, w, Quat::Identity(), {.tolerance_rad = 1e-12, .max_iterations = 1}).has_value());
+  EXPECT_FALSE(iterativeMean(qs, w, Quat::Identity(), {.tolerance_rad = 1e-12, .max_iterations = 1})
+                   .has_value());
 }
 
 TEST(Quaternion, RollPitchYawRoundTripAndWrap) {
@@ -107,10 +109,12 @@ TEST(Quaternion, RollPitchYawRoundTripAndWrap) {
     for (double p : {-1.5, -0.3, 0.0, 0.7, 1.5})
       for (double y : {-3.1, -1.0, 0.0, 2.0, 3.1}) {
         const Vec3 rpy = rollPitchYaw(fromRollPitchYaw(r, p, y));
-        EXPECT_TRUE(IsNear(fromRollPitchYaw(rpy[0], rpy[1], rpy[2]), fromRollPitchYaw(r, p, y), 1e-9));
+        EXPECT_TRUE(
+            IsNear(fromRollPitchYaw(rpy[0], rpy[1], rpy[2]), fromRollPitchYaw(r, p, y), 1e-9));
       }
   EXPECT_NEAR(wrapAngle(3 * std::numbers::pi), std::numbers::pi, 1e-12);
-  EXPECT_NEAR(wrapAngle(-std::numbers::pi / 2 - 4 * std::numbers::pi), -std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(wrapAngle(-std::numbers::pi / 2 - 4 * std::numbers::pi), -std::numbers::pi / 2,
+              1e-12);
 }
 
 TEST(Quaternion, SlerpEndpointsAndMidpoint) {

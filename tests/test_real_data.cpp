@@ -17,10 +17,10 @@ std::vector<TrainingSet> loadTrainingSets() {
   return sets;
 }
 
-#define REQUIRE_ALL_SETS()                                       \
-  for (int n = 1; n <= 9; ++n) {                                 \
-    UKFPANO_REQUIRE_DATA(test::imuFile(n));                      \
-    UKFPANO_REQUIRE_DATA(test::viconFile(n));                    \
+#define REQUIRE_ALL_SETS()                    \
+  for (int n = 1; n <= 9; ++n) {              \
+    UKFPANO_REQUIRE_DATA(test::imuFile(n));   \
+    UKFPANO_REQUIRE_DATA(test::viconFile(n)); \
   }
 
 /// The accuracy target of issue 2, leave-one-out: each set filtered with calibration and Q/R

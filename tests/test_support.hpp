@@ -12,9 +12,9 @@ namespace ukfpano::test {
 
 /// Named tolerances (radians unless stated).
 namespace tol {
-constexpr double kRoundOff = 1e-12;   ///< exact math, double round-off only
-constexpr double kIterative = 1e-8;   ///< results of iterative solvers
-constexpr double kCovariance = 1e-10; ///< reproduced covariance entries
+constexpr double kRoundOff = 1e-12;    ///< exact math, double round-off only
+constexpr double kIterative = 1e-8;    ///< results of iterative solvers
+constexpr double kCovariance = 1e-10;  ///< reproduced covariance entries
 }  // namespace tol
 
 inline ::testing::AssertionResult IsNear(const Quat& a, const Quat& b, double tolerance) {
@@ -33,7 +33,8 @@ inline ::testing::AssertionResult IsNear(const Vec3& a, const Vec3& b, double to
 /// UKFPANO_DATA, else ../shared/data beside the project.
 inline std::filesystem::path dataDir() {
   const char* env = std::getenv("UKFPANO_DATA");
-  return env && *env ? std::filesystem::path(env) : std::filesystem::path(UKFPANO_TEST_DATA_DEFAULT);
+  return env && *env ? std::filesystem::path(env)
+                     : std::filesystem::path(UKFPANO_TEST_DATA_DEFAULT);
 }
 
 inline bool inCi() {
@@ -42,15 +43,19 @@ inline bool inCi() {
 }
 
 /// Dataset tests skip on a developer machine without the data, and fail under CI.
-#define UKFPANO_REQUIRE_DATA(path)                                                            \
-  do {                                                                                        \
-    if (!std::filesystem::exists(path)) {                                                     \
-      if (::ukfpano::test::inCi()) FAIL() << "dataset file missing under CI: " << (path);     \
-      GTEST_SKIP() << "dataset file missing: " << (path) << " (set UKFPANO_DATA)";            \
-    }                                                                                         \
+#define UKFPANO_REQUIRE_DATA(path)                                                        \
+  do {                                                                                    \
+    if (!std::filesystem::exists(path)) {                                                 \
+      if (::ukfpano::test::inCi()) FAIL() << "dataset file missing under CI: " << (path); \
+      GTEST_SKIP() << "dataset file missing: " << (path) << " (set UKFPANO_DATA)";        \
+    }                                                                                     \
   } while (false)
 
-inline std::filesystem::path imuFile(int n) { return dataDir() / "ese650/imu" / ("imuRaw" + std::to_string(n) + ".mat"); }
-inline std::filesystem::path viconFile(int n) { return dataDir() / "ese650/vicon" / ("viconRot" + std::to_string(n) + ".mat"); }
+inline std::filesystem::path imuFile(int n) {
+  return dataDir() / "ese650/imu" / ("imuRaw" + std::to_string(n) + ".mat");
+}
+inline std::filesystem::path viconFile(int n) {
+  return dataDir() / "ese650/vicon" / ("viconRot" + std::to_string(n) + ".mat");
+}
 
 }  // namespace ukfpano::test

@@ -33,7 +33,8 @@ TEST(Ukf, ConstantRotationTransportsCovarianceByAdjoint) {
   const Mat3 P = randomSpd<3>(7);
   QuaternionUkf<3> ukf(x, P);
   const Vec3 w(0.3, -0.7, 1.1);
-  ASSERT_TRUE(ukf.predict(Mat3::Zero(), [&](const AttitudeState& s) { return processModel(s, w, 1.0); }));
+  ASSERT_TRUE(
+      ukf.predict(Mat3::Zero(), [&](const AttitudeState& s) { return processModel(s, w, 1.0); }));
   // Right-multiplying by Exp(w) moves body-frame errors by Ad(Exp(-w)) = R(w)^T.
   const Mat3 Rt = expMap(w).toRotationMatrix().transpose();
   EXPECT_LT((ukf.covariance() - Rt * P * Rt.transpose()).cwiseAbs().maxCoeff(), tol::kCovariance);

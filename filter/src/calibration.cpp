@@ -86,7 +86,8 @@ std::vector<GyroRow> gyroRows(const TrainingSet& set, const PreparedImu& prep, d
     bool faulty = false;
     for (std::size_t k = i + 1; k <= j; ++k) {
       faulty |= (prep.fault_mask[k] >> kWx) != 0;
-      row.sum_counts_dt += (gyroCounts(raw.counts[k]) - prep.gyro_bias_counts) * (raw.t[k] - raw.t[k - 1]);
+      row.sum_counts_dt +=
+          (gyroCounts(raw.counts[k]) - prep.gyro_bias_counts) * (raw.t[k] - raw.t[k - 1]);
     }
     if (!faulty && row.rotation.norm() < 0.6) rows.push_back(row);
   }
@@ -170,7 +171,7 @@ void fitAccel(const std::vector<AccelRow>& rows, Mat3& A, Vec3& c, double* resid
       std::vector<double> sorted = abs_res;
       std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
       scale = std::max(1.4826 * sorted[sorted.size() / 2], 1e-6);  // MAD -> sigma
-      const double k = 1.345 * scale;                                // Huber's 95% efficiency
+      const double k = 1.345 * scale;                              // Huber's 95% efficiency
       for (std::size_t i = 0; i < rows.size(); ++i) w[i] = abs_res[i] <= k ? 1.0 : k / abs_res[i];
     }
     A.row(axis) = p.head<3>().transpose();
@@ -305,17 +306,21 @@ PreparedImu prepareCalibratedImu(const ImuLog& log) {
     units.counts.push_back(v);
   }
   PreparedImu p;
-  p.static_interval = detectInitialStatic(
-      units, {.gyro_tolerance_counts = 0.07, .accel_tolerance_counts = 0.04,
-              .consecutive_outliers = 3, .min_duration_s = 0.3});
+  p.static_interval = detectInitialStatic(units, {.gyro_tolerance_counts = 0.07,
+                                                  .accel_tolerance_counts = 0.04,
+                                                  .consecutive_outliers = 3,
+                                                  .min_duration_s = 0.3});
   Vec6 rest;
   rest << 0, 0, 1, 0, 0, 0;
   if (p.static_interval) rest = p.static_interval->mean_counts;
   p.gyro_bias_counts = rest.tail<3>();
   p.faults = detectImuFlatLines(units, rest, p.fault_mask,
-                                {.band_counts = 1e-9, .min_duration_s = 0.3,
-                                 .gyro_min_offset_counts = 0.05, .accel_band_counts = 1e-9,
-                                 .accel_min_duration_s = 1.0, .accel_moving_fraction = 0.5,
+                                {.band_counts = 1e-9,
+                                 .min_duration_s = 0.3,
+                                 .gyro_min_offset_counts = 0.05,
+                                 .accel_band_counts = 1e-9,
+                                 .accel_min_duration_s = 1.0,
+                                 .accel_moving_fraction = 0.5,
                                  .moving_gyro_counts = 0.17});
   p.samples = log;
   for (ImuSample& s : p.samples) s.gyro_rad_s -= p.gyro_bias_counts;

@@ -10,15 +10,17 @@ namespace {
 template <int N>
 typename QuaternionUkf<N>::Cov initialCovariance(const FilterParams& p) {
   typename QuaternionUkf<N>::Cov P = QuaternionUkf<N>::Cov::Zero();
-  P.template topLeftCorner<3, 3>() = Mat3::Identity() * p.initial_attitude_sigma * p.initial_attitude_sigma;
+  P.template topLeftCorner<3, 3>() =
+      Mat3::Identity() * p.initial_attitude_sigma * p.initial_attitude_sigma;
   if constexpr (N == 6)
-    P.template bottomRightCorner<3, 3>() = Mat3::Identity() * p.initial_bias_sigma * p.initial_bias_sigma;
+    P.template bottomRightCorner<3, 3>() =
+        Mat3::Identity() * p.initial_bias_sigma * p.initial_bias_sigma;
   return P;
 }
 
 /// Adaptive measurement-noise scale alpha (see FilterParams).
-double measurementScale(const Vec3& accel_g, const Vec3& innovation, const Mat3& Pzz,
-                        const Mat3& R, const FilterParams& p) {
+double measurementScale(const Vec3& accel_g, const Vec3& innovation, const Mat3& Pzz, const Mat3& R,
+                        const FilterParams& p) {
   const double excess = std::abs(accel_g.norm() - 1.0) / p.magnitude_tolerance;
   double alpha = 1.0 + excess * excess;
   const Eigen::LLT<Mat3> llt(Pzz + alpha * R);

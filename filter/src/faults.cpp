@@ -79,8 +79,7 @@ std::vector<FaultInterval> detectImuFlatLines(const RawImuLog& log, const Vec6& 
   return faults;
 }
 
-std::vector<FaultInterval> detectViconFaults(RotationLog& vicon,
-                                             const std::vector<Mat3>& matrices,
+std::vector<FaultInterval> detectViconFaults(RotationLog& vicon, const std::vector<Mat3>& matrices,
                                              const ViconFaultOptions& options) {
   const std::size_t n = vicon.size();
   std::vector<const char*> kind(n, nullptr);

@@ -7,7 +7,8 @@ namespace ukfpano {
 std::optional<Quat> interpolateRotation(const RotationLog& log, double t, double max_gap_s) {
   if (log.size() == 0 || t < log.t.front() || t > log.t.back()) return std::nullopt;
   auto it = std::upper_bound(log.t.begin(), log.t.end(), t);
-  std::size_t hi = it == log.t.end() ? log.size() - 1 : static_cast<std::size_t>(it - log.t.begin());
+  std::size_t hi =
+      it == log.t.end() ? log.size() - 1 : static_cast<std::size_t>(it - log.t.begin());
   std::size_t lo = hi == 0 ? 0 : hi - 1;
   if (log.t[hi] <= t) lo = hi;  // t is the last stamp
   while (!log.valid[lo]) {

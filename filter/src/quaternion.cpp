@@ -40,7 +40,8 @@ Vec3 logMap(const Quat& q_in) {
   if (n < kSeriesLimit * w) {
     const double r2 = n * n / (w * w);
     k = 2.0 / w *
-        (1.0 - r2 * (1.0 / 3 - r2 * (1.0 / 5 - r2 * (1.0 / 7 - r2 * (1.0 / 9 - r2 * (1.0 / 11 - r2 / 13))))));
+        (1.0 - r2 * (1.0 / 3 -
+                     r2 * (1.0 / 5 - r2 * (1.0 / 7 - r2 * (1.0 / 9 - r2 * (1.0 / 11 - r2 / 13))))));
   } else {
     k = 2.0 * std::atan2(n, w) / n;
   }

@@ -13,7 +13,8 @@ struct Smooth {
   std::array<double, 4> amp{}, freq{}, phase{};
   double operator()(double t) const {
     double v = 0;
-    for (std::size_t i = 0; i < amp.size(); ++i) v += amp[i] * std::sin(2 * std::numbers::pi * freq[i] * t + phase[i]);
+    for (std::size_t i = 0; i < amp.size(); ++i)
+      v += amp[i] * std::sin(2 * std::numbers::pi * freq[i] * t + phase[i]);
     return v;
   }
 };
@@ -35,18 +36,23 @@ double clampCount(double v) { return std::clamp(std::round(v), 0.0, 1023.0); }
 
 SimulatedRecording simulateImu(const SimulatorOptions& o) {
   std::mt19937 rng(o.seed);
-  const std::array<Smooth, 3> rate = {makeSmooth(rng, o.max_rate_rad_s), makeSmooth(rng, o.max_rate_rad_s),
+  const std::array<Smooth, 3> rate = {makeSmooth(rng, o.max_rate_rad_s),
+                                      makeSmooth(rng, o.max_rate_rad_s),
                                       makeSmooth(rng, o.max_rate_rad_s)};
-  const std::array<Smooth, 3> lin = {makeSmooth(rng, o.linear_accel_g), makeSmooth(rng, o.linear_accel_g),
+  const std::array<Smooth, 3> lin = {makeSmooth(rng, o.linear_accel_g),
+                                     makeSmooth(rng, o.linear_accel_g),
                                      makeSmooth(rng, o.linear_accel_g)};
-  std::normal_distribution<double> gyro_noise(0.0, o.gyro_noise_counts), accel_noise(0.0, o.accel_noise_counts);
+  std::normal_distribution<double> gyro_noise(0.0, o.gyro_noise_counts),
+      accel_noise(0.0, o.accel_noise_counts);
   std::uniform_real_distribution<double> jitter(-o.dt_jitter, o.dt_jitter);
   // Motion fades in after the static start (C1-smooth ramp over 0.5 s).
   auto envelope = [&](double t) {
     const double s = std::clamp((t - o.static_s) / 0.5, 0.0, 1.0);
     return s * s * (3 - 2 * s);
   };
-  auto omega = [&](double t) -> Vec3 { return Vec3(rate[0](t), rate[1](t), rate[2](t)) * envelope(t); };
+  auto omega = [&](double t) -> Vec3 {
+    return Vec3(rate[0](t), rate[1](t), rate[2](t)) * envelope(t);
+  };
 
   const Mat3 G_inv = o.sensor.gyro_matrix.inverse();
   const Mat3 A_inv = o.sensor.accel_matrix.inverse();

@@ -10,11 +10,16 @@ namespace {
 
 double* parameter(FilterParams& p, int i) {
   switch (i) {
-    case 0: return &p.gyro_noise;
-    case 1: return &p.bias_walk;
-    case 2: return &p.accel_noise;
-    case 3: return &p.magnitude_tolerance;
-    default: return &p.nis_gate;
+    case 0:
+      return &p.gyro_noise;
+    case 1:
+      return &p.bias_walk;
+    case 2:
+      return &p.accel_noise;
+    case 3:
+      return &p.magnitude_tolerance;
+    default:
+      return &p.nis_gate;
   }
 }
 constexpr int kTunedParameters = 5;
@@ -65,16 +70,16 @@ TuningResult tuneFilter(std::span<const EvaluationSet> sets, const FilterParams&
       }
     }
     if (options.progress)
-      options.progress("tune: sweep " + std::to_string(pass + 1) + "/" + std::to_string(options.passes) +
-                       ", objective " + std::to_string(best.objective) + " deg, " +
+      options.progress("tune: sweep " + std::to_string(pass + 1) + "/" +
+                       std::to_string(options.passes) + ", objective " +
+                       std::to_string(best.objective) + " deg, " +
                        std::to_string(best.evaluations) + " runs");
   }
   return best;
 }
 
 std::vector<LeaveOneOutEntry> leaveOneOut(std::span<const TrainingSet> sets,
-                                          const FilterParams& start,
-                                          const TuningOptions& options) {
+                                          const FilterParams& start, const TuningOptions& options) {
   UKFPANO_ENSURE(sets.size() >= 2);
   std::vector<LeaveOneOutEntry> out;
   for (std::size_t held = 0; held < sets.size(); ++held) {
@@ -84,7 +89,8 @@ std::vector<LeaveOneOutEntry> leaveOneOut(std::span<const TrainingSet> sets,
     const Calibration cal = learnCalibration(train);
     std::vector<EvaluationSet> train_eval;
     for (const TrainingSet& t : train) train_eval.push_back(prepareEvaluationSet(t, cal));
-    const TuningResult tuned = tuneFilter(train_eval, start, {.passes = options.passes, .progress = {}});
+    const TuningResult tuned =
+        tuneFilter(train_eval, start, {.passes = options.passes, .progress = {}});
     const EvaluationSet test = prepareEvaluationSet(sets[held], cal);
     out.push_back({sets[held].name, evaluateSet(test, tuned.params, FilterMode::kUkf),
                    evaluateSet(test, tuned.params, FilterMode::kPredict), tuned.params,

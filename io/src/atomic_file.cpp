@@ -1,8 +1,9 @@
 #include "ukfpano/io/atomic_file.hpp"
 
+#include <unistd.h>
+
 #include <fstream>
 #include <system_error>
-#include <unistd.h>
 
 #include "ukfpano/io/errors.hpp"
 

@@ -16,12 +16,14 @@ namespace {
 using nlohmann::json;
 
 json matrixJson(const Mat3& m) {
-  return json::array({{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}, {m(2, 0), m(2, 1), m(2, 2)}});
+  return json::array(
+      {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}, {m(2, 0), m(2, 1), m(2, 2)}});
 }
 json vectorJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 double number(const json& j, const char* key, const std::string& origin) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(origin, std::string("missing key '") + key + "'");
+  if (!j.is_object() || !j.contains(key))
+    throw InputError(origin, std::string("missing key '") + key + "'");
   const json& v = j.at(key);
   if (!v.is_number()) throw InputError(origin, std::string("'") + key + "' must be a number");
   const double d = v.get<double>();
@@ -73,8 +75,10 @@ Calibration calibrationFromJson(const json& j, const std::string& origin) {
   c.gyro_matrix = matrix3(j, "gyro_matrix", origin);
   c.gyro_bias_counts = vector3(j, "gyro_bias_counts", origin);
   c.vicon_lag_s = number(j, "vicon_lag_s", origin);
-  c.method = j.contains("method") && j["method"].is_string() ? j["method"].get<std::string>() : "file";
-  if (std::abs(c.accel_matrix.determinant()) < 1e-12 || std::abs(c.gyro_matrix.determinant()) < 1e-15)
+  c.method =
+      j.contains("method") && j["method"].is_string() ? j["method"].get<std::string>() : "file";
+  if (std::abs(c.accel_matrix.determinant()) < 1e-12 ||
+      std::abs(c.gyro_matrix.determinant()) < 1e-15)
     throw InputError(origin, "calibration matrices are singular");
   return c;
 }
@@ -114,19 +118,28 @@ FilterParams filterParamsFromJson(const json& j, const std::string& origin) {
 }
 
 json toJson(const Metrics& m) {
-  return {{"geodesic_mean_deg", m.geodesic_mean_deg}, {"geodesic_rms_deg", m.geodesic_rms_deg},
-          {"geodesic_max_deg", m.geodesic_max_deg},   {"roll_rms_deg", m.roll_rms_deg},
-          {"pitch_rms_deg", m.pitch_rms_deg},         {"yaw_rms_deg", m.yaw_rms_deg},
+  return {{"geodesic_mean_deg", m.geodesic_mean_deg},
+          {"geodesic_rms_deg", m.geodesic_rms_deg},
+          {"geodesic_max_deg", m.geodesic_max_deg},
+          {"roll_rms_deg", m.roll_rms_deg},
+          {"pitch_rms_deg", m.pitch_rms_deg},
+          {"yaw_rms_deg", m.yaw_rms_deg},
           {"heading_offset_deg", m.heading_offset_deg},
-          {"frames_evaluated", m.frames_evaluated},   {"frames_skipped", m.frames_skipped},
+          {"frames_evaluated", m.frames_evaluated},
+          {"frames_skipped", m.frames_skipped},
           {"gimbal_frames_excluded_from_roll_yaw", m.gimbal_frames}};
 }
 
 json toJson(const std::vector<FaultInterval>& faults) {
   json a = json::array();
   for (const FaultInterval& f : faults)
-    a.push_back({{"source", f.source}, {"channel", f.channel}, {"kind", f.kind},
-                 {"t_start", f.t_start}, {"t_end", f.t_end}, {"first", f.first}, {"count", f.count}});
+    a.push_back({{"source", f.source},
+                 {"channel", f.channel},
+                 {"kind", f.kind},
+                 {"t_start", f.t_start},
+                 {"t_end", f.t_end},
+                 {"first", f.first},
+                 {"count", f.count}});
   return a;
 }
 
@@ -143,11 +156,13 @@ json readJsonFile(const std::filesystem::path& path) {
 }
 
 Calibration defaultCalibration() {
-  return calibrationFromJson(json::parse(embedded::kCalibrationJson), "embedded data/calibration.json");
+  return calibrationFromJson(json::parse(embedded::kCalibrationJson),
+                             "embedded data/calibration.json");
 }
 
 FilterParams defaultFilterParams() {
-  return filterParamsFromJson(json::parse(embedded::kFilterParamsJson), "embedded data/filter_params.json");
+  return filterParamsFromJson(json::parse(embedded::kFilterParamsJson),
+                              "embedded data/filter_params.json");
 }
 
 }  // namespace ukfpano::io

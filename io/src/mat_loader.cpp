@@ -28,7 +28,8 @@ using MatVar = std::unique_ptr<matvar_t, VarFreer>;
 void checkNotTruncated(const std::filesystem::path& path, std::uintmax_t size) {
   std::ifstream in(path, std::ios::binary);
   char header[128];
-  if (!in.read(header, sizeof header)) throw InputError(path.string(), "truncated file (no MAT header)");
+  if (!in.read(header, sizeof header))
+    throw InputError(path.string(), "truncated file (no MAT header)");
   if (header[126] != 'I' || header[127] != 'M') return;  // big-endian or v4: left to matio
   std::uintmax_t offset = 128;
   while (offset < size) {
@@ -55,7 +56,9 @@ MatFile open(const std::filesystem::path& path) {
 
 MatVar readVariable(mat_t* file, const std::filesystem::path& path, const char* name) {
   MatVar v(Mat_VarRead(file, name));
-  if (!v) throw InputError(path.string(), std::string("missing variable '") + name + "' (or truncated file)");
+  if (!v)
+    throw InputError(path.string(),
+                     std::string("missing variable '") + name + "' (or truncated file)");
   if (v->isComplex || v->data == nullptr)
     throw InputError(path.string(), std::string("variable '") + name + "' has no real data");
   return v;
@@ -70,7 +73,8 @@ std::string shapeOf(const matvar_t* v) {
 std::vector<double> readTimestamps(mat_t* file, const std::filesystem::path& path) {
   MatVar ts = readVariable(file, path, "ts");
   if (ts->class_type != MAT_C_DOUBLE)
-    throw InputError(path.string(), "'ts' must be double, found class " + std::to_string(ts->class_type));
+    throw InputError(path.string(),
+                     "'ts' must be double, found class " + std::to_string(ts->class_type));
   if (ts->rank != 2 || (ts->dims[0] != 1 && ts->dims[1] != 1))
     throw InputError(path.string(), "'ts' must be a 1 x N vector, found " + shapeOf(ts.get()));
   const std::size_t n = ts->dims[0] * ts->dims[1];
@@ -82,7 +86,8 @@ std::vector<double> readTimestamps(mat_t* file, const std::filesystem::path& pat
       throw InputError(path.string(), "'ts' has a non-finite value at index " + std::to_string(i));
     if (i > 0 && t[i] <= t[i - 1])
       throw InputError(path.string(), std::string("'ts' is not strictly increasing at index ") +
-                                          std::to_string(i) + (t[i] == t[i - 1] ? " (duplicate)" : ""));
+                                          std::to_string(i) +
+                                          (t[i] == t[i - 1] ? " (duplicate)" : ""));
   }
   return t;
 }
@@ -106,11 +111,16 @@ RawImuLog loadEse650Imu(const std::filesystem::path& path) {
   constexpr int kFileRowOf[kChannelCount] = {0, 1, 2, 4, 5, 3};
   auto fill = [&](auto const* data) {
     for (std::size_t k = 0; k < n; ++k)
-      for (int c = 0; c < kChannelCount; ++c) log.counts[k][c] = static_cast<double>(data[k * 6 + kFileRowOf[c]]);
+      for (int c = 0; c < kChannelCount; ++c)
+        log.counts[k][c] = static_cast<double>(data[k * 6 + kFileRowOf[c]]);
   };
   switch (vals->class_type) {
-    case MAT_C_UINT16: fill(static_cast<const std::uint16_t*>(vals->data)); break;
-    case MAT_C_DOUBLE: fill(static_cast<const double*>(vals->data)); break;
+    case MAT_C_UINT16:
+      fill(static_cast<const std::uint16_t*>(vals->data));
+      break;
+    case MAT_C_DOUBLE:
+      fill(static_cast<const double*>(vals->data));
+      break;
     default:
       throw InputError(path.string(), "'vals' must be uint16 A/D counts (or double), found class " +
                                           std::to_string(vals->class_type));
@@ -128,8 +138,7 @@ ViconLog loadVicon(const std::filesystem::path& path) {
   MatFile file = open(path);
   MatVar rots = readVariable(file.get(), path, "rots");
   const std::vector<double> t = readTimestamps(file.get(), path);
-  if (rots->class_type != MAT_C_DOUBLE)
-    throw InputError(path.string(), "'rots' must be double");
+  if (rots->class_type != MAT_C_DOUBLE) throw InputError(path.string(), "'rots' must be double");
   if (rots->rank != 3 || rots->dims[0] != 3 || rots->dims[1] != 3)
     throw InputError(path.string(), "'rots' must be 3 x 3 x N, found " + shapeOf(rots.get()));
   const std::size_t n = rots->dims[2];

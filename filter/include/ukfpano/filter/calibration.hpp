@@ -77,7 +77,8 @@ struct CalibrationReport {
 /// 3. A, c by Huber-weighted (IRLS) least squares of the measured counts against the Vicon
 ///    gravity direction R^T e_z on samples with slow rotation;
 /// repeated twice so the lag is re-estimated with the learned G.
-Calibration learnCalibration(std::span<const TrainingSet> sets, CalibrationReport* report = nullptr);
+Calibration learnCalibration(std::span<const TrainingSet> sets,
+                             CalibrationReport* report = nullptr);
 
 /// Lag (s) maximising the correlation of gyro and Vicon angular speed, searched over
 /// [-max_lag_s, max_lag_s] at 10 ms and refined to 0.5 ms. `correlation` receives the peak.

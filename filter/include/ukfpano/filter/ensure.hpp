@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <cstdlib>
 
-#define UKFPANO_ENSURE(cond)                                                                   \
-  do {                                                                                         \
-    if (!(cond)) {                                                                             \
-      std::fprintf(stderr, "%s:%d: contract violated: %s\n", __FILE__, __LINE__, #cond);       \
-      std::abort();                                                                            \
-    }                                                                                          \
+#define UKFPANO_ENSURE(cond)                                                             \
+  do {                                                                                   \
+    if (!(cond)) {                                                                       \
+      std::fprintf(stderr, "%s:%d: contract violated: %s\n", __FILE__, __LINE__, #cond); \
+      std::abort();                                                                      \
+    }                                                                                    \
   } while (false)

@@ -32,7 +32,7 @@ std::vector<FaultInterval> detectImuFlatLines(const RawImuLog& log, const Vec6& 
                                               const FlatLineOptions& options = {});
 
 struct ViconFaultOptions {
-  double jump_threshold_rad = 0.14;  ///< 8 deg in one 10 ms frame: 800 deg/s, not a motion
+  double jump_threshold_rad = 0.14;   ///< 8 deg in one 10 ms frame: 800 deg/s, not a motion
   std::size_t max_swap_frames = 100;  ///< longest swapped run that is still marked (1 s)
   double max_orthonormality_error = 1e-3;
 };
@@ -40,8 +40,7 @@ struct ViconFaultOptions {
 /// Sets `valid[i] = false` for NaN frames, non-rotations and swapped runs (a step of more
 /// than jump_threshold_rad away and, within max_swap_frames, back), and returns the
 /// fault intervals (runs of consecutive frames of the same kind merged).
-std::vector<FaultInterval> detectViconFaults(RotationLog& vicon,
-                                             const std::vector<Mat3>& matrices,
+std::vector<FaultInterval> detectViconFaults(RotationLog& vicon, const std::vector<Mat3>& matrices,
                                              const ViconFaultOptions& options = {});
 
 }  // namespace ukfpano
