@@ -28,20 +28,14 @@ CliRun runCli(const std::string& args) {
   return r;
 }
 
-class Cli : public ::testing::Test {
+class Cli : public test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("ukfpano_cli_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   /// No temporary file left behind by an aborted atomic write.
   void expectNoTemporaries() const {
     for (const auto& e : fs::directory_iterator(dir_))
       EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "left behind: " << e.path();
   }
-  fs::path dir_;
 };
 
 TEST_F(Cli, BadImuInputsGiveOneClearErrorAndNoOutput) {

@@ -11,15 +11,9 @@ namespace ukfpano {
 namespace {
 namespace fs = std::filesystem;
 
-class Loaders : public ::testing::Test {
+class Loaders : public test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("ukfpano_loaders_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path file(const std::string& name) const { return dir_ / name; }
-  fs::path dir_;
 };
 
 /// Expects InputError whose message names the file and contains `problem`.

@@ -1,6 +1,7 @@
 #pragma once
 /// Shared test helpers: named tolerances, IsNear for rotations, and the dataset location.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -50,6 +51,19 @@ inline bool inCi() {
       GTEST_SKIP() << "dataset file missing: " << (path) << " (set UKFPANO_DATA)";        \
     }                                                                                     \
   } while (false)
+
+/// Fixture owning a fresh temporary folder per test.
+class TempDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::temp_directory_path() /
+           ("ukfpano_" + std::string(info->test_suite_name()) + "_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
 
 inline std::filesystem::path imuFile(int n) {
   return dataDir() / "ese650/imu" / ("imuRaw" + std::to_string(n) + ".mat");
