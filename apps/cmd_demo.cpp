@@ -39,12 +39,11 @@ int runDemo(const DemoArgs& a) {
   if (!m_ukf || !m_pred) throw std::runtime_error("demo: evaluation failed");
   const std::filesystem::path dir(a.out_dir);
   io::writeRotationCsv(dir / "rot.csv", ukf_log);
-  writeRpyPlot(
-      dir / "rpy.png", "demo: simulated motion",
-      {{"truth", &sim.truth},
-       {"gyro only", &pred_log, 0, m_pred->heading_offset_deg * 3.14159265358979323846 / 180},
-       {"UKF", &ukf_log, 0, m_ukf->heading_offset_deg * 3.14159265358979323846 / 180}},
-      sim.raw.t.front());
+  writeRpyPlot(dir / "rpy.png", "demo: simulated motion",
+               {{"truth", &sim.truth},
+                {"gyro only", &pred_log, 0, headingRad(m_pred)},
+                {"UKF", &ukf_log, 0, headingRad(m_ukf)}},
+               sim.raw.t.front());
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
                       {"predict", io::toJson(*m_pred)},
                       {"samples", ukf.t.size()},

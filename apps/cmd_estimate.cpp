@@ -69,7 +69,7 @@ int runEstimate(const EstimateArgs& a) {
         mode == FilterMode::kUkf ? FilterMode::kPredict : FilterMode::kUkf;
     other = runFilter(imu, params, other_mode);
     const RotationLog other_log = other.asRotationLog();
-    const double heading = m ? m->heading_offset_deg * 3.14159265358979323846 / 180.0 : 0.0;
+    const double heading = headingRad(m);
     std::vector<PlotSeries> series;
     if (!a.vicon.empty()) series.push_back({"Vicon", &vicon, -lag, 0.0});
     const RotationLog& ukf_log = mode == FilterMode::kUkf ? estimate : other_log;

@@ -34,6 +34,10 @@ std::string label(double v) {
 
 }  // namespace
 
+double headingRad(const std::optional<Metrics>& m) {
+  return m ? m->heading_offset_deg * std::numbers::pi / 180.0 : 0.0;
+}
+
 void writeRpyPlot(const std::filesystem::path& path, const std::string& title,
                   const std::vector<PlotSeries>& series, double t0) {
   constexpr double kDeg = 180.0 / std::numbers::pi;
