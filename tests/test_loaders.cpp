@@ -164,5 +164,23 @@ TEST_F(Loaders, CalibrationJsonRoundTripAndErrors) {
   EXPECT_NO_THROW(io::defaultFilterParams());
 }
 
+TEST_F(Loaders, FilterParamsJsonRoundTripAndErrors) {
+  FilterParams p;
+  p.bias_state = false;
+  p.nis_gate = 7.5;
+  p.min_accel_g = 0.0;  // allowed: never skip an update
+  const FilterParams back = io::filterParamsFromJson(io::toJson(p), "x");
+  EXPECT_EQ(back.bias_state, false);
+  EXPECT_EQ(back.nis_gate, 7.5);
+  EXPECT_EQ(back.min_accel_g, 0.0);
+  EXPECT_EQ(back.initial_bias_sigma, p.initial_bias_sigma);
+  nlohmann::json j = io::toJson(p);
+  j["accel_noise"] = 0.0;
+  EXPECT_THROW(io::filterParamsFromJson(j, "x"), io::InputError);
+  j = io::toJson(p);
+  j.erase("fault_rate_noise");
+  EXPECT_THROW(io::filterParamsFromJson(j, "x"), io::InputError);
+}
+
 }  // namespace
 }  // namespace ukfpano

@@ -83,17 +83,33 @@ Calibration calibrationFromJson(const json& j, const std::string& origin) {
   return c;
 }
 
+namespace {
+
+/// Every numeric filter parameter once: JSON key, member, and whether it must be positive
+/// (noise densities and gates; min_accel_g may be 0 to never skip an update).
+struct NumericParam {
+  const char* key;
+  double FilterParams::*member;
+  bool positive;
+};
+constexpr NumericParam kNumericParams[] = {
+    {"gyro_noise", &FilterParams::gyro_noise, true},
+    {"bias_walk", &FilterParams::bias_walk, true},
+    {"accel_noise", &FilterParams::accel_noise, true},
+    {"magnitude_tolerance", &FilterParams::magnitude_tolerance, true},
+    {"nis_gate", &FilterParams::nis_gate, true},
+    {"min_accel_g", &FilterParams::min_accel_g, false},
+    {"fault_rate_noise", &FilterParams::fault_rate_noise, true},
+    {"initial_attitude_sigma", &FilterParams::initial_attitude_sigma, true},
+    {"initial_bias_sigma", &FilterParams::initial_bias_sigma, true},
+};
+
+}  // namespace
+
 json toJson(const FilterParams& p) {
-  return {{"bias_state", p.bias_state},
-          {"gyro_noise", p.gyro_noise},
-          {"bias_walk", p.bias_walk},
-          {"accel_noise", p.accel_noise},
-          {"magnitude_tolerance", p.magnitude_tolerance},
-          {"nis_gate", p.nis_gate},
-          {"min_accel_g", p.min_accel_g},
-          {"fault_rate_noise", p.fault_rate_noise},
-          {"initial_attitude_sigma", p.initial_attitude_sigma},
-          {"initial_bias_sigma", p.initial_bias_sigma}};
+  json j = {{"bias_state", p.bias_state}};
+  for (const NumericParam& n : kNumericParams) j[n.key] = p.*n.member;
+  return j;
 }
 
 FilterParams filterParamsFromJson(const json& j, const std::string& origin) {
@@ -102,18 +118,11 @@ FilterParams filterParamsFromJson(const json& j, const std::string& origin) {
   if (!j.contains("bias_state") || !j["bias_state"].is_boolean())
     throw InputError(origin, "'bias_state' must be true or false");
   p.bias_state = j["bias_state"].get<bool>();
-  p.gyro_noise = number(j, "gyro_noise", origin);
-  p.bias_walk = number(j, "bias_walk", origin);
-  p.accel_noise = number(j, "accel_noise", origin);
-  p.magnitude_tolerance = number(j, "magnitude_tolerance", origin);
-  p.nis_gate = number(j, "nis_gate", origin);
-  p.min_accel_g = number(j, "min_accel_g", origin);
-  p.fault_rate_noise = number(j, "fault_rate_noise", origin);
-  p.initial_attitude_sigma = number(j, "initial_attitude_sigma", origin);
-  p.initial_bias_sigma = number(j, "initial_bias_sigma", origin);
-  for (double v : {p.gyro_noise, p.bias_walk, p.accel_noise, p.magnitude_tolerance, p.nis_gate,
-                   p.fault_rate_noise, p.initial_attitude_sigma, p.initial_bias_sigma})
-    if (v <= 0.0) throw InputError(origin, "noise parameters must be positive");
+  for (const NumericParam& n : kNumericParams) {
+    p.*n.member = number(j, n.key, origin);
+    if (n.positive && p.*n.member <= 0.0)
+      throw InputError(origin, "noise parameters must be positive");
+  }
   return p;
 }
 
