@@ -44,7 +44,6 @@ int runEstimate(const EstimateArgs& a) {
                                     imu.static_interval->t_end - t0};
   std::optional<Metrics> m;
   double lag = 0.0;
-  FilterResult other;
   if (!a.vicon.empty()) {
     double corr = 0.0;
     lag = estimateViconLag(imu.samples, vicon, 1.0, &corr);
@@ -67,8 +66,7 @@ int runEstimate(const EstimateArgs& a) {
   if (!a.plot.empty()) {
     const FilterMode other_mode =
         mode == FilterMode::kUkf ? FilterMode::kPredict : FilterMode::kUkf;
-    other = runFilter(imu, params, other_mode);
-    const RotationLog other_log = other.asRotationLog();
+    const RotationLog other_log = runFilter(imu, params, other_mode).asRotationLog();
     const double heading = headingRad(m);
     std::vector<PlotSeries> series;
     if (!a.vicon.empty()) series.push_back({"Vicon", &vicon, -lag, 0.0});

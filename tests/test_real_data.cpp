@@ -52,10 +52,8 @@ TEST(RealData, ShippedDefaultsTrackEverySet) {
   const FilterParams params = io::defaultFilterParams();
   for (const TrainingSet& s : loadTrainingSets()) {
     const EvaluationSet e = prepareEvaluationSet(s, cal);
-    const auto m = evaluate(runFilter(e.imu, params, FilterMode::kUkf).asRotationLog(), e.vicon,
-                            {.vicon_lag_s = e.vicon_lag_s});
-    ASSERT_TRUE(m.has_value());
-    EXPECT_LT(m->geodesic_mean_deg, 8.0) << s.name;
+    const Metrics m = evaluateSet(e, params, FilterMode::kUkf);
+    EXPECT_LT(m.geodesic_mean_deg, 8.0) << s.name;
     EXPECT_LT(std::abs(e.vicon_lag_s), 0.05) << s.name;
   }
 }

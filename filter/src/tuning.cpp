@@ -24,14 +24,14 @@ double* parameter(FilterParams& p, int i) {
 }
 constexpr int kTunedParameters = 5;
 
+}  // namespace
+
 Metrics evaluateSet(const EvaluationSet& s, const FilterParams& params, FilterMode mode) {
   const FilterResult r = runFilter(s.imu, params, mode);
   const auto m = evaluate(r.asRotationLog(), s.vicon, {.vicon_lag_s = s.vicon_lag_s});
   UKFPANO_ENSURE(m.has_value());
   return *m;
 }
-
-}  // namespace
 
 EvaluationSet prepareEvaluationSet(const TrainingSet& set, const Calibration& calibration) {
   EvaluationSet e{set.name, prepareImu(set.imu, calibration), set.vicon, 0.0};

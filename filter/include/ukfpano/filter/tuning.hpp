@@ -23,6 +23,10 @@ struct EvaluationSet {
 /// Vicon angular speeds (not from any orientation estimate).
 EvaluationSet prepareEvaluationSet(const TrainingSet& set, const Calibration& calibration);
 
+/// Filters `set` in `mode` and evaluates it against its Vicon at its lag. Contract: the Vicon
+/// log overlaps the recording (true of every prepared training set).
+Metrics evaluateSet(const EvaluationSet& set, const FilterParams& params, FilterMode mode);
+
 /// Objective minimised by tuning: mean over sets of (geodesic mean error + roll RMS + pitch
 /// RMS), degrees. Roll and pitch enter twice because they are what the filter can correct.
 double tuningObjective(std::span<const EvaluationSet> sets, const FilterParams& params);
