@@ -120,20 +120,25 @@ TEST_F(Loaders, ImuCsv) {
 
   auto load = [](const fs::path& p) { io::loadImuCsv(p); };
   expectInputError(load, file("none.csv"), "no such file");
-  writeText(file("empty.csv"), "");
-  expectInputError(load, file("empty.csv"), "empty file");
-  writeText(file("hdr.csv"), "time,gx\n1,2\n");
-  expectInputError(load, file("hdr.csv"), "header must be 't,gx,gy,gz,ax,ay,az'");
-  writeText(file("rows.csv"), "t,gx,gy,gz,ax,ay,az\n");
-  expectInputError(load, file("rows.csv"), "no data rows");
-  writeText(file("nan.csv"), "t,gx,gy,gz,ax,ay,az\n0,nan,0,0,0,0,9.8\n");
-  expectInputError(load, file("nan.csv"), "line 2: field 2 is not a finite number");
-  writeText(file("short.csv"), "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0\n");
-  expectInputError(load, file("short.csv"), "line 2: expected 7 comma-separated fields");
-  writeText(file("dup.csv"), "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0,0,0,0,0,0,9.8\n");
-  expectInputError(load, file("dup.csv"), "line 3: time duplicates the previous row");
-  writeText(file("trunc.csv"), "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0.");
-  expectInputError(load, file("trunc.csv"), "line 3");
+  constexpr const char* kHeader = "t,gx,gy,gz,ax,ay,az\n";
+  struct Case {
+    std::string name, content, problem;
+  };
+  for (const Case& c : {
+           Case{"empty.csv", "", "empty file"},
+           Case{"hdr.csv", "time,gx\n1,2\n", "header must be 't,gx,gy,gz,ax,ay,az'"},
+           Case{"rows.csv", kHeader, "no data rows"},
+           Case{"nan.csv", std::string(kHeader) + "0,nan,0,0,0,0,9.8\n",
+                "line 2: field 2 is not a finite number"},
+           Case{"short.csv", std::string(kHeader) + "0,0,0,0,0,0\n",
+                "line 2: expected 7 comma-separated fields"},
+           Case{"dup.csv", std::string(kHeader) + "0,0,0,0,0,0,9.8\n0,0,0,0,0,0,9.8\n",
+                "line 3: time duplicates the previous row"},
+           Case{"trunc.csv", std::string(kHeader) + "0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0.", "line 3"},
+       }) {
+    writeText(file(c.name), c.content);
+    expectInputError(load, file(c.name), c.problem);
+  }
 }
 
 TEST_F(Loaders, RotationCsvRoundTrip) {
