@@ -11,6 +11,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(filter)
 add_subdirectory(io)
+add_subdirectory(shaders)
+add_subdirectory(render)
+add_subdirectory(media)
 add_subdirectory(data)
 add_subdirectory(apps)
 

@@ -10,7 +10,10 @@ add_executable(ukfpano
   cmd_bench.cpp
   cmd_demo.cpp
   rpy_plot.cpp
+  render_setup.cpp
+  cmd_render.cpp
 )
-target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::opencv CLI11::CLI11)
+target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
+  ukfpano::opencv CLI11::CLI11)
 ukfpano_warnings(ukfpano)
 install(TARGETS ukfpano RUNTIME DESTINATION bin)

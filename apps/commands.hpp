@@ -11,5 +11,8 @@ Action addCalibrateCommand(CLI::App& app);
 Action addTuneCommand(CLI::App& app);
 Action addBenchCommand(CLI::App& app);
 Action addDemoCommand(CLI::App& app);
+Action addRenderCommand(CLI::App& app);
+Action addSynthCommand(CLI::App& app);
+Action addDevicesCommand(CLI::App& app);
 
 }  // namespace ukfpano::app

@@ -10,7 +10,13 @@
 namespace ukfpano::app {
 
 /// Exit codes (documented in README.md).
-enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitInputError = 2, kExitNumerical = 3 };
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitUsage = 1,
+  kExitInputError = 2,
+  kExitNumerical = 3,  ///< numerical or runtime failure (including Vulkan errors)
+  kExitNoDevice = 4,   ///< no usable Vulkan device (use --cpu)
+};
 
 /// An ESE650 .mat (raw counts, calibrated with `calibration`) or a CSV in physical units.
 PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration);

@@ -6,10 +6,11 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/render/vulkan_error.hpp"
 
 int main(int argc, char** argv) {
   using namespace ukfpano::app;
-  CLI::App app{"ukfpano: camera orientation from raw IMU data (quaternion UKF)"};
+  CLI::App app{"ukfpano: camera orientation from raw IMU data (quaternion UKF) and panoramas (Vulkan)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ukfpano 0.1.0");
   std::vector<std::pair<CLI::App*, Action>> commands;
@@ -22,6 +23,9 @@ int main(int argc, char** argv) {
   add(addCalibrateCommand);
   add(addTuneCommand);
   add(addBenchCommand);
+  add(addRenderCommand);
+  add(addSynthCommand);
+  add(addDevicesCommand);
   add(addDemoCommand);
   try {
     app.parse(argc, argv);
@@ -36,6 +40,12 @@ int main(int argc, char** argv) {
   try {
     for (auto& [sub, action] : commands)
       if (sub->parsed()) return action();
+  } catch (const CLI::ValidationError& e) {
+    std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
+    return kExitUsage;
+  } catch (const ukfpano::render::NoVulkanDevice& e) {
+    std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
+    return kExitNoDevice;
   } catch (const ukfpano::io::InputError& e) {
     std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
     return kExitInputError;

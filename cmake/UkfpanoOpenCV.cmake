@@ -1,3 +1,4 @@
+include_guard(GLOBAL)
 # OpenCV from Debian's per-module -dev packages (libopencv-dev pulls ~200 packages; we need
 # three modules). Debian ships OpenCVConfig.cmake only in libopencv-dev, so when it is absent
 # the modules are found one by one and wrapped in one imported target.

@@ -5,7 +5,9 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(ukfpano_io
   src/errors.cpp
   src/atomic_file.cpp
+  src/mat_file.cpp
   src/mat_loader.cpp
+  src/cam_file.cpp
   src/csv.cpp
   src/json_io.cpp
 )

@@ -10,7 +10,8 @@ build=${BUILD_DIR:-$root/build}
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libmatio-dev libcli11-dev nlohmann-json3-dev
-  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
+  libvulkan-dev glslang-tools libglm-dev mesa-vulkan-drivers vulkan-validationlayers
   libgtest-dev
 )
 

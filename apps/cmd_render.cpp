@@ -1,0 +1,210 @@
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "render_setup.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/prefilter.hpp"
+#include "ukfpano/render/synth.hpp"
+
+namespace ukfpano::app {
+namespace {
+
+/// Widest panorama the CLI assembles (in regions of at most 16384 x 8192, in memory).
+constexpr int kMaxCliWidth = 2 * render::kMaxPanoramaSide;
+
+struct RenderArgs {
+  std::string cam, out;
+  RotationSource source;
+  CameraOptions camera;
+  BackendOptions backend;
+  int width = 2048;
+  std::optional<int> height;
+  std::string projection = "equirect", blend = "feather";
+  double lat_max_deg = 75.0;
+  double time_offset_s = 0.0;
+  double max_gap_s = 0.1;
+  float sharpen = render::kDefaultSharpen;
+};
+
+render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
+  render::PanoramaSpec p;
+  p.projection = *render::parseProjection(a.projection);
+  p.lat_max_rad = float(a.lat_max_deg * M_PI / 180.0);
+  p.width = a.width;
+  p.height = a.height.value_or(render::naturalHeight(p.projection, a.width, p.lat_max_rad));
+  if (p.height < 8 || p.height > kMaxCliWidth)
+    throw CLI::ValidationError("--height", "must be in [8, " + std::to_string(kMaxCliWidth) +
+                                               "], got " + std::to_string(p.height));
+  if (p.projection == render::Projection::kCylindrical)
+    std::fprintf(stderr,
+                 "cylindrical: latitude clamped to +-%.1f deg (tan(latitude) is singular at the "
+                 "poles; --lat-max)\n",
+                 a.lat_max_deg);
+  return p;
+}
+
+int runRender(const RenderArgs& a) {
+  if (!media::isSupportedImagePath(a.out))
+    throw io::InputError(a.out, "unsupported output type (use .png, .jpg or .tif)");
+  const render::PanoramaSpec pano = panoramaSpec(a);
+  render::FrameStack frames = toFrameStack(io::loadCameraFile(a.cam));
+  const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
+  const RotationLog log = a.source.load();
+  const render::MatchedFrames m = render::matchFrames(frames.ts, log, a.time_offset_s, a.max_gap_s);
+  std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
+               m.frame_index.size());
+  if (m.skipped())
+    std::fprintf(stderr, "; skipped %zu outside the rotation time range [%.3f, %.3f] s and %zu "
+                 "in tracking gaps (time offset %+.3f s)",
+                 m.outside_range, log.t.front(), log.t.back(), m.in_gap, a.time_offset_s);
+  std::fprintf(stderr, "\n");
+  if (m.frame_index.empty())
+    throw io::InputError(a.cam, "no frame has a rotation: frame times [" +
+                                    std::to_string(frames.ts.front()) + ", " +
+                                    std::to_string(frames.ts.back()) +
+                                    "] s minus the time offset miss the rotation log");
+  render::CompositeJob job;
+  job.pano = pano;
+  job.camera = camera;
+  job.blend = *render::parseBlend(a.blend);
+  const auto t_sharpen = std::chrono::steady_clock::now();
+  render::sharpenFrames(frames, a.sharpen);
+  const double sharpen_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sharpen).count();
+  job.frames = &frames;
+  job.frame_index = m.frame_index;
+  job.R_world_cam = m.R_world_cam;
+
+  Backend backend(a.backend);
+  render::RenderStats stats;
+  const auto t0 = std::chrono::steady_clock::now();
+  const render::Rgba8Image pano_img = backend.render(job, &stats, pano.width > 8192);
+  const double render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::size_t covered = 0;
+  for (std::size_t i = 3; i < pano_img.pixels.size(); i += 4) covered += pano_img.pixels[i] != 0;
+  media::writeImage(a.out, pano_img);
+  std::printf("wrote %s: %d x %d %s, %s blend, %zu frames, %.1f %% covered; prefilter %.2f s, "
+              "render %.2f s (%.0f M pixel-frame samples/s)\n",
+              a.out.c_str(), pano.width, pano.height, render::toString(pano.projection),
+              a.blend.c_str(), m.frame_index.size(),
+              100.0 * double(covered) / (double(pano.width) * pano.height), sharpen_s, render_s,
+              double(stats.samples) / render_s / 1e6);
+  return kExitOk;
+}
+
+struct SynthArgs {
+  std::string world, out;
+  RotationSource source;
+  CameraOptions camera;
+  BackendOptions backend;
+  double rate_hz = 10.0;
+  double offset_s = 0.0;
+  int supersample = 4;
+  double max_gap_s = 0.1;
+};
+
+int runSynth(const SynthArgs& a) {
+  const render::Rgba8Image world = media::readImage(a.world);
+  if (world.width != 2 * world.height)
+    throw io::InputError(a.world, "an equirectangular world must be 2:1, found " +
+                                      std::to_string(world.width) + " x " +
+                                      std::to_string(world.height));
+  if (world.width > render::kMaxPanoramaSide)
+    throw io::InputError(a.world, "wider than " + std::to_string(render::kMaxPanoramaSide) +
+                                      " pixels");
+  const RotationLog log = a.source.load();
+  render::SynthJob job;
+  job.camera = a.camera.model(320, 240, a.world);
+  job.world = &world;
+  job.supersample = a.supersample;
+  std::size_t gaps = 0;
+  for (double t = log.t.front(); t <= log.t.back(); t += 1.0 / a.rate_hz) {
+    std::vector<double> one{t};
+    const render::MatchedFrames m = render::matchFrames(one, log, 0.0, a.max_gap_s);
+    if (m.frame_index.empty()) {
+      ++gaps;
+      continue;
+    }
+    job.R_world_cam.push_back(m.R_world_cam.front());
+    job.ts.push_back(t + a.offset_s);  // camera file convention: ts = t_capture + offset
+  }
+  if (job.ts.empty()) throw io::InputError(a.out, "no frame time has a rotation");
+  std::fprintf(stderr, "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",
+               job.ts.size(), a.rate_hz, gaps, a.offset_s);
+  render::FrameStack frames;
+  if (a.backend.cpu) {
+    frames = render::synthesizeCpu(job);
+  } else {
+    render::VulkanContext ctx({a.backend.device, a.backend.validation});
+    std::fprintf(stderr, "synth: Vulkan on %s\n", ctx.deviceName().c_str());
+    render::GpuSynthesizer gpu(ctx);
+    frames = gpu.render(job);
+  }
+  io::writeCameraFile(a.out, toCameraFrames(frames));
+  std::printf("wrote %s: %zu frames of %d x %d\n", a.out.c_str(), frames.count(), frames.width,
+              frames.height);
+  return kExitOk;
+}
+
+}  // namespace
+
+Action addRenderCommand(CLI::App& app) {
+  auto a = std::make_shared<RenderArgs>();
+  CLI::App* c = app.add_subcommand("render", "Stitch camera frames into a panorama (Vulkan)");
+  c->add_option("--cam", a->cam, "camera file camN.mat (cam H x W x 3 x K uint8, ts 1 x K)")
+      ->required();
+  a->source.addOptions(*c);
+  c->add_option("--out", a->out, "panorama image (.png and .tif keep an alpha mask, .jpg)")
+      ->required();
+  c->add_option("--width", a->width, "panorama width in pixels")
+      ->check(CLI::Range(16, kMaxCliWidth));
+  c->add_option("--height", a->height, "panorama height (default: W/2, or square pixels)");
+  c->add_option("--projection", a->projection, "equirect (default) or cylindrical")
+      ->check(CLI::IsMember({"equirect", "cylindrical"}));
+  c->add_option("--lat-max", a->lat_max_deg, "cylindrical: latitude clamp in degrees")
+      ->check(CLI::Range(1.0, 89.0));
+  c->add_option("--blend", a->blend, "feather (default) or latest")
+      ->check(CLI::IsMember({"latest", "feather"}));
+  c->add_option("--time-offset", a->time_offset_s,
+                "camera clock offset in seconds: frame ts was captured at ts - offset")
+      ->check(CLI::Range(-3600.0, 3600.0));
+  c->add_option("--sharpen", a->sharpen,
+                "interpolation prefilter amount a of [-a, 1+2a, -a] (0: off)")
+      ->check(CLI::Range(0.0f, 0.45f));
+  a->camera.addOptions(*c);
+  a->backend.addOptions(*c);
+  return [a] { return runRender(*a); };
+}
+
+Action addSynthCommand(CLI::App& app) {
+  auto a = std::make_shared<SynthArgs>();
+  CLI::App* c = app.add_subcommand(
+      "synth", "Render camera frames from an equirectangular world image (camN.mat format)");
+  c->add_option("--world", a->world, "equirectangular image (2:1)")->required();
+  a->source.addOptions(*c);
+  c->add_option("--rate", a->rate_hz, "frames per second")->check(CLI::Range(0.01, 1000.0));
+  c->add_option("--offset", a->offset_s, "stamp frames ts = t_capture + offset (seconds)")
+      ->check(CLI::Range(-3600.0, 3600.0));
+  c->add_option("--supersample", a->supersample, "rays per pixel side")->check(CLI::Range(1, 8));
+  c->add_option("--out", a->out, "camera file to write (.mat)")->required();
+  a->camera.addOptions(*c);
+  a->backend.addOptions(*c);
+  return [a] { return runSynth(*a); };
+}
+
+Action addDevicesCommand(CLI::App& app) {
+  app.add_subcommand("devices", "List the Vulkan devices (indices for --device)");
+  return [] {
+    const auto devices = render::VulkanContext::listDevices();
+    if (devices.empty()) std::printf("no Vulkan devices\n");
+    for (std::size_t i = 0; i < devices.size(); ++i) std::printf("%zu: %s\n", i, devices[i].c_str());
+    return kExitOk;
+  };
+}
+
+}  // namespace ukfpano::app

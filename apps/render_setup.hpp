@@ -1,0 +1,65 @@
+#pragma once
+/// What the render, synth, bench render and demo commands share: camera files, rotation
+/// sources, camera models, the Vulkan context and the GPU-or-CPU backend.
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "ukfpano/filter/imu_types.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/render/composite.hpp"
+#include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/vulkan_context.hpp"
+
+namespace ukfpano::app {
+
+render::FrameStack toFrameStack(io::CameraFrames&& frames);
+io::CameraFrames toCameraFrames(const render::FrameStack& frames);
+
+/// Exactly one of --rotations (estimate CSV), --vicon (viconRotN.mat, faults marked invalid),
+/// --imu (raw IMU, filtered here with the shipped calibration and parameters).
+struct RotationSource {
+  std::string rotations, vicon, imu;
+  void addOptions(CLI::App& c);
+  RotationLog load() const;
+};
+
+/// --camera and optional intrinsics; defaults are the data README's models for 320 x 240.
+struct CameraOptions {
+  std::string kind = "pinhole";
+  std::optional<float> fx, fy, cx, cy;
+  void addOptions(CLI::App& c);
+  /// The model for frames of width x height; InputError naming `source` when the frames are
+  /// not 320 x 240 and no intrinsics were given.
+  render::CameraModel model(int width, int height, const std::string& source) const;
+};
+
+/// --cpu, --device, --validation.
+struct BackendOptions {
+  bool cpu = false;
+  std::optional<int> device;
+  bool validation = false;
+  void addOptions(CLI::App& c);
+};
+
+/// The GPU renderer on a headless context (device printed to stderr), or the CPU reference.
+class Backend {
+ public:
+  explicit Backend(const BackendOptions& o);
+  ~Backend();
+  bool onGpu() const { return gpu_ != nullptr; }
+  const render::VulkanContext* context() const { return context_.get(); }
+  std::string deviceName() const;
+
+  /// The whole panorama, region by region when a side exceeds the GPU's image limit, with
+  /// progress on stderr when `progress` is set.
+  render::Rgba8Image render(const render::CompositeJob& job, render::RenderStats* stats,
+                            bool progress);
+
+ private:
+  std::unique_ptr<render::VulkanContext> context_;
+  std::unique_ptr<render::GpuRenderer> gpu_;
+};
+
+}  // namespace ukfpano::app

@@ -1,0 +1,72 @@
+#include "ukfpano/io/cam_file.hpp"
+
+#include <cmath>
+
+#include "mat_file.hpp"
+#include "ukfpano/io/atomic_file.hpp"
+#include "ukfpano/io/errors.hpp"
+
+namespace ukfpano::io {
+
+CameraFrames loadCameraFile(const std::filesystem::path& path) {
+  MatFile file = openMat(path);
+  MatVar cam = readVariable(file.get(), path, "cam");
+  CameraFrames out;
+  out.ts = readTimestamps(file.get(), path);
+  if (cam->class_type != MAT_C_UINT8)
+    throw InputError(path.string(), "'cam' must be uint8 RGB frames, found class " +
+                                        std::to_string(cam->class_type));
+  // MATLAB drops a trailing singleton dimension: one frame is H x W x 3.
+  const bool ok_rank = cam->rank == 4 || cam->rank == 3;
+  if (!ok_rank || cam->dims[2] != 3)
+    throw InputError(path.string(),
+                     "'cam' must be H x W x 3 x K (RGB frames), found " + shapeOf(cam.get()));
+  const std::size_t h = cam->dims[0], w = cam->dims[1], k = cam->rank == 4 ? cam->dims[3] : 1;
+  if (h == 0 || w == 0 || h > 16384 || w > 16384)
+    throw InputError(path.string(), "'cam' frame size " + std::to_string(w) + " x " +
+                                        std::to_string(h) + " is out of range");
+  if (k != out.ts.size())
+    throw InputError(path.string(), "'cam' has " + std::to_string(k) + " frames but 'ts' has " +
+                                        std::to_string(out.ts.size()));
+  out.width = int(w);
+  out.height = int(h);
+  out.rgba.resize(k * h * w * 4);
+  const auto* src = static_cast<const std::uint8_t*>(cam->data);
+  // cam(row, col, ch, f) sits at row + h * (col + w * (ch + 3 * f)).
+  for (std::size_t f = 0; f < k; ++f)
+    for (std::size_t ch = 0; ch < 3; ++ch) {
+      const std::uint8_t* plane = src + h * w * (ch + 3 * f);
+      std::uint8_t* dst = out.rgba.data() + f * h * w * 4 + ch;
+      for (std::size_t col = 0; col < w; ++col)
+        for (std::size_t row = 0; row < h; ++row) dst[(row * w + col) * 4] = plane[row + h * col];
+    }
+  for (std::size_t i = 3; i < out.rgba.size(); i += 4) out.rgba[i] = 255;
+  return out;
+}
+
+void writeCameraFile(const std::filesystem::path& path, const CameraFrames& frames) {
+  const std::size_t h = std::size_t(frames.height), w = std::size_t(frames.width);
+  const std::size_t k = frames.ts.size();
+  std::vector<std::uint8_t> data(h * w * 3 * k);
+  for (std::size_t f = 0; f < k; ++f)
+    for (std::size_t ch = 0; ch < 3; ++ch)
+      for (std::size_t col = 0; col < w; ++col)
+        for (std::size_t row = 0; row < h; ++row)
+          data[row + h * (col + w * (ch + 3 * f))] =
+              frames.rgba[((f * h + row) * w + col) * 4 + ch];
+  writeAtomically(path, [&](const std::filesystem::path& tmp) {
+    MatFile file(Mat_CreateVer(tmp.string().c_str(), nullptr, MAT_FT_MAT5));
+    if (!file) throw InputError(path.string(), "cannot create file");
+    std::size_t cam_dims[4] = {h, w, 3, k};
+    MatVar cam(Mat_VarCreate("cam", MAT_C_UINT8, MAT_T_UINT8, 4, cam_dims, data.data(),
+                             MAT_F_DONT_COPY_DATA));
+    std::size_t ts_dims[2] = {1, k};
+    MatVar ts(Mat_VarCreate("ts", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, ts_dims,
+                            const_cast<double*>(frames.ts.data()), MAT_F_DONT_COPY_DATA));
+    if (!cam || !ts || Mat_VarWrite(file.get(), cam.get(), MAT_COMPRESSION_ZLIB) != 0 ||
+        Mat_VarWrite(file.get(), ts.get(), MAT_COMPRESSION_ZLIB) != 0)
+      throw InputError(path.string(), "cannot write camera frames (disk full?)");
+  });
+}
+
+}  // namespace ukfpano::io

@@ -1,0 +1,33 @@
+#pragma once
+/// matio helpers shared by the .mat loaders: every failure throws InputError naming the file.
+#include <matio.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ukfpano::io {
+
+struct MatCloser {
+  void operator()(mat_t* m) const { Mat_Close(m); }
+};
+struct VarFreer {
+  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+};
+using MatFile = std::unique_ptr<mat_t, MatCloser>;
+using MatVar = std::unique_ptr<matvar_t, VarFreer>;
+
+/// Opens a MAT file for reading after checking it exists, is not empty and is not truncated.
+MatFile openMat(const std::filesystem::path& path);
+
+/// A real, non-empty variable, or InputError.
+MatVar readVariable(mat_t* file, const std::filesystem::path& path, const char* name);
+
+/// "3x3x100".
+std::string shapeOf(const matvar_t* v);
+
+/// `ts`: a finite, strictly increasing 1 x N double vector.
+std::vector<double> readTimestamps(mat_t* file, const std::filesystem::path& path);
+
+}  // namespace ukfpano::io

@@ -1,0 +1,12 @@
+include(UkfpanoOpenCV)
+
+add_library(ukfpano_media
+  src/image_file.cpp
+)
+add_library(ukfpano::media ALIAS ukfpano_media)
+target_compile_features(ukfpano_media PUBLIC cxx_std_20)
+target_include_directories(ukfpano_media PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(ukfpano_media PUBLIC ukfpano::render ukfpano::io PRIVATE ukfpano::opencv)
+ukfpano_warnings(ukfpano_media)

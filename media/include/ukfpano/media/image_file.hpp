@@ -1,0 +1,28 @@
+#pragma once
+/// Image files through OpenCV: panoramas out (PNG, JPEG, TIFF), world photos in.
+#include <filesystem>
+
+#include "ukfpano/render/image.hpp"
+
+namespace ukfpano::media {
+
+/// Any format OpenCV reads, as RGBA (alpha 255 where the file has none). InputError otherwise.
+render::Rgba8Image readImage(const std::filesystem::path& path);
+
+/// True for the extensions writeImage supports: .png, .jpg/.jpeg, .tif/.tiff.
+bool isSupportedImagePath(const std::filesystem::path& path);
+
+/// Writes atomically by extension. PNG and TIFF keep the alpha channel (0 = no frame covers
+/// the pixel); JPEG has none, so its uncovered pixels show the black background only.
+void writeImage(const std::filesystem::path& path, const render::Rgba8Image& image,
+                int jpeg_quality = 92);
+
+/// Area-averaging resize (OpenCV INTER_AREA), all four channels.
+render::Rgba8Image resizeArea(const render::Rgba8Image& image, int width, int height);
+
+/// PSNR in dB over the RGB of pixels where `mask`'s alpha is non-zero; +inf if identical.
+/// Sizes must match (contract).
+double psnrWhereCovered(const render::Rgba8Image& image, const render::Rgba8Image& reference,
+                        const render::Rgba8Image& mask);
+
+}  // namespace ukfpano::media

@@ -1,0 +1,97 @@
+#include "ukfpano/media/image_file.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/io/atomic_file.hpp"
+#include "ukfpano/io/errors.hpp"
+
+namespace ukfpano::media {
+namespace {
+
+std::string lowerExtension(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e;
+}
+
+cv::Mat wrap(const render::Rgba8Image& img) {
+  return cv::Mat(img.height, img.width, CV_8UC4, const_cast<std::uint8_t*>(img.pixels.data()));
+}
+
+}  // namespace
+
+render::Rgba8Image readImage(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw io::InputError(path.string(), "no such file");
+  const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw io::InputError(path.string(), "not an image OpenCV can read");
+  render::Rgba8Image out(bgr.cols, bgr.rows);
+  cv::Mat rgba = wrap(out);
+  cv::cvtColor(bgr, rgba, cv::COLOR_BGR2RGBA);
+  return out;
+}
+
+bool isSupportedImagePath(const std::filesystem::path& path) {
+  const std::string e = lowerExtension(path);
+  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff";
+}
+
+void writeImage(const std::filesystem::path& path, const render::Rgba8Image& image,
+                int jpeg_quality) {
+  if (!isSupportedImagePath(path))
+    throw io::InputError(path.string(), "unsupported image type (use .png, .jpg or .tif)");
+  const std::string ext = lowerExtension(path);
+  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  cv::Mat converted;
+  cv::cvtColor(wrap(image), converted, jpeg ? cv::COLOR_RGBA2BGR : cv::COLOR_RGBA2BGRA);
+  std::vector<int> params;
+  if (jpeg) params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
+  io::writeAtomically(path, [&](const std::filesystem::path& tmp) {
+    // OpenCV picks the encoder from the extension, so the temporary keeps it.
+    const std::filesystem::path named = tmp.string() + ext;
+    bool ok = false;
+    try {
+      ok = cv::imwrite(named.string(), converted, params);
+    } catch (const cv::Exception& e) {
+      std::filesystem::remove(named);
+      throw io::InputError(path.string(), std::string("cannot encode image: ") + e.what());
+    }
+    if (!ok) {
+      std::filesystem::remove(named);
+      throw io::InputError(path.string(), "cannot write image (disk full or no permission?)");
+    }
+    std::filesystem::rename(named, tmp);
+  });
+}
+
+render::Rgba8Image resizeArea(const render::Rgba8Image& image, int width, int height) {
+  render::Rgba8Image out(width, height);
+  cv::Mat dst = wrap(out);
+  cv::resize(wrap(image), dst, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+double psnrWhereCovered(const render::Rgba8Image& image, const render::Rgba8Image& reference,
+                        const render::Rgba8Image& mask) {
+  UKFPANO_ENSURE(image.width == reference.width && image.height == reference.height);
+  UKFPANO_ENSURE(image.width == mask.width && image.height == mask.height);
+  double se = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < image.pixels.size(); i += 4) {
+    if (mask.pixels[i + 3] == 0) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(image.pixels[i + c]) - double(reference.pixels[i + c]);
+      se += d * d;
+    }
+    n += 3;
+  }
+  if (n == 0 || se == 0) return std::numeric_limits<double>::infinity();
+  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
+}
+
+}  // namespace ukfpano::media

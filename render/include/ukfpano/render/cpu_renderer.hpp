@@ -1,0 +1,15 @@
+#pragma once
+/// The CPU reference renderer: the shader's math in plain C++ (geometry.hpp), one thread per
+/// core over the tiles of binFrames. The GPU output is tested against it.
+#include "ukfpano/render/composite.hpp"
+
+namespace ukfpano::render {
+
+/// Bilinear sample of frame `k` at pixel coordinates (u, v) (centres at integers, edges
+/// clamped), in [0, 1] per channel like a UNORM texel fetch.
+glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv);
+
+/// Renders `region` of the job's panorama; threads = 0 uses every core.
+Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads = 0);
+
+}  // namespace ukfpano::render

@@ -1,0 +1,47 @@
+#pragma once
+/// The Vulkan compute renderer (shaders/composite.comp). Frames go to the GPU as one 2-D array
+/// image per batch (one large copy), rotations and tile lists as texel buffers; the panorama
+/// region comes back in one copy. Batches are as large as the device allows.
+#include <cstdint>
+#include <memory>
+
+#include "ukfpano/render/composite.hpp"
+#include "ukfpano/render/vulkan_context.hpp"
+
+namespace ukfpano::render {
+
+struct GpuRenderOptions {
+  /// Upper bound on frame memory per batch; frames beyond it go to later batches, which add
+  /// into a float accumulator image.
+  std::uint64_t frame_budget_bytes = 512ull << 20;
+  /// Upper bound on frames per batch (0: the device's maxImageArrayLayers).
+  std::uint32_t max_frames_per_batch = 0;
+};
+
+struct RenderStats {
+  double bin_s = 0;       ///< CPU tile binning
+  double upload_s = 0;    ///< filling staging memory (frames, rotations, tile lists)
+  double gpu_s = 0;       ///< submitted work: copies, dispatches, readback copy
+  double readback_s = 0;  ///< copying the result out of mapped memory
+  std::uint64_t samples = 0;  ///< pixel-frame pairs tested (binned)
+  int batches = 0;
+  RenderStats& operator+=(const RenderStats& o);
+  double total_s() const { return bin_s + upload_s + gpu_s + readback_s; }
+};
+
+class GpuRenderer {
+ public:
+  explicit GpuRenderer(const VulkanContext& context, GpuRenderOptions options = {});
+  ~GpuRenderer();
+  GpuRenderer(const GpuRenderer&) = delete;
+  GpuRenderer& operator=(const GpuRenderer&) = delete;
+
+  /// Renders `region` (at most 16384 on a side) of the job's panorama.
+  Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats = nullptr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ukfpano::render

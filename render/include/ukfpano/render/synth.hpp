@@ -1,0 +1,39 @@
+#pragma once
+/// Camera frames rendered from an equirectangular world image (forward mapping), for tests and
+/// demos: the inverse of the panorama renderer, same conventions (geometry.hpp).
+#include <memory>
+#include <vector>
+
+#include "ukfpano/render/geometry.hpp"
+#include "ukfpano/render/image.hpp"
+#include "ukfpano/render/vulkan_context.hpp"
+
+namespace ukfpano::render {
+
+struct SynthJob {
+  CameraModel camera;
+  const Rgba8Image* world = nullptr;   ///< equirectangular, width = 2 x height
+  std::vector<glm::mat3> R_world_cam;  ///< one per frame
+  std::vector<double> ts;              ///< stamped into the FrameStack, one per frame
+  /// Rays per pixel side: each pixel averages supersample^2 bilinear world samples spread over
+  /// its footprint, which keeps a world image sharper than the camera from aliasing.
+  int supersample = 4;
+};
+
+/// CPU twin of shaders/synth.comp; threads = 0 uses every core.
+FrameStack synthesizeCpu(const SynthJob& job, unsigned threads = 0);
+
+class GpuSynthesizer {
+ public:
+  explicit GpuSynthesizer(const VulkanContext& context);
+  ~GpuSynthesizer();
+  GpuSynthesizer(const GpuSynthesizer&) = delete;
+  GpuSynthesizer& operator=(const GpuSynthesizer&) = delete;
+  FrameStack render(const SynthJob& job);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ukfpano::render

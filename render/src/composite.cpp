@@ -1,0 +1,19 @@
+#include "ukfpano/render/composite.hpp"
+
+#include "ukfpano/filter/ensure.hpp"
+
+namespace ukfpano::render {
+
+void ensureValid(const CompositeJob& job, const Region& region) {
+  UKFPANO_ENSURE(job.frames != nullptr);
+  UKFPANO_ENSURE(job.frame_index.size() == job.R_world_cam.size());
+  UKFPANO_ENSURE(job.pano.width > 0 && job.pano.height > 0);
+  UKFPANO_ENSURE(job.camera.width == job.frames->width && job.camera.height == job.frames->height);
+  UKFPANO_ENSURE(job.frames->rgba.size() == job.frames->count() * job.frames->frameBytes());
+  for (std::uint32_t k : job.frame_index) UKFPANO_ENSURE(k < job.frames->count());
+  UKFPANO_ENSURE(region.x >= 0 && region.y >= 0 && region.width > 0 && region.height > 0);
+  UKFPANO_ENSURE(region.x + region.width <= job.pano.width);
+  UKFPANO_ENSURE(region.y + region.height <= job.pano.height);
+}
+
+}  // namespace ukfpano::render

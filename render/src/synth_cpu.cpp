@@ -1,0 +1,71 @@
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/render/synth.hpp"
+
+namespace ukfpano::render {
+namespace {
+
+glm::vec4 worldTexel(const Rgba8Image& w, int x, int y) {
+  if (x < 0) x += w.width;
+  if (x >= w.width) x -= w.width;
+  y = std::clamp(y, 0, w.height - 1);
+  const std::uint8_t* p = w.at(x, y);
+  return glm::vec4(p[0], p[1], p[2], p[3]) * (1.0f / 255.0f);
+}
+
+glm::vec4 sampleWorld(const Rgba8Image& w, glm::vec3 d) {
+  const glm::vec2 q = equirectPixel(d, w.width, w.height);
+  const glm::vec2 fl = glm::floor(q);
+  const glm::vec2 t = q - fl;
+  const int x = int(fl.x), y = int(fl.y);
+  const glm::vec4 top = glm::mix(worldTexel(w, x, y), worldTexel(w, x + 1, y), t.x);
+  const glm::vec4 bottom = glm::mix(worldTexel(w, x, y + 1), worldTexel(w, x + 1, y + 1), t.x);
+  return glm::mix(top, bottom, t.y);
+}
+
+}  // namespace
+
+FrameStack synthesizeCpu(const SynthJob& job, unsigned threads) {
+  UKFPANO_ENSURE(job.world && job.world->width > 0 && job.world->height > 0);
+  UKFPANO_ENSURE(job.R_world_cam.size() == job.ts.size() && job.supersample >= 1);
+  const CameraModel& cam = job.camera;
+  FrameStack out;
+  out.width = cam.width;
+  out.height = cam.height;
+  out.ts = job.ts;
+  out.rgba.resize(out.count() * out.frameBytes());
+  const int s = job.supersample;
+  std::atomic<std::size_t> next{0};
+  const std::size_t rows = out.count() * std::size_t(cam.height);
+  auto worker = [&] {
+    for (std::size_t r; (r = next++) < rows;) {
+      const std::size_t k = r / cam.height;
+      const int y = int(r % cam.height);
+      const glm::mat3& R = job.R_world_cam[k];
+      for (int x = 0; x < cam.width; ++x) {
+        glm::vec4 sum(0.0f);
+        for (int sy = 0; sy < s; ++sy)
+          for (int sx = 0; sx < s; ++sx) {
+            const glm::vec2 uv = glm::vec2(x, y) - 0.5f + (glm::vec2(sx, sy) + 0.5f) / float(s);
+            sum += sampleWorld(*job.world, R * cameraRay(cam, uv.x, uv.y));
+          }
+        const glm::vec3 c = glm::vec3(sum) / float(s * s);
+        std::uint8_t* p = out.frame(k) + (std::size_t(y) * cam.width + x) * 4;
+        for (int i = 0; i < 3; ++i)
+          p[i] = std::uint8_t(std::lround(std::clamp(c[i], 0.0f, 1.0f) * 255.0f));
+        p[3] = 255;
+      }
+    }
+  };
+  const unsigned n = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::jthread> pool;
+  for (unsigned i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  return out;
+}
+
+}  // namespace ukfpano::render

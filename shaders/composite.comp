@@ -1,0 +1,95 @@
+#version 450
+// Inverse-maps every pixel of a panorama region into the camera frames of its tile's list and
+// composites them. One workgroup per 32x32 tile (binning.hpp); each invocation keeps
+// kPixelsX * kPixelsY pixels (directions and accumulators) in registers and loops over the
+// tile's frames once (see shared/notes/lavapipe-performance.md for why this shape).
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 8, local_size_y = 4, local_size_z = 1) in;
+
+layout(constant_id = 0) const uint kProjection = 0u;  // 0 equirect, 1 cylindrical
+layout(constant_id = 1) const uint kCamera = 0u;      // 0 pinhole, 1 equiangular
+layout(constant_id = 2) const uint kBlend = 1u;       // 0 latest, 1 feather
+layout(constant_id = 3) const uint kPixelsX = 4u;     // tile width = 8 * kPixelsX
+layout(constant_id = 4) const uint kPixelsY = 8u;     // tile height = 4 * kPixelsY
+
+#include "geometry.glsl"
+
+layout(set = 0, binding = 0) uniform sampler2DArray uFrames;  // RGBA8, one layer per entry
+layout(set = 0, binding = 1) uniform samplerBuffer uRotations;  // R_cam_world rows, 3 per entry
+layout(set = 0, binding = 2) uniform usamplerBuffer uTiles;  // offsets[tiles + 1], entries
+layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;  // batches: sum rgb*w, sum w
+layout(set = 0, binding = 4, rgba8) uniform writeonly image2D uOut;
+
+layout(push_constant) uniform Push {
+  vec4 camera;         // fx, fy, cx, cy
+  vec2 panoSize;       // full panorama W, H
+  vec2 frameSize;      // camera frame w, h
+  ivec2 regionOrigin;  // region top-left in the full panorama
+  ivec2 regionSize;
+  float tanLatMax;     // cylindrical only
+  uint flags;          // 1: load accumulator, 2: store accumulator, 4: store output
+  uint tilesX;
+  uint entryBase;      // first entry index of this batch (entries are global)
+}
+pc;
+
+const uint kPixels = kPixelsX * kPixelsY;
+
+// Manual bilinear (not the sampler's): matches the CPU reference to rounding.
+vec4 sampleBilinear(vec2 uv, int layer) {
+  vec2 fl = floor(uv);
+  vec2 t = uv - fl;
+  ivec2 maxi = ivec2(pc.frameSize) - 1;
+  ivec2 i0 = clamp(ivec2(fl), ivec2(0), maxi);
+  ivec2 i1 = clamp(ivec2(fl) + 1, ivec2(0), maxi);
+  vec4 a = texelFetch(uFrames, ivec3(i0.x, i0.y, layer), 0);
+  vec4 b = texelFetch(uFrames, ivec3(i1.x, i0.y, layer), 0);
+  vec4 c = texelFetch(uFrames, ivec3(i0.x, i1.y, layer), 0);
+  vec4 d = texelFetch(uFrames, ivec3(i1.x, i1.y, layer), 0);
+  return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
+}
+
+void main() {
+  const ivec2 tileOrigin = ivec2(gl_WorkGroupID.xy) * ivec2(8 * kPixelsX, 4 * kPixelsY);
+  const ivec2 lane = ivec2(gl_LocalInvocationID.xy);
+  vec3 dir[kPixels];
+  vec4 acc[kPixels];
+  for (uint i = 0u; i < kPixels; ++i) {
+    ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
+    dir[i] = panoramaDirection(vec2(p + pc.regionOrigin), pc.panoSize, pc.tanLatMax);
+    bool inside = all(lessThan(p, pc.regionSize));
+    acc[i] = ((pc.flags & 1u) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
+  }
+  const uint tile = gl_WorkGroupID.y * pc.tilesX + gl_WorkGroupID.x;
+  const uint begin = texelFetch(uTiles, int(tile)).x;
+  const uint end = texelFetch(uTiles, int(tile) + 1).x;
+  for (uint e = begin; e < end; ++e) {
+    const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);
+    const vec3 r0 = texelFetch(uRotations, 3 * local).xyz;
+    const vec3 r1 = texelFetch(uRotations, 3 * local + 1).xyz;
+    const vec3 r2 = texelFetch(uRotations, 3 * local + 2).xyz;
+    for (uint i = 0u; i < kPixels; ++i) {
+      vec2 uv;
+      vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
+      if (!projectToCamera(d, pc.camera, uv) || !insideFrame(uv, pc.frameSize)) continue;
+      vec4 c = sampleBilinear(uv, local);
+      if (kBlend == 0u) {
+        acc[i] = vec4(c.rgb, 1.0);
+      } else {
+        float w = featherWeight(uv, pc.frameSize);
+        acc[i] += vec4(c.rgb * w, w);
+      }
+    }
+  }
+  for (uint i = 0u; i < kPixels; ++i) {
+    ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
+    if (any(greaterThanEqual(p, pc.regionSize))) continue;
+    if ((pc.flags & 2u) != 0u) imageStore(uAccum, p, acc[i]);
+    if ((pc.flags & 4u) != 0u) {
+      vec4 result = vec4(0.0);  // uncovered: background black, alpha 0
+      if (acc[i].w > 0.0) result = vec4(kBlend == 0u ? acc[i].rgb : acc[i].rgb / acc[i].w, 1.0);
+      imageStore(uOut, p, result);
+    }
+  }
+}

@@ -1,0 +1,227 @@
+// Renderer: geometry properties, conservative binning, and GPU output against the CPU
+// reference of the same math (sizes, projections, camera models, blend modes, batches).
+#include <cmath>
+
+#include "render_support.hpp"
+#include "ukfpano/render/binning.hpp"
+#include "ukfpano/render/cpu_renderer.hpp"
+#include "ukfpano/render/gpu_renderer.hpp"
+
+namespace ukfpano::test {
+namespace {
+
+using namespace ukfpano::render;
+
+/// Float geometry: a round trip loses no more than this (pixels).
+constexpr float kPixelRoundTrip = 2e-3f;
+
+bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+TEST(Geometry, EquirectRoundTripsAndStaysFiniteAtPolesAndSeam) {
+  PanoramaSpec pano{4096, 2048};
+  for (int row : {0, 1, 1023, 2046, 2047})
+    for (int col : {0, 1, 2047, 4094, 4095}) {
+      const glm::vec3 d = panoramaDirection(pano, float(col), float(row));
+      ASSERT_TRUE(finite(d));
+      EXPECT_NEAR(glm::length(d), 1.0f, 1e-6f);
+      const glm::vec2 p = equirectPixel(d, pano.width, pano.height);
+      // At the seam the column may come back one panorama width away.
+      const float dc = std::fmod(std::abs(p.x - float(col)) + 1.0f, float(pano.width)) - 1.0f;
+      EXPECT_NEAR(dc, 0.0f, kPixelRoundTrip * 8) << col << "," << row;
+      EXPECT_NEAR(p.y, float(row), kPixelRoundTrip * 8) << col << "," << row;
+    }
+}
+
+TEST(Geometry, ConventionCentreColumnIsWorldXAndTopIsUp) {
+  PanoramaSpec pano{400, 200};
+  const glm::vec2 x = equirectPixel({1, 0, 0}, 400, 200);
+  EXPECT_NEAR(x.x, 199.5f, 1e-4f);
+  EXPECT_NEAR(x.y, 99.5f, 1e-4f);
+  EXPECT_LT(equirectPixel({0, 1, 0}, 400, 200).x, 199.5f);  // +y lies left of centre
+  EXPECT_GT(panoramaDirection(pano, 10, 0).z, 0.99f);
+}
+
+TEST(Geometry, CylindricalClampsLatitude) {
+  PanoramaSpec pano{1000, naturalHeight(Projection::kCylindrical, 1000, glm::radians(75.0f)),
+                    Projection::kCylindrical};
+  const glm::vec3 top = panoramaDirection(pano, 0, 0);
+  ASSERT_TRUE(finite(top));
+  EXPECT_LE(std::asin(top.z), glm::radians(75.0f));
+  EXPECT_GT(std::asin(top.z), glm::radians(74.5f));
+}
+
+TEST(Geometry, CameraModelsRoundTripIncludingCorners) {
+  for (const CameraModel& cam : {defaultPinhole(), defaultEquiangular()})
+    for (float u : {-0.5f, 0.0f, 100.25f, 319.5f})
+      for (float v : {-0.5f, 119.5f, 239.5f}) {
+        const auto uv = projectToCamera(cam, cameraRay(cam, u, v));
+        ASSERT_TRUE(uv.has_value());
+        EXPECT_NEAR(uv->x, u, kPixelRoundTrip) << toString(cam.kind);
+        EXPECT_NEAR(uv->y, v, kPixelRoundTrip) << toString(cam.kind);
+      }
+}
+
+TEST(Geometry, PinholeFollowsTheDataReadme) {
+  const CameraModel cam = defaultPinhole();
+  // Optical axis body +x, image left body +y, image up body +z.
+  EXPECT_NEAR(projectToCamera(cam, {1, 0, 0})->x, 159.5f, 1e-4f);
+  EXPECT_LT(projectToCamera(cam, glm::normalize(glm::vec3(1, 0.1f, 0)))->x, 159.5f);
+  EXPECT_LT(projectToCamera(cam, glm::normalize(glm::vec3(1, 0, 0.1f)))->y, 119.5f);
+  EXPECT_FALSE(projectToCamera(cam, {-1, 0, 0}).has_value());
+  EXPECT_FALSE(projectToCamera(cam, {0, 1, 0}).has_value());
+}
+
+TEST(Binning, ListsEveryFrameThatCoversAPixel) {
+  const Rgba8Image world = proceduralWorld(256);
+  for (const CameraModel& cam : {defaultPinhole(), defaultEquiangular()})
+    for (Projection proj : {Projection::kEquirect, Projection::kCylindrical}) {
+      const auto R = hardOrientations(20);
+      const FrameStack frames = framesOf(cam, world, R);
+      CompositeJob job;
+      job.pano = {360, naturalHeight(proj, 360, glm::radians(75.0f)), proj};
+      job.camera = cam;
+      job.frames = &frames;
+      job.R_world_cam = R;
+      for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+      const TileBins bins = binFrames(job, job.fullRegion());
+      std::size_t covered = 0, listed = 0, missed = 0;
+      for (int y = 0; y < job.pano.height; ++y)
+        for (int x = 0; x < job.pano.width; ++x) {
+          const std::size_t t = std::size_t(y / kTileHeight) * bins.tiles_x + x / kTileWidth;
+          const glm::vec3 d = panoramaDirection(job.pano, float(x), float(y));
+          for (std::uint32_t k = 0; k < R.size(); ++k) {
+            const auto uv = projectToCamera(cam, glm::transpose(R[k]) * d);
+            if (!uv || !insideFrame(cam, *uv)) continue;
+            ++covered;
+            const auto* b = bins.entries.data() + bins.offsets[t];
+            const auto* e = bins.entries.data() + bins.offsets[t + 1];
+            if (std::find(b, e, k) == e) ++missed;
+          }
+        }
+      for (std::size_t t = 0; t < bins.tileCount(); ++t) listed += bins.offsets[t + 1] - bins.offsets[t];
+      EXPECT_GT(covered, 0u);
+      EXPECT_EQ(missed, 0u) << toString(cam.kind) << " " << toString(proj);
+      EXPECT_GT(listed, 0u);
+    }
+}
+
+struct Case {
+  int width;
+  Projection projection;
+  CameraKind camera;
+  Blend blend;
+  int frames;
+};
+
+std::string name(const Case& c) {
+  return std::to_string(c.width) + "_" + toString(c.projection) + "_" + toString(c.camera) + "_" +
+         toString(c.blend) + "_" + std::to_string(c.frames);
+}
+
+class GpuMatchesCpu : public ::testing::TestWithParam<Case> {};
+
+TEST_P(GpuMatchesCpu, OnAtLeast999PerMilleOfCoveredPixels) {
+  UKFPANO_REQUIRE_GPU();
+  const Case c = GetParam();
+  const CameraModel cam = c.camera == CameraKind::kPinhole ? defaultPinhole() : defaultEquiangular();
+  const Rgba8Image world = proceduralWorld(1024);
+  const auto R = hardOrientations(c.frames - 7);
+  const FrameStack frames = framesOf(cam, world, R);
+  CompositeJob job;
+  job.pano = {c.width, naturalHeight(c.projection, c.width, glm::radians(75.0f)), c.projection};
+  job.camera = cam;
+  job.blend = c.blend;
+  job.frames = &frames;
+  job.R_world_cam = R;
+  for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+  GpuRenderer gpu(*gpuContext());
+  const Rgba8Image g = gpu.render(job, job.fullRegion());
+  const Rgba8Image r = renderCpu(job, job.fullRegion());
+  const ImageAgreement a = compareImages(g, r);
+  EXPECT_GT(a.covered, std::size_t(job.pano.width) * job.pano.height / 20);
+  EXPECT_GE(a.fraction(), 0.999) << "max difference " << a.max_diff << " levels";
+  expectNoValidationMessages();
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Renderer, GpuMatchesCpu,
+    ::testing::Values(Case{512, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 20},
+                      Case{1024, Projection::kEquirect, CameraKind::kPinhole, Blend::kLatest, 30},
+                      Case{777, Projection::kEquirect, CameraKind::kEquiangular, Blend::kFeather, 12},
+                      Case{640, Projection::kCylindrical, CameraKind::kPinhole, Blend::kFeather, 20},
+                      Case{900, Projection::kCylindrical, CameraKind::kEquiangular, Blend::kLatest, 16},
+                      Case{2048, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 40}),
+    [](const auto& info) { return name(info.param); });
+
+TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
+  UKFPANO_REQUIRE_GPU();
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = proceduralWorld(512);
+  const auto R = hardOrientations(13);
+  const FrameStack frames = framesOf(cam, world, R);
+  for (Blend blend : {Blend::kFeather, Blend::kLatest}) {
+    CompositeJob job;
+    job.pano = {600, 300};
+    job.camera = cam;
+    job.blend = blend;
+    job.frames = &frames;
+    job.R_world_cam = R;
+    for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+    GpuRenderer whole(*gpuContext());
+    GpuRenderer batched(*gpuContext(), GpuRenderOptions{512ull << 20, 3});
+    RenderStats stats;
+    const Rgba8Image a = whole.render(job, job.fullRegion());
+    const Rgba8Image b = batched.render(job, job.fullRegion(), &stats);
+    EXPECT_EQ(stats.batches, 7);
+    EXPECT_GE(compareImages(a, b).fraction(), 0.999) << toString(blend);
+    // A region equals the same rectangle of the whole panorama.
+    const Region region{100, 37, 333, 200};
+    const Rgba8Image part = whole.render(job, region);
+    Rgba8Image crop(region.width, region.height);
+    for (int y = 0; y < region.height; ++y)
+      std::copy_n(a.at(region.x, region.y + y), region.width * 4, crop.at(0, y));
+    EXPECT_GE(compareImages(part, crop).fraction(), 0.999);
+  }
+  expectNoValidationMessages();
+}
+
+TEST(GpuRenderer, NoFramesGivesAnEmptyPanorama) {
+  UKFPANO_REQUIRE_GPU();
+  FrameStack frames;
+  frames.width = 320;
+  frames.height = 240;
+  CompositeJob job;
+  job.pano = {64, 32};
+  job.frames = &frames;
+  GpuRenderer gpu(*gpuContext());
+  const Rgba8Image img = gpu.render(job, job.fullRegion());
+  EXPECT_TRUE(std::all_of(img.pixels.begin(), img.pixels.end(), [](auto v) { return v == 0; }));
+  expectNoValidationMessages();
+}
+
+TEST(Synth, GpuMatchesCpu) {
+  UKFPANO_REQUIRE_GPU();
+  const Rgba8Image world = proceduralWorld(1024);
+  for (const CameraModel& cam : {defaultPinhole(), defaultEquiangular()}) {
+    SynthJob s;
+    s.camera = cam;
+    s.world = &world;
+    s.R_world_cam = hardOrientations(3);
+    for (std::size_t i = 0; i < s.R_world_cam.size(); ++i) s.ts.push_back(double(i));
+    s.supersample = 2;
+    GpuSynthesizer gpu(*gpuContext());
+    const FrameStack g = gpu.render(s);
+    const FrameStack c = synthesizeCpu(s);
+    ASSERT_EQ(g.rgba.size(), c.rgba.size());
+    std::size_t close = 0;
+    for (std::size_t i = 0; i < g.rgba.size(); ++i) close += std::abs(int(g.rgba[i]) - int(c.rgba[i])) <= 1;
+    // Looser than the renderer's 99.9 %: the synth samples the world at every ray with the
+    // GPU's polynomial asin/atan, and the procedural world has hard edges (checker, landmarks)
+    // where a shift of a hundredth of a pixel changes a level.
+    EXPECT_GE(double(close) / double(g.rgba.size()), 0.998) << toString(cam.kind);
+  }
+  expectNoValidationMessages();
+}
+
+}  // namespace
+}  // namespace ukfpano::test

@@ -1,0 +1,94 @@
+// Must-show round trips on the real world photo: synth -> render with the same rotations, and
+// the shared fixture (rendered independently of this project) with its known clock offset.
+#include "render_support.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/io/mat_loader.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/prefilter.hpp"
+
+namespace ukfpano::test {
+namespace {
+
+using namespace ukfpano::render;
+
+/// The acceptance level for a stitched panorama against the world photo.
+constexpr double kMinPsnrDb = 35.0;
+
+std::filesystem::path worldFile() { return dataDir() / "worlds/jordan_pond_4096x2048.jpg"; }
+
+FrameStack asStack(io::CameraFrames&& f) {
+  FrameStack s;
+  s.width = f.width;
+  s.height = f.height;
+  s.rgba = std::move(f.rgba);
+  s.ts = std::move(f.ts);
+  return s;
+}
+
+/// What `ukfpano render` does: default prefilter, feather blend, 2048 x 1024 equirect; PSNR
+/// against the world resized by area averaging, over covered pixels.
+double renderAndScore(FrameStack frames, const RotationLog& log, double offset_s,
+                      std::size_t* used) {
+  sharpenFrames(frames, kDefaultSharpen);
+  const MatchedFrames m = matchFrames(frames.ts, log, offset_s);
+  *used = m.frame_index.size();
+  CompositeJob job;
+  job.pano = {2048, 1024};
+  job.camera = defaultPinhole();
+  job.blend = Blend::kFeather;
+  job.frames = &frames;
+  job.frame_index = m.frame_index;
+  job.R_world_cam = m.R_world_cam;
+  GpuRenderer gpu(*gpuContext());
+  const Rgba8Image pano = gpu.render(job, job.fullRegion());
+  const Rgba8Image world = media::resizeArea(media::readImage(worldFile()), 2048, 1024);
+  return media::psnrWhereCovered(pano, world, pano);
+}
+
+TEST(RoundTrip, SynthThenRenderMatchesTheWorld) {
+  UKFPANO_REQUIRE_DATA(worldFile());
+  UKFPANO_REQUIRE_DATA(viconFile(8));
+  UKFPANO_REQUIRE_GPU();
+  const RotationLog log = io::loadVicon(viconFile(8)).rotations;
+  const Rgba8Image world = media::readImage(worldFile());
+  SynthJob s;
+  s.camera = defaultPinhole();
+  s.world = &world;
+  for (double t = log.t.front(); t <= log.t.back(); t += 0.5) {
+    const MatchedFrames m = matchFrames({t}, log, 0.0);
+    if (m.frame_index.empty()) continue;
+    s.R_world_cam.push_back(m.R_world_cam.front());
+    s.ts.push_back(t);
+  }
+  GpuSynthesizer synth(*gpuContext());
+  const FrameStack frames = synth.render(s);
+  std::size_t used = 0;
+  const double psnr = renderAndScore(frames, log, 0.0, &used);
+  EXPECT_EQ(used, frames.count());
+  EXPECT_GE(psnr, kMinPsnrDb);
+  std::printf("synth -> render PSNR %.2f dB over %zu frames\n", psnr, used);
+  expectNoValidationMessages();
+}
+
+TEST(RoundTrip, SharedFixtureWithItsClockOffsetMatchesTheWorld) {
+  const auto fixture = dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
+  UKFPANO_REQUIRE_DATA(fixture);
+  UKFPANO_REQUIRE_DATA(worldFile());
+  UKFPANO_REQUIRE_GPU();
+  const FrameStack frames = asStack(io::loadCameraFile(fixture));
+  const RotationLog log = io::loadVicon(viconFile(8)).rotations;
+  std::size_t used = 0;
+  const double psnr = renderAndScore(frames, log, 0.120, &used);
+  EXPECT_EQ(used, frames.count());
+  EXPECT_GE(psnr, kMinPsnrDb);
+  // The wrong offset must visibly hurt, or the test would not see a clock error at all.
+  const double psnr_no_offset = renderAndScore(frames, log, 0.0, &used);
+  EXPECT_LT(psnr_no_offset, psnr - 1.0);
+  std::printf("fixture PSNR %.2f dB with +0.120 s, %.2f dB with 0 s\n", psnr, psnr_no_offset);
+  expectNoValidationMessages();
+}
+
+}  // namespace
+}  // namespace ukfpano::test
