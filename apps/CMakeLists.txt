@@ -12,6 +12,7 @@ add_executable(ukfpano
   rpy_plot.cpp
   render_setup.cpp
   cmd_render.cpp
+  bench_render.cpp
 )
 target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
   ukfpano::opencv CLI11::CLI11)

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "bench_render.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "ukfpano/filter/estimator.hpp"
@@ -83,7 +84,13 @@ Action addBenchCommand(CLI::App& app) {
       ->check(CLI::Range(1e3, 1e8));
   est->add_option("--repeats", args->repeats, "timed runs after one warm-up")
       ->check(CLI::Range(1, 100));
-  return [args] { return runBenchEstimate(*args); };
+  auto render_args = std::make_shared<BenchRenderArgs>();
+  CLI::App* ren = bench->add_subcommand(
+      "render", "Stitching throughput: GPU path and CPU reference on the same frames");
+  addBenchRenderOptions(*ren, *render_args);
+  return [args, render_args, est] {
+    return est->parsed() ? runBenchEstimate(*args) : runBenchRender(*render_args);
+  };
 }
 
 }  // namespace ukfpano::app

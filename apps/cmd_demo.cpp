@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "render_setup.hpp"
 #include "rpy_plot.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/simulator.hpp"
@@ -10,6 +11,12 @@
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/prefilter.hpp"
+#include "ukfpano/render/procedural_world.hpp"
+#include "ukfpano/render/synth.hpp"
+#include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::app {
 namespace {
@@ -17,7 +24,36 @@ namespace {
 struct DemoArgs {
   std::string out_dir = "ukfpano-demo";
   unsigned seed = 1;
+  double frame_rate_hz = 10.0;
+  int width = 2048;
+  BackendOptions backend;
 };
+
+/// The GPU backend, or the CPU reference with a warning when this machine has no Vulkan
+/// device: the demo must run anywhere.
+std::unique_ptr<Backend> openBackend(BackendOptions o) {
+  try {
+    return std::make_unique<Backend>(o);
+  } catch (const render::NoVulkanDevice& e) {
+    std::fprintf(stderr, "demo: %s\ndemo: falling back to the CPU reference renderer\n", e.what());
+    o.cpu = true;
+    return std::make_unique<Backend>(o);
+  }
+}
+
+/// Camera frames of the built-in world along the true motion, stamped on the IMU clock.
+render::FrameStack synthesizeFrames(const RotationLog& truth, const render::Rgba8Image& world,
+                                    double rate_hz, Backend& backend) {
+  render::SynthJob s;
+  s.camera = render::defaultPinhole();
+  s.world = &world;
+  s.supersample = 2;
+  for (double t = truth.t.front(); t <= truth.t.back(); t += 1.0 / rate_hz) s.ts.push_back(t);
+  s.R_world_cam = render::matchFrames(s.ts, truth, 0.0).R_world_cam;
+  s.ts.resize(s.R_world_cam.size());
+  if (!backend.context()) return render::synthesizeCpu(s);
+  return render::GpuSynthesizer(*backend.context()).render(s);
+}
 
 int runDemo(const DemoArgs& a) {
   std::error_code ec;
@@ -44,15 +80,48 @@ int runDemo(const DemoArgs& a) {
                 {"gyro only", &pred_log, 0, headingRad(m_pred)},
                 {"UKF", &ukf_log, 0, headingRad(m_ukf)}},
                sim.raw.t.front());
+
+  std::unique_ptr<Backend> backend = openBackend(a.backend);
+  const render::Rgba8Image world = render::proceduralWorld(2048);
+  render::FrameStack frames = synthesizeFrames(sim.truth, world, a.frame_rate_hz, *backend);
+  std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n",
+               frames.count(), a.frame_rate_hz);
+  render::sharpenFrames(frames, render::kDefaultSharpen);
+  // The filter's world frame has its own heading (yaw is unobservable from gravity): turn it
+  // to the world image's by the offset the evaluation found, so the panorama can be scored.
+  RotationLog ukf_aligned = ukf_log;
+  for (Quat& q : ukf_aligned.q_world_body) q = rotateHeading(q, headingRad(m_ukf));
+  const render::MatchedFrames matched = render::matchFrames(frames.ts, ukf_aligned, 0.0);
+  render::CompositeJob job;
+  job.pano = {a.width, a.width / 2};
+  job.camera = render::defaultPinhole();
+  job.blend = render::Blend::kFeather;
+  job.frames = &frames;
+  job.frame_index = matched.frame_index;
+  job.R_world_cam = matched.R_world_cam;
+  render::RenderStats stats;
+  const render::Rgba8Image pano = backend->render(job, &stats, false);
+  media::writeImage(dir / "panorama.png", pano);
+  const render::Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
+  const double psnr = media::psnrWhereCovered(pano, world_small, pano);
+
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
                       {"predict", io::toJson(*m_pred)},
                       {"samples", ukf.t.size()},
-                      {"faults", io::toJson(imu.faults)}};
+                      {"faults", io::toJson(imu.faults)},
+                      {"panorama",
+                       {{"frames", job.size()},
+                        {"size", {a.width, a.width / 2}},
+                        {"renderer", backend->deviceName()},
+                        {"psnr_vs_world_db", psnr}}}};
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
   std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
               m_ukf->geodesic_mean_deg, m_pred->geodesic_mean_deg, ukf.t.size());
-  std::printf("wrote %s, %s, %s\n", (dir / "rot.csv").c_str(), (dir / "rpy.png").c_str(),
-              (dir / "metrics.json").c_str());
+  std::printf("panorama: %zu frames stitched with the UKF rotations, PSNR %.1f dB against the "
+              "world\n",
+              job.size(), psnr);
+  std::printf("wrote %s, %s, %s, %s\n", (dir / "panorama.png").c_str(), (dir / "rot.csv").c_str(),
+              (dir / "rpy.png").c_str(), (dir / "metrics.json").c_str());
   return kExitOk;
 }
 
@@ -61,9 +130,14 @@ int runDemo(const DemoArgs& a) {
 Action addDemoCommand(CLI::App& app) {
   auto args = std::make_shared<DemoArgs>();
   CLI::App* c = app.add_subcommand(
-      "demo", "Run the whole pipeline on built-in simulated data (no input files)");
-  c->add_option("--out-dir", args->out_dir, "where to write rot.csv, rpy.png, metrics.json");
+      "demo", "Run the whole pipeline on built-in simulated data: IMU, UKF, camera frames, panorama");
+  c->add_option("--out-dir", args->out_dir, "where to write panorama.png, rot.csv, rpy.png, metrics.json");
   c->add_option("--seed", args->seed, "simulation seed");
+  c->add_option("--frame-rate", args->frame_rate_hz, "camera frames per second")
+      ->check(CLI::Range(0.1, 100.0));
+  c->add_option("--width", args->width, "panorama width (height = width / 2)")
+      ->check(CLI::Range(64, 16384));
+  args->backend.addOptions(*c);
   return [args] { return runDemo(*args); };
 }
 

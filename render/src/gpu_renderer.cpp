@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <tuple>
 
 #include "composite_spv.h"
@@ -75,6 +76,41 @@ struct GpuRenderer::Impl {
   ComputePipeline layout;
   SamplerHandle sampler;
   std::map<std::tuple<Projection, CameraKind, Blend>, PipelineHandle> pipelines;
+
+  /// Kept between renders of the same sizes: repeated and streaming renders then touch
+  /// memory that is already mapped (on a CPU device the first touch of fresh memory costs as
+  /// much as the copy itself).
+  struct Resources {
+    std::array<std::uint32_t, 6> key{};
+    Image out, accum, frame_array;
+    Buffer staging, rotations;
+    BufferViewHandle rotations_view;
+    Buffer readback;
+  };
+  std::optional<Resources> cache;
+
+  Resources& resources(std::uint32_t W, std::uint32_t H, bool accumulate, std::uint32_t fw,
+                       std::uint32_t fh, std::uint32_t batch) {
+    const std::array<std::uint32_t, 6> key = {W, H, accumulate, fw, fh, batch};
+    if (cache && cache->key == key) return *cache;
+    cache.reset();
+    Resources r;
+    r.key = key;
+    r.out = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, W, H, 1,
+                            VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
+    // A float accumulator only when frames come in several batches (16 bytes per pixel).
+    r.accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, accumulate ? W : 1,
+                              accumulate ? H : 1, 1, VK_IMAGE_USAGE_STORAGE_BIT);
+    r.frame_array = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, fw, fh, batch,
+                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
+    r.staging = ctx.createBuffer(VkDeviceSize(batch) * fw * fh * 4,
+                                 VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+    r.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
+                                   VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+    r.rotations_view = ctx.createBufferView(r.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
+    r.readback = ctx.createBuffer(VkDeviceSize(W) * H * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+    return cache.emplace(std::move(r));
+  }
 
   Impl(const VulkanContext& c, GpuRenderOptions o)
       : ctx(c),
@@ -148,23 +184,15 @@ struct GpuRenderer::Impl {
     const FrameStack& frames = *job.frames;
     const auto W = std::uint32_t(region.width), H = std::uint32_t(region.height);
 
-    Image out = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, W, H, 1,
-                                VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
-    // A float accumulator only when frames come in several batches (16 bytes per pixel).
-    Image accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, batches > 1 ? W : 1,
-                                  batches > 1 ? H : 1, 1, VK_IMAGE_USAGE_STORAGE_BIT);
-    Image frame_array =
-        ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, std::uint32_t(frames.width),
-                        std::uint32_t(frames.height), batch,
-                        VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
-    Buffer staging = ctx.createBuffer(VkDeviceSize(batch) * frames.frameBytes(),
-                                      VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
-    Buffer rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
-                                        VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
-    BufferViewHandle rotations_view =
-        ctx.createBufferView(rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
-    Buffer readback = ctx.createBuffer(VkDeviceSize(W) * H * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                       true);
+    Resources& res = resources(W, H, batches > 1, std::uint32_t(frames.width),
+                               std::uint32_t(frames.height), batch);
+    Image& out = res.out;
+    Image& accum = res.accum;
+    Image& frame_array = res.frame_array;
+    Buffer& staging = res.staging;
+    Buffer& rotations = res.rotations;
+    BufferViewHandle& rotations_view = res.rotations_view;
+    Buffer& readback = res.readback;
     const VkPipeline pipe = pipeline(job);
 
     for (std::uint32_t b = 0; b < batches; ++b) {
