@@ -48,7 +48,8 @@ render::FrameStack synthesizeFrames(const RotationLog& truth, const render::Rgba
   s.camera = render::defaultPinhole();
   s.world = &world;
   s.supersample = 2;
-  for (double t = truth.t.front(); t <= truth.t.back(); t += 1.0 / rate_hz) s.ts.push_back(t);
+  const auto count = std::size_t((truth.t.back() - truth.t.front()) * rate_hz) + 1;
+  for (std::size_t k = 0; k < count; ++k) s.ts.push_back(truth.t.front() + double(k) / rate_hz);
   s.R_world_cam = render::matchFrames(s.ts, truth, 0.0).R_world_cam;
   s.ts.resize(s.R_world_cam.size());
   if (!backend.context()) return render::synthesizeCpu(s);

@@ -123,7 +123,10 @@ int runSynth(const SynthArgs& a) {
   job.world = &world;
   job.supersample = a.supersample;
   std::size_t gaps = 0;
-  for (double t = log.t.front(); t <= log.t.back(); t += 1.0 / a.rate_hz) {
+  // Frame k at t0 + k / rate (not a running sum, which drifts past the last rotation).
+  const auto count = std::size_t((log.t.back() - log.t.front()) * a.rate_hz + 1e-9) + 1;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double t = log.t.front() + double(k) / a.rate_hz;
     std::vector<double> one{t};
     const render::MatchedFrames m = render::matchFrames(one, log, 0.0, a.max_gap_s);
     if (m.frame_index.empty()) {

@@ -3,40 +3,15 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "cli_support.hpp"
 #include "mat_writer.hpp"
 #include "test_support.hpp"
 
 namespace ukfpano {
 namespace {
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int exit_code;
-  std::string output;  // stdout + stderr
-};
-
-CliRun runCli(const std::string& args) {
-  const std::string cmd = std::string(UKFPANO_CLI) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  CliRun r{-1, ""};
-  if (!pipe) return r;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-class Cli : public test::TempDirTest {
- protected:
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  /// No temporary file left behind by an aborted atomic write.
-  void expectNoTemporaries() const {
-    for (const auto& e : fs::directory_iterator(dir_))
-      EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "left behind: " << e.path();
-  }
-};
 
 TEST_F(Cli, BadImuInputsGiveOneClearErrorAndNoOutput) {
   test::writeImuMat(path("dup.mat"), 3, {1.0, 1.01, 1.01});
@@ -92,8 +67,15 @@ TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
 TEST_F(Cli, DemoRunsWithoutInputFiles) {
   const CliRun r = runCli("demo --out-dir " + path("demo"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"rot.csv", "rpy.png", "metrics.json"})
+  for (const char* f : {"panorama.png", "rot.csv", "rpy.png", "metrics.json"})
     EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
+  // Stitched with the filter's rotations (about 1.5 deg off), the panorama still matches the
+  // built-in world (about 25 dB); a convention error anywhere in the chain (axes, panorama
+  // layout, clock) misplaces the content and falls far below the bound.
+  std::ifstream in(dir_ / "demo" / "metrics.json");
+  const auto metrics = nlohmann::json::parse(in);
+  EXPECT_GT(metrics["panorama"]["psnr_vs_world_db"].get<double>(), 22.0);
+  EXPECT_GT(metrics["panorama"]["frames"].get<int>(), 500);
 }
 
 TEST_F(Cli, EstimateOnRealDataReportsFaultsAndAccuracy) {

@@ -1,0 +1,150 @@
+// `ukfpano synth` and `ukfpano render` from the command line: a small end-to-end run, and bad
+// input giving one clear error, the documented exit code and no partial output.
+#include <cstdlib>
+
+#include "cli_support.hpp"
+#include "mat_writer.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/io/csv.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/render/procedural_world.hpp"
+
+namespace ukfpano {
+namespace {
+
+class CliRender : public Cli {
+ protected:
+  void SetUp() override {
+    Cli::SetUp();
+    media::writeImage(path("world.png"), render::proceduralWorld(512));
+    // Two seconds of a slow turn about z (0.5 rad/s), at 100 Hz from t = 100 s.
+    RotationLog log;
+    for (int i = 0; i <= 200; ++i) {
+      log.t.push_back(100.0 + 0.01 * i);
+      log.q_world_body.push_back(Quat(Eigen::AngleAxisd(0.005 * i, Vec3::UnitZ())));
+      log.valid.push_back(true);
+    }
+    io::writeRotationCsv(path("rot.csv"), log);
+  }
+  CliRun synth(const std::string& extra = "") {
+    return runCli("synth --world " + path("world.png") + " --rotations " + path("rot.csv") +
+                  " --rate 5 --supersample 1 --out " + path("cam.mat") + " " + extra);
+  }
+  CliRun render(const std::string& cam, const std::string& out, const std::string& extra = "") {
+    return runCli("render --cam " + cam + " --rotations " + path("rot.csv") + " --out " + out +
+                  " --width 256 " + extra);
+  }
+};
+
+TEST_F(CliRender, SynthThenRenderWritesAPanoramaWithAlpha) {
+  const CliRun s = synth("--offset 0.05");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const io::CameraFrames frames = io::loadCameraFile(path("cam.mat"));
+  EXPECT_EQ(frames.ts.size(), 11u);
+  EXPECT_DOUBLE_EQ(frames.ts.front(), 100.05);
+  const CliRun r = render(path("cam.mat"), path("pano.png"), "--time-offset 0.05");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("renderer:"), std::string::npos) << r.output;  // says which device
+  const render::Rgba8Image pano = media::readImage(path("pano.png"));
+  EXPECT_EQ(pano.width, 256);
+  EXPECT_EQ(pano.height, 128);
+  // The last frame (ts 102.05) minus the offset is inside the log; without the offset it is not.
+  const CliRun late = render(path("cam.mat"), path("pano2.png"));
+  ASSERT_EQ(late.exit_code, 0) << late.output;
+  EXPECT_NE(late.output.find("skipped 1 outside the rotation time range"), std::string::npos)
+      << late.output;
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, CpuFlagRunsTheReferenceRenderer) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const CliRun r = render(path("cam.mat"), path("pano.tif"), "--cpu --projection cylindrical");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("CPU reference"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("latitude clamped to +-75.0 deg"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(path("pano.tif")));
+}
+
+TEST_F(CliRender, NoVulkanDeviceSaysSoAndPointsToCpu) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const CliRun r = runCli("render --cam " + path("cam.mat") + " --rotations " + path("rot.csv") +
+                          " --out " + path("pano.png") + " --width 256 --device 7");
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("--device 7 is out of range"), std::string::npos) << r.output;
+  const std::string no_driver = "VK_DRIVER_FILES=" + path("none.json") + " VK_ICD_FILENAMES=" +
+                                path("none.json") + " ";
+  const std::string cmd = no_driver + std::string(UKFPANO_CLI) + " render --cam " +
+                          path("cam.mat") + " --rotations " + path("rot.csv") + " --out " +
+                          path("pano.png") + " --width 256 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), pipe)) out += buf.data();
+  const int status = ::pclose(pipe);
+  EXPECT_EQ(WEXITSTATUS(status), 4) << out;
+  EXPECT_NE(out.find("--cpu"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(path("pano.png")));
+}
+
+TEST_F(CliRender, BadCameraFilesGiveOneClearError) {
+  const std::vector<double> ts = {100.0, 100.5};
+  std::vector<double> cam_double(240 * 320 * 3 * 2, 0.0);
+  test::writeMat(path("double.mat"), {{"cam", MAT_C_DOUBLE, MAT_T_DOUBLE, {240, 320, 3, 2},
+                                       cam_double.data()},
+                                      {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  std::vector<std::uint8_t> rgba(240 * 320 * 4 * 2, 0), big(480 * 640 * 3 * 2, 0);
+  test::writeMat(path("four.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 4, 2}, rgba.data()},
+                                    {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  test::writeMat(path("big.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {480, 640, 3, 2}, big.data()},
+                                   {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  test::writeMat(path("count.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 3, 1}, big.data()},
+                                     {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  const std::vector<double> far_ts = {5000.0, 5000.5};
+  test::writeMat(path("late.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 3, 2}, big.data()},
+                                    {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, far_ts.data()}});
+  struct Case {
+    std::string file, problem;
+  };
+  for (const Case& c : {Case{"double.mat", "'cam' must be uint8"},
+                        Case{"four.mat", "must be H x W x 3 x K"},
+                        Case{"big.mat", "frames are 640 x 480 but the default pinhole model"},
+                        Case{"count.mat", "'cam' has 1 frames but 'ts' has 2"},
+                        Case{"late.mat", "no frame has a rotation"},
+                        Case{"missing.mat", "no such file"}}) {
+    const CliRun r = render(path(c.file), path("pano.png"), "--cpu");
+    EXPECT_EQ(r.exit_code, 2) << c.file << ": " << r.output;
+    EXPECT_NE(r.output.find("ukfpano: error: " + path(c.file) + ": "), std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("pano.png")));
+  }
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, OutOfRangeSizesAndOutputTypesAreRefused) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  struct Case {
+    std::string args;
+    int code;
+    std::string problem;
+  };
+  for (const Case& c : {Case{"--width 8", 1, "--width"}, Case{"--width 40000", 1, "--width"},
+                        Case{"--width 256 --height 100000", 1, "--height"},
+                        Case{"--width 256 --lat-max 95", 1, "--lat-max"},
+                        Case{"--width 256 --blend average", 1, "--blend"}}) {
+    const CliRun r = runCli("render --cam " + path("cam.mat") + " --rotations " + path("rot.csv") +
+                            " --out " + path("pano.png") + " --cpu " + c.args);
+    EXPECT_EQ(r.exit_code, c.code) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("pano.png")));
+  }
+  const CliRun bmp = render(path("cam.mat"), path("pano.bmp"), "--cpu");
+  EXPECT_EQ(bmp.exit_code, 2) << bmp.output;
+  EXPECT_NE(bmp.output.find("unsupported output type"), std::string::npos) << bmp.output;
+  EXPECT_FALSE(fs::exists(path("pano.bmp")));
+  expectNoTemporaries();
+}
+
+}  // namespace
+}  // namespace ukfpano
