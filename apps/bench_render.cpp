@@ -25,9 +25,10 @@ std::vector<glm::mat3> sweep(int frames) {
     const double s = double(k) / std::max(1, frames - 1);
     const double yaw = 6.0 * M_PI * s, pitch = 0.8 * std::sin(5.0 * M_PI * s),
                  roll = 0.3 * std::sin(17.0 * s);
-    const Mat3 m = (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
-                    Eigen::AngleAxisd(roll, Vec3::UnitX()))
-                       .toRotationMatrix();
+    const Mat3 m =
+        (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+         Eigen::AngleAxisd(roll, Vec3::UnitX()))
+            .toRotationMatrix();
     glm::mat3 g;
     for (int c = 0; c < 3; ++c)
       for (int r = 0; r < 3; ++r) g[c][r] = float(m(r, c));
@@ -81,38 +82,53 @@ int runBenchRender(const BenchRenderArgs& a) {
   render::GpuRenderer gpu(ctx);
   render::RenderStats warm;
   gpu.render(job, job.fullRegion(), &warm);  // warm-up: pipeline compilation, first touch
-  const Timing g = timeRuns(a.repeats, [&](render::RenderStats& st) {
-    gpu.render(job, job.fullRegion(), &st);
-  });
+  const Timing g =
+      timeRuns(a.repeats, [&](render::RenderStats& st) { gpu.render(job, job.fullRegion(), &st); });
   std::optional<Timing> c;
   if (a.cpu_repeats > 0)
-    c = timeRuns(a.cpu_repeats, [&](render::RenderStats&) { render::renderCpu(job, job.fullRegion()); });
+    c = timeRuns(a.cpu_repeats,
+                 [&](render::RenderStats&) { render::renderCpu(job, job.fullRegion()); });
 
   const double samples = double(g.stats.samples);
-  nlohmann::json out = {
-      {"benchmark", "render"},
-      {"workload", {{"frames", a.frames}, {"frame_size", "320x240"}, {"panorama", {a.width, a.width / 2}},
-                    {"projection", "equirect"}, {"camera", "pinhole"}, {"blend", a.blend},
-                    {"world", "procedural 4096x2048"}, {"motion", "3 yaw turns, pitch +-46 deg, roll +-17 deg"}}},
-      {"device", ctx.deviceName()},
-      {"warmup_runs", 1},
-      {"repeats", a.repeats},
-      {"pixel_frame_samples", g.stats.samples},
-      {"gpu", {{"median_s", g.median_s}, {"min_s", g.min_s}, {"max_s", g.max_s},
-               {"samples_per_s", samples / g.median_s},
-               {"phases_s", {{"bin", g.stats.bin_s}, {"upload", g.stats.upload_s},
-                             {"gpu", g.stats.gpu_s}, {"readback", g.stats.readback_s}}},
-               {"batches", g.stats.batches}}}};
+  nlohmann::json out = {{"benchmark", "render"},
+                        {"workload",
+                         {{"frames", a.frames},
+                          {"frame_size", "320x240"},
+                          {"panorama", {a.width, a.width / 2}},
+                          {"projection", "equirect"},
+                          {"camera", "pinhole"},
+                          {"blend", a.blend},
+                          {"world", "procedural 4096x2048"},
+                          {"motion", "3 yaw turns, pitch +-46 deg, roll +-17 deg"}}},
+                        {"device", ctx.deviceName()},
+                        {"warmup_runs", 1},
+                        {"repeats", a.repeats},
+                        {"pixel_frame_samples", g.stats.samples},
+                        {"gpu",
+                         {{"median_s", g.median_s},
+                          {"min_s", g.min_s},
+                          {"max_s", g.max_s},
+                          {"samples_per_s", samples / g.median_s},
+                          {"phases_s",
+                           {{"bin", g.stats.bin_s},
+                            {"upload", g.stats.upload_s},
+                            {"gpu", g.stats.gpu_s},
+                            {"readback", g.stats.readback_s}}},
+                          {"batches", g.stats.batches}}}};
   if (c)
-    out["cpu_reference"] = {{"median_s", c->median_s}, {"min_s", c->min_s}, {"max_s", c->max_s},
-                            {"repeats", a.cpu_repeats}, {"samples_per_s", samples / c->median_s},
+    out["cpu_reference"] = {{"median_s", c->median_s},
+                            {"min_s", c->min_s},
+                            {"max_s", c->max_s},
+                            {"repeats", a.cpu_repeats},
+                            {"samples_per_s", samples / c->median_s},
                             {"gpu_speedup", c->median_s / g.median_s}};
   if (a.json) {
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    std::printf("GPU  %d frames -> %dx%d %s: %.3f s median (min %.3f, max %.3f), %.0f M samples/s\n",
-                a.frames, a.width, a.width / 2, a.blend.c_str(), g.median_s, g.min_s, g.max_s,
-                samples / g.median_s / 1e6);
+    std::printf(
+        "GPU  %d frames -> %dx%d %s: %.3f s median (min %.3f, max %.3f), %.0f M samples/s\n",
+        a.frames, a.width, a.width / 2, a.blend.c_str(), g.median_s, g.min_s, g.max_s,
+        samples / g.median_s / 1e6);
     std::printf("     phases: bin %.3f s, upload %.3f s, gpu %.3f s, readback %.3f s\n",
                 g.stats.bin_s, g.stats.upload_s, g.stats.gpu_s, g.stats.readback_s);
     if (c)
@@ -127,8 +143,10 @@ void addBenchRenderOptions(CLI::App& c, BenchRenderArgs& a) {
   c.add_option("--frames", a.frames, "camera frames")->check(CLI::Range(1, 20000));
   c.add_option("--width", a.width, "panorama width (height = width / 2)")
       ->check(CLI::Range(64, 16384));
-  c.add_option("--blend", a.blend, "feather or latest")->check(CLI::IsMember({"feather", "latest"}));
-  c.add_option("--repeats", a.repeats, "timed GPU runs after one warm-up")->check(CLI::Range(1, 100));
+  c.add_option("--blend", a.blend, "feather or latest")
+      ->check(CLI::IsMember({"feather", "latest"}));
+  c.add_option("--repeats", a.repeats, "timed GPU runs after one warm-up")
+      ->check(CLI::Range(1, 100));
   c.add_option("--cpu-repeats", a.cpu_repeats, "timed CPU reference runs (0: skip)")
       ->check(CLI::Range(0, 100));
   c.add_option("--device", a.device, "Vulkan device index");

@@ -85,8 +85,8 @@ int runDemo(const DemoArgs& a) {
   std::unique_ptr<Backend> backend = openBackend(a.backend);
   const render::Rgba8Image world = render::proceduralWorld(2048);
   render::FrameStack frames = synthesizeFrames(sim.truth, world, a.frame_rate_hz, *backend);
-  std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n",
-               frames.count(), a.frame_rate_hz);
+  std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n", frames.count(),
+               a.frame_rate_hz);
   render::sharpenFrames(frames, render::kDefaultSharpen);
   // The filter's world frame has its own heading (yaw is unobservable from gravity): turn it
   // to the world image's by the offset the evaluation found, so the panorama can be scored.
@@ -118,9 +118,10 @@ int runDemo(const DemoArgs& a) {
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
   std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
               m_ukf->geodesic_mean_deg, m_pred->geodesic_mean_deg, ukf.t.size());
-  std::printf("panorama: %zu frames stitched with the UKF rotations, PSNR %.1f dB against the "
-              "world\n",
-              job.size(), psnr);
+  std::printf(
+      "panorama: %zu frames stitched with the UKF rotations, PSNR %.1f dB against the "
+      "world\n",
+      job.size(), psnr);
   std::printf("wrote %s, %s, %s, %s\n", (dir / "panorama.png").c_str(), (dir / "rot.csv").c_str(),
               (dir / "rpy.png").c_str(), (dir / "metrics.json").c_str());
   return kExitOk;
@@ -131,8 +132,10 @@ int runDemo(const DemoArgs& a) {
 Action addDemoCommand(CLI::App& app) {
   auto args = std::make_shared<DemoArgs>();
   CLI::App* c = app.add_subcommand(
-      "demo", "Run the whole pipeline on built-in simulated data: IMU, UKF, camera frames, panorama");
-  c->add_option("--out-dir", args->out_dir, "where to write panorama.png, rot.csv, rpy.png, metrics.json");
+      "demo",
+      "Run the whole pipeline on built-in simulated data: IMU, UKF, camera frames, panorama");
+  c->add_option("--out-dir", args->out_dir,
+                "where to write panorama.png, rot.csv, rpy.png, metrics.json");
   c->add_option("--seed", args->seed, "simulation seed");
   c->add_option("--frame-rate", args->frame_rate_hz, "camera frames per second")
       ->check(CLI::Range(0.1, 100.0));

@@ -59,7 +59,8 @@ int runRender(const RenderArgs& a) {
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
                m.frame_index.size());
   if (m.skipped())
-    std::fprintf(stderr, "; skipped %zu outside the rotation time range [%.3f, %.3f] s and %zu "
+    std::fprintf(stderr,
+                 "; skipped %zu outside the rotation time range [%.3f, %.3f] s and %zu "
                  "in tracking gaps (time offset %+.3f s)",
                  m.outside_range, log.t.front(), log.t.back(), m.in_gap, a.time_offset_s);
   std::fprintf(stderr, "\n");
@@ -84,16 +85,17 @@ int runRender(const RenderArgs& a) {
   render::RenderStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   const render::Rgba8Image pano_img = backend.render(job, &stats, pano.width > 8192);
-  const double render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double render_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::size_t covered = 0;
   for (std::size_t i = 3; i < pano_img.pixels.size(); i += 4) covered += pano_img.pixels[i] != 0;
   media::writeImage(a.out, pano_img);
-  std::printf("wrote %s: %d x %d %s, %s blend, %zu frames, %.1f %% covered; prefilter %.2f s, "
-              "render %.2f s (%.0f M pixel-frame samples/s)\n",
-              a.out.c_str(), pano.width, pano.height, render::toString(pano.projection),
-              a.blend.c_str(), m.frame_index.size(),
-              100.0 * double(covered) / (double(pano.width) * pano.height), sharpen_s, render_s,
-              double(stats.samples) / render_s / 1e6);
+  std::printf(
+      "wrote %s: %d x %d %s, %s blend, %zu frames, %.1f %% covered; prefilter %.2f s, "
+      "render %.2f s (%.0f M pixel-frame samples/s)\n",
+      a.out.c_str(), pano.width, pano.height, render::toString(pano.projection), a.blend.c_str(),
+      m.frame_index.size(), 100.0 * double(covered) / (double(pano.width) * pano.height), sharpen_s,
+      render_s, double(stats.samples) / render_s / 1e6);
   return kExitOk;
 }
 
@@ -115,8 +117,8 @@ int runSynth(const SynthArgs& a) {
                                       std::to_string(world.width) + " x " +
                                       std::to_string(world.height));
   if (world.width > render::kMaxPanoramaSide)
-    throw io::InputError(a.world, "wider than " + std::to_string(render::kMaxPanoramaSide) +
-                                      " pixels");
+    throw io::InputError(a.world,
+                         "wider than " + std::to_string(render::kMaxPanoramaSide) + " pixels");
   const RotationLog log = a.source.load();
   render::SynthJob job;
   job.camera = a.camera.model(320, 240, a.world);
@@ -137,7 +139,8 @@ int runSynth(const SynthArgs& a) {
     job.ts.push_back(t + a.offset_s);  // camera file convention: ts = t_capture + offset
   }
   if (job.ts.empty()) throw io::InputError(a.out, "no frame time has a rotation");
-  std::fprintf(stderr, "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",
+  std::fprintf(stderr,
+               "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",
                job.ts.size(), a.rate_hz, gaps, a.offset_s);
   render::FrameStack frames;
   if (a.backend.cpu) {
@@ -205,7 +208,8 @@ Action addDevicesCommand(CLI::App& app) {
   return [] {
     const auto devices = render::VulkanContext::listDevices();
     if (devices.empty()) std::printf("no Vulkan devices\n");
-    for (std::size_t i = 0; i < devices.size(); ++i) std::printf("%zu: %s\n", i, devices[i].c_str());
+    for (std::size_t i = 0; i < devices.size(); ++i)
+      std::printf("%zu: %s\n", i, devices[i].c_str());
     return kExitOk;
   };
 }

@@ -10,7 +10,8 @@
 
 int main(int argc, char** argv) {
   using namespace ukfpano::app;
-  CLI::App app{"ukfpano: camera orientation from raw IMU data (quaternion UKF) and panoramas (Vulkan)"};
+  CLI::App app{
+      "ukfpano: camera orientation from raw IMU data (quaternion UKF) and panoramas (Vulkan)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ukfpano 0.1.0");
   std::vector<std::pair<CLI::App*, Action>> commands;

@@ -46,7 +46,8 @@ RotationLog RotationSource::load() const {
     return log;
   }
   const PreparedImu prepared = loadImu(imu, io::defaultCalibration());
-  if (!prepared.faults.empty()) printFaultSummary("imu", prepared.faults, prepared.samples.front().t);
+  if (!prepared.faults.empty())
+    printFaultSummary("imu", prepared.faults, prepared.samples.front().t);
   std::fprintf(stderr, "imu: filtering %zu samples (UKF, shipped parameters)\n",
                prepared.samples.size());
   return runFilter(prepared, io::defaultFilterParams(), FilterMode::kUkf).asRotationLog();
@@ -92,7 +93,8 @@ Backend::Backend(const BackendOptions& o) {
                  std::max(1u, std::thread::hardware_concurrency()));
     return;
   }
-  context_ = std::make_unique<render::VulkanContext>(render::ContextOptions{o.device, o.validation});
+  context_ =
+      std::make_unique<render::VulkanContext>(render::ContextOptions{o.device, o.validation});
   gpu_ = std::make_unique<render::GpuRenderer>(*context_);
   std::fprintf(stderr, "renderer: Vulkan on %s\n", context_->deviceName().c_str());
 }
@@ -125,12 +127,14 @@ render::Rgba8Image Backend::render(const render::CompositeJob& job, render::Rend
                              std::min(kRegionW, job.pano.width - rx * kRegionW),
                              std::min(kRegionH, job.pano.height - ry * kRegionH)};
       if (progress)
-        std::fprintf(stderr, "render: region %d/%d (%d x %d at %d,%d)\n", ++done, nx * ny,
-                     r.width, r.height, r.x, r.y);
+        std::fprintf(stderr, "render: region %d/%d (%d x %d at %d,%d)\n", ++done, nx * ny, r.width,
+                     r.height, r.x, r.y);
       const auto t0 = std::chrono::steady_clock::now();
-      const render::Rgba8Image part = gpu_ ? gpu_->render(job, r, stats) : render::renderCpu(job, r);
+      const render::Rgba8Image part =
+          gpu_ ? gpu_->render(job, r, stats) : render::renderCpu(job, r);
       if (!gpu_ && stats)
-        stats->gpu_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        stats->gpu_s +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       for (int y = 0; y < r.height; ++y)
         std::copy_n(part.at(0, y), std::size_t(r.width) * 4, out.at(r.x, r.y + y));
     }

@@ -31,12 +31,12 @@ inline render::VulkanContext* gpuContext() {
 
 /// GPU tests skip without a Vulkan device on a developer machine and fail under CI (which
 /// installs lavapipe).
-#define UKFPANO_REQUIRE_GPU()                                                    \
-  do {                                                                           \
-    if (!::ukfpano::test::gpuContext()) {                                        \
-      if (::ukfpano::test::inCi()) FAIL() << "no Vulkan device under CI";        \
-      GTEST_SKIP() << "no Vulkan device (install mesa-vulkan-drivers)";          \
-    }                                                                            \
+#define UKFPANO_REQUIRE_GPU()                                             \
+  do {                                                                    \
+    if (!::ukfpano::test::gpuContext()) {                                 \
+      if (::ukfpano::test::inCi()) FAIL() << "no Vulkan device under CI"; \
+      GTEST_SKIP() << "no Vulkan device (install mesa-vulkan-drivers)";   \
+    }                                                                     \
   } while (false)
 
 /// Any validation message fails the test that caused it.
@@ -44,7 +44,8 @@ inline void expectNoValidationMessages() {
   if (!gpuContext()) return;
   static std::size_t seen = 0;
   const auto messages = gpuContext()->validationMessages();
-  for (std::size_t i = seen; i < messages.size(); ++i) ADD_FAILURE() << "validation: " << messages[i];
+  for (std::size_t i = seen; i < messages.size(); ++i)
+    ADD_FAILURE() << "validation: " << messages[i];
   seen = messages.size();
 }
 
@@ -62,11 +63,13 @@ inline glm::mat3 rotationFromYawPitchRoll(float yaw, float pitch, float roll) {
 /// random ones (fixed seed).
 inline std::vector<glm::mat3> hardOrientations(int random_count, unsigned seed = 7) {
   constexpr float d = 3.14159265f / 180.0f;
-  std::vector<glm::mat3> R = {
-      rotationFromYawPitchRoll(0, 0, 0),          rotationFromYawPitchRoll(180 * d, 0, 0),
-      rotationFromYawPitchRoll(-170 * d, 10 * d, 30 * d), rotationFromYawPitchRoll(40 * d, -89 * d, 0),
-      rotationFromYawPitchRoll(-60 * d, 80 * d, 20 * d),  rotationFromYawPitchRoll(100 * d, 90 * d, 0),
-      rotationFromYawPitchRoll(175 * d, -45 * d, -90 * d)};
+  std::vector<glm::mat3> R = {rotationFromYawPitchRoll(0, 0, 0),
+                              rotationFromYawPitchRoll(180 * d, 0, 0),
+                              rotationFromYawPitchRoll(-170 * d, 10 * d, 30 * d),
+                              rotationFromYawPitchRoll(40 * d, -89 * d, 0),
+                              rotationFromYawPitchRoll(-60 * d, 80 * d, 20 * d),
+                              rotationFromYawPitchRoll(100 * d, 90 * d, 0),
+                              rotationFromYawPitchRoll(175 * d, -45 * d, -90 * d)};
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> yaw(-180 * d, 180 * d), pitch(-85 * d, 85 * d),
       roll(-40 * d, 40 * d);
@@ -102,7 +105,8 @@ inline ImageAgreement compareImages(const render::Rgba8Image& a, const render::R
     ++r.covered;
     if (ca != cb) continue;
     int m = 0;
-    for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(int(a.pixels[i + c]) - int(b.pixels[i + c])));
+    for (int c = 0; c < 3; ++c)
+      m = std::max(m, std::abs(int(a.pixels[i + c]) - int(b.pixels[i + c])));
     r.max_diff = std::max(r.max_diff, m);
     if (m <= 1) ++r.within_one;
   }

@@ -71,8 +71,8 @@ TEST_F(CliRender, NoVulkanDeviceSaysSoAndPointsToCpu) {
                           " --out " + path("pano.png") + " --width 256 --device 7");
   EXPECT_EQ(r.exit_code, 4) << r.output;
   EXPECT_NE(r.output.find("--device 7 is out of range"), std::string::npos) << r.output;
-  const std::string no_driver = "VK_DRIVER_FILES=" + path("none.json") + " VK_ICD_FILENAMES=" +
-                                path("none.json") + " ";
+  const std::string no_driver =
+      "VK_DRIVER_FILES=" + path("none.json") + " VK_ICD_FILENAMES=" + path("none.json") + " ";
   const std::string cmd = no_driver + std::string(UKFPANO_CLI) + " render --cam " +
                           path("cam.mat") + " --rotations " + path("rot.csv") + " --out " +
                           path("pano.png") + " --width 256 2>&1";
@@ -90,28 +90,29 @@ TEST_F(CliRender, NoVulkanDeviceSaysSoAndPointsToCpu) {
 TEST_F(CliRender, BadCameraFilesGiveOneClearError) {
   const std::vector<double> ts = {100.0, 100.5};
   std::vector<double> cam_double(240 * 320 * 3 * 2, 0.0);
-  test::writeMat(path("double.mat"), {{"cam", MAT_C_DOUBLE, MAT_T_DOUBLE, {240, 320, 3, 2},
-                                       cam_double.data()},
-                                      {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  test::writeMat(path("double.mat"),
+                 {{"cam", MAT_C_DOUBLE, MAT_T_DOUBLE, {240, 320, 3, 2}, cam_double.data()},
+                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
   std::vector<std::uint8_t> rgba(240 * 320 * 4 * 2, 0), big(480 * 640 * 3 * 2, 0);
-  test::writeMat(path("four.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 4, 2}, rgba.data()},
-                                    {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  test::writeMat(path("four.mat"),
+                 {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 4, 2}, rgba.data()},
+                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
   test::writeMat(path("big.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {480, 640, 3, 2}, big.data()},
                                    {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
-  test::writeMat(path("count.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 3, 1}, big.data()},
-                                     {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
+  test::writeMat(path("count.mat"),
+                 {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 3, 1}, big.data()},
+                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, ts.data()}});
   const std::vector<double> far_ts = {5000.0, 5000.5};
   test::writeMat(path("late.mat"), {{"cam", MAT_C_UINT8, MAT_T_UINT8, {240, 320, 3, 2}, big.data()},
                                     {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2}, far_ts.data()}});
   struct Case {
     std::string file, problem;
   };
-  for (const Case& c : {Case{"double.mat", "'cam' must be uint8"},
-                        Case{"four.mat", "must be H x W x 3 x K"},
-                        Case{"big.mat", "frames are 640 x 480 but the default pinhole model"},
-                        Case{"count.mat", "'cam' has 1 frames but 'ts' has 2"},
-                        Case{"late.mat", "no frame has a rotation"},
-                        Case{"missing.mat", "no such file"}}) {
+  for (const Case& c :
+       {Case{"double.mat", "'cam' must be uint8"}, Case{"four.mat", "must be H x W x 3 x K"},
+        Case{"big.mat", "frames are 640 x 480 but the default pinhole model"},
+        Case{"count.mat", "'cam' has 1 frames but 'ts' has 2"},
+        Case{"late.mat", "no frame has a rotation"}, Case{"missing.mat", "no such file"}}) {
     const CliRun r = render(path(c.file), path("pano.png"), "--cpu");
     EXPECT_EQ(r.exit_code, 2) << c.file << ": " << r.output;
     EXPECT_NE(r.output.find("ukfpano: error: " + path(c.file) + ": "), std::string::npos)

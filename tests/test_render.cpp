@@ -98,7 +98,8 @@ TEST(Binning, ListsEveryFrameThatCoversAPixel) {
             if (std::find(b, e, k) == e) ++missed;
           }
         }
-      for (std::size_t t = 0; t < bins.tileCount(); ++t) listed += bins.offsets[t + 1] - bins.offsets[t];
+      for (std::size_t t = 0; t < bins.tileCount(); ++t)
+        listed += bins.offsets[t + 1] - bins.offsets[t];
       EXPECT_GT(covered, 0u);
       EXPECT_EQ(missed, 0u) << toString(cam.kind) << " " << toString(proj);
       EXPECT_GT(listed, 0u);
@@ -123,7 +124,8 @@ class GpuMatchesCpu : public ::testing::TestWithParam<Case> {};
 TEST_P(GpuMatchesCpu, OnAtLeast999PerMilleOfCoveredPixels) {
   UKFPANO_REQUIRE_GPU();
   const Case c = GetParam();
-  const CameraModel cam = c.camera == CameraKind::kPinhole ? defaultPinhole() : defaultEquiangular();
+  const CameraModel cam =
+      c.camera == CameraKind::kPinhole ? defaultPinhole() : defaultEquiangular();
   const Rgba8Image world = proceduralWorld(1024);
   const auto R = hardOrientations(c.frames - 7);
   const FrameStack frames = framesOf(cam, world, R);
@@ -145,12 +147,13 @@ TEST_P(GpuMatchesCpu, OnAtLeast999PerMilleOfCoveredPixels) {
 
 INSTANTIATE_TEST_SUITE_P(
     Renderer, GpuMatchesCpu,
-    ::testing::Values(Case{512, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 20},
-                      Case{1024, Projection::kEquirect, CameraKind::kPinhole, Blend::kLatest, 30},
-                      Case{777, Projection::kEquirect, CameraKind::kEquiangular, Blend::kFeather, 12},
-                      Case{640, Projection::kCylindrical, CameraKind::kPinhole, Blend::kFeather, 20},
-                      Case{900, Projection::kCylindrical, CameraKind::kEquiangular, Blend::kLatest, 16},
-                      Case{2048, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 40}),
+    ::testing::Values(
+        Case{512, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 20},
+        Case{1024, Projection::kEquirect, CameraKind::kPinhole, Blend::kLatest, 30},
+        Case{777, Projection::kEquirect, CameraKind::kEquiangular, Blend::kFeather, 12},
+        Case{640, Projection::kCylindrical, CameraKind::kPinhole, Blend::kFeather, 20},
+        Case{900, Projection::kCylindrical, CameraKind::kEquiangular, Blend::kLatest, 16},
+        Case{2048, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 40}),
     [](const auto& info) { return name(info.param); });
 
 TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
@@ -214,7 +217,8 @@ TEST(Synth, GpuMatchesCpu) {
     const FrameStack c = synthesizeCpu(s);
     ASSERT_EQ(g.rgba.size(), c.rgba.size());
     std::size_t close = 0;
-    for (std::size_t i = 0; i < g.rgba.size(); ++i) close += std::abs(int(g.rgba[i]) - int(c.rgba[i])) <= 1;
+    for (std::size_t i = 0; i < g.rgba.size(); ++i)
+      close += std::abs(int(g.rgba[i]) - int(c.rgba[i])) <= 1;
     // Looser than the renderer's 99.9 %: the synth samples the world at every ray with the
     // GPU's polynomial asin/atan, and the procedural world has hard edges (checker, landmarks)
     // where a shift of a hundredth of a pixel changes a level.

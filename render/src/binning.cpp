@@ -127,8 +127,8 @@ TileBins binFrames(const CompositeJob& job, const Region& region) {
     const bool has_pole = std::abs(lat) + frame_radius >= kPi / 2;
     const double az_half = has_pole ? kPi : std::asin(std::sin(frame_radius) / std::cos(lat));
     for (int tx = 0; tx < bins.tiles_x; ++tx)
-      col_ok[tx] = has_pole || std::abs(wrapPi(col_azimuth[tx].mid - az)) <=
-                                   col_azimuth[tx].half + az_half;
+      col_ok[tx] =
+          has_pole || std::abs(wrapPi(col_azimuth[tx].mid - az)) <= col_azimuth[tx].half + az_half;
     std::array<glm::dvec3, 4> n;
     for (int i = 0; i < 4; ++i) n[i] = R * normals_cam[i];
     for (int ty = 0; ty < bins.tiles_y; ++ty) {

@@ -60,7 +60,8 @@ Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned thr
           }
           std::uint8_t* p = out.at(x, y);
           if (acc.w > 0.0f) {
-            const glm::vec3 rgb = job.blend == Blend::kLatest ? glm::vec3(acc) : glm::vec3(acc) / acc.w;
+            const glm::vec3 rgb =
+                job.blend == Blend::kLatest ? glm::vec3(acc) : glm::vec3(acc) / acc.w;
             p[0] = toUnorm8(rgb.r);
             p[1] = toUnorm8(rgb.g);
             p[2] = toUnorm8(rgb.b);

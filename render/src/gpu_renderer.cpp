@@ -99,12 +99,12 @@ struct GpuRenderer::Impl {
     r.out = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, W, H, 1,
                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
     // A float accumulator only when frames come in several batches (16 bytes per pixel).
-    r.accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, accumulate ? W : 1,
-                              accumulate ? H : 1, 1, VK_IMAGE_USAGE_STORAGE_BIT);
+    r.accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, accumulate ? W : 1, accumulate ? H : 1,
+                              1, VK_IMAGE_USAGE_STORAGE_BIT);
     r.frame_array = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, fw, fh, batch,
                                     VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
-    r.staging = ctx.createBuffer(VkDeviceSize(batch) * fw * fh * 4,
-                                 VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+    r.staging =
+        ctx.createBuffer(VkDeviceSize(batch) * fw * fh * 4, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
     r.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
                                    VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     r.rotations_view = ctx.createBufferView(r.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);

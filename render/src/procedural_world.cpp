@@ -20,8 +20,8 @@ float waves(float a, float e, float scale, float phase) {
 }
 
 glm::vec3 colourAt(float a, float e) {
-  const float horizon = 0.10f + 0.06f * std::sin(3 * a) + 0.04f * std::sin(7 * a + 1) +
-                        0.02f * std::sin(19 * a + 2);
+  const float horizon =
+      0.10f + 0.06f * std::sin(3 * a) + 0.04f * std::sin(7 * a + 1) + 0.02f * std::sin(19 * a + 2);
   if (e > horizon) {
     const float t = std::clamp((e - horizon) / (kPi / 2 - horizon), 0.0f, 1.0f);
     glm::vec3 sky = glm::mix(glm::vec3(0.75f, 0.85f, 0.95f), glm::vec3(0.15f, 0.35f, 0.75f), t);
@@ -33,7 +33,8 @@ glm::vec3 colourAt(float a, float e) {
   }
   if (e > 0.0f) {  // mountains: rock with snow near the ridge
     const float ridge = (horizon - e) / horizon;
-    const glm::vec3 rock = glm::vec3(0.42f, 0.38f, 0.36f) * (0.8f + 0.2f * waves(a, e, 40.0f, 2.0f));
+    const glm::vec3 rock =
+        glm::vec3(0.42f, 0.38f, 0.36f) * (0.8f + 0.2f * waves(a, e, 40.0f, 2.0f));
     return ridge < 0.2f ? glm::vec3(0.92f) : rock;
   }
   // Ground: checker on a latitude-longitude grid with colour variation, and landmarks.

@@ -59,20 +59,21 @@ struct GpuSynthesizer::Impl {
                                                     std::uint32_t(job.supersample)};
     PipelineHandle pipe = specialize(ctx.device(), layout, constants);
     const Rgba8Image& world = *job.world;
-    Image world_image = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, std::uint32_t(world.width),
-                                        std::uint32_t(world.height), 1,
-                                        VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
-    Buffer staging =
-        ctx.createBuffer(world.pixels.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+    Image world_image = ctx.createImage(
+        VK_FORMAT_R8G8B8A8_UNORM, std::uint32_t(world.width), std::uint32_t(world.height), 1,
+        VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
+    Buffer staging = ctx.createBuffer(world.pixels.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
     std::memcpy(staging.mapped, world.pixels.data(), world.pixels.size());
     // Frames per dispatch: the output buffer stays within maxStorageBufferRange.
     const std::size_t per_dispatch = std::max<std::size_t>(
-        1, std::min<std::size_t>(out.count(), ctx.limits().maxStorageBufferRange / out.frameBytes()));
+        1,
+        std::min<std::size_t>(out.count(), ctx.limits().maxStorageBufferRange / out.frameBytes()));
     Buffer rotations = ctx.createBuffer(per_dispatch * 3 * sizeof(glm::vec4),
                                         VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
-    BufferViewHandle rotations_view = ctx.createBufferView(rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
-    Buffer frames_out = ctx.createBuffer(per_dispatch * out.frameBytes(),
-                                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    BufferViewHandle rotations_view =
+        ctx.createBufferView(rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
+    Buffer frames_out =
+        ctx.createBuffer(per_dispatch * out.frameBytes(), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
 
     VkDescriptorImageInfo world_info{sampler.get(), world_image.view.get(),
                                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};

@@ -56,8 +56,9 @@ bool layerAvailable(const char* name) {
   vkEnumerateInstanceLayerProperties(&n, nullptr);
   std::vector<VkLayerProperties> layers(n);
   vkEnumerateInstanceLayerProperties(&n, layers.data());
-  return std::any_of(layers.begin(), layers.end(),
-                     [&](const VkLayerProperties& l) { return std::strcmp(l.layerName, name) == 0; });
+  return std::any_of(layers.begin(), layers.end(), [&](const VkLayerProperties& l) {
+    return std::strcmp(l.layerName, name) == 0;
+  });
 }
 
 struct InstanceForListing {
@@ -114,7 +115,8 @@ struct VulkanContext::Messages {
 class VulkanContext::Messenger {
  public:
   Messenger(VkInstance instance, Messages* sink) : instance_(instance) {
-    VkDebugUtilsMessengerCreateInfoEXT info{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    VkDebugUtilsMessengerCreateInfoEXT info{
+        VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
     info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
                            VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
     info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
@@ -124,8 +126,9 @@ class VulkanContext::Messenger {
     info.pUserData = sink;
     auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
         vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT"));
-    if (!create) throw VulkanError("vkGetInstanceProcAddr(vkCreateDebugUtilsMessengerEXT)",
-                                   VK_ERROR_EXTENSION_NOT_PRESENT);
+    if (!create)
+      throw VulkanError("vkGetInstanceProcAddr(vkCreateDebugUtilsMessengerEXT)",
+                        VK_ERROR_EXTENSION_NOT_PRESENT);
     check(create(instance, &info, nullptr, &messenger_), "vkCreateDebugUtilsMessengerEXT");
   }
   ~Messenger() {
@@ -161,7 +164,8 @@ std::vector<std::string> VulkanContext::listDevices() {
 VulkanContext::VulkanContext(const ContextOptions& options)
     : messages_(std::make_unique<Messages>()) {
   if (options.validation && !layerAvailable(kValidationLayer))
-    throw VulkanError("vkCreateInstance (validation requested but " + std::string(kValidationLayer) +
+    throw VulkanError("vkCreateInstance (validation requested but " +
+                          std::string(kValidationLayer) +
                           " is not installed; Debian: vulkan-validationlayers)",
                       VK_ERROR_LAYER_NOT_PRESENT);
   VkInstance instance = VK_NULL_HANDLE;
@@ -173,7 +177,8 @@ VulkanContext::VulkanContext(const ContextOptions& options)
   if (options.validation) messenger_ = std::make_unique<Messenger>(instance, messages_.get());
 
   const std::vector<VkPhysicalDevice> devices = physicalDevices(instance);
-  if (devices.empty()) throw NoVulkanDevice(std::string("no Vulkan device found: ") + kNoDeviceHelp);
+  if (devices.empty())
+    throw NoVulkanDevice(std::string("no Vulkan device found: ") + kNoDeviceHelp);
   if (options.device_index) {
     if (*options.device_index < 0 || std::size_t(*options.device_index) >= devices.size())
       throw NoVulkanDevice("--device " + std::to_string(*options.device_index) +
@@ -192,8 +197,8 @@ VulkanContext::VulkanContext(const ContextOptions& options)
         physical_ = d;
       }
     }
-    if (!physical_) throw NoVulkanDevice(std::string("no Vulkan device with a compute queue: ") +
-                                         kNoDeviceHelp);
+    if (!physical_)
+      throw NoVulkanDevice(std::string("no Vulkan device with a compute queue: ") + kNoDeviceHelp);
   }
   vkGetPhysicalDeviceProperties(physical_, &properties_);
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
@@ -263,9 +268,9 @@ Buffer VulkanContext::createBuffer(VkDeviceSize size, VkBufferUsageFlags usage,
   b.buffer = BufferHandle(device(), handle);
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(device(), handle, &req);
-  b.memory = allocate(req, host_visible ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                              VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
-                                        : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  b.memory = allocate(
+      req, host_visible ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+                        : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
   check(vkBindBufferMemory(device(), handle, b.memory.get(), 0), "vkBindBufferMemory");
   if (host_visible)
     check(vkMapMemory(device(), b.memory.get(), 0, VK_WHOLE_SIZE, 0, &b.mapped), "vkMapMemory");

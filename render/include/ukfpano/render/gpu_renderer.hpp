@@ -19,10 +19,10 @@ struct GpuRenderOptions {
 };
 
 struct RenderStats {
-  double bin_s = 0;       ///< CPU tile binning
-  double upload_s = 0;    ///< filling staging memory (frames, rotations, tile lists)
-  double gpu_s = 0;       ///< submitted work: copies, dispatches, readback copy
-  double readback_s = 0;  ///< copying the result out of mapped memory
+  double bin_s = 0;           ///< CPU tile binning
+  double upload_s = 0;        ///< filling staging memory (frames, rotations, tile lists)
+  double gpu_s = 0;           ///< submitted work: copies, dispatches, readback copy
+  double readback_s = 0;      ///< copying the result out of mapped memory
   std::uint64_t samples = 0;  ///< pixel-frame pairs tested (binned)
   int batches = 0;
   RenderStats& operator+=(const RenderStats& o);
