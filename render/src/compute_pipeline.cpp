@@ -8,6 +8,7 @@ ComputePipeline makeComputeLayout(VkDevice device, std::span<const std::uint32_t
                                   std::span<const VkDescriptorType> bindings,
                                   std::uint32_t push_constant_bytes) {
   ComputePipeline p;
+  p.bindings.assign(bindings.begin(), bindings.end());
   std::vector<VkDescriptorSetLayoutBinding> b(bindings.size());
   std::vector<VkDescriptorPoolSize> sizes;
   for (std::uint32_t i = 0; i < bindings.size(); ++i) {
@@ -73,6 +74,27 @@ PipelineHandle specialize(VkDevice device, const ComputePipeline& p,
   check(vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline),
         "vkCreateComputePipelines");
   return PipelineHandle(device, pipeline);
+}
+
+std::vector<VkWriteDescriptorSet> descriptorWrites(const ComputePipeline& p) {
+  std::vector<VkWriteDescriptorSet> w(p.bindings.size());
+  for (std::uint32_t i = 0; i < w.size(); ++i) {
+    w[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+    w[i].dstSet = p.set;
+    w[i].dstBinding = i;
+    w[i].descriptorCount = 1;
+    w[i].descriptorType = p.bindings[i];
+  }
+  return w;
+}
+
+SamplerHandle makeTexelSampler(VkDevice device) {
+  VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+  info.magFilter = info.minFilter = VK_FILTER_NEAREST;
+  info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  VkSampler s = VK_NULL_HANDLE;
+  check(vkCreateSampler(device, &info, nullptr, &s), "vkCreateSampler");
+  return SamplerHandle(device, s);
 }
 
 void imageBarrier(VkCommandBuffer cmd, VkImage image, std::uint32_t layers, VkImageLayout from,

@@ -14,6 +14,7 @@ struct ComputePipeline {
   ShaderModuleHandle module;
   DescriptorPoolHandle pool;
   VkDescriptorSet set = VK_NULL_HANDLE;  ///< owned by pool
+  std::vector<VkDescriptorType> bindings;
 };
 
 /// Layout, module, pool and one descriptor set; pipelines per specialization via specialize().
@@ -23,6 +24,12 @@ ComputePipeline makeComputeLayout(VkDevice device, std::span<const std::uint32_t
 
 PipelineHandle specialize(VkDevice device, const ComputePipeline& p,
                           std::span<const std::uint32_t> constants);
+
+/// One write per binding of the set, in binding order; the caller sets the info pointers.
+std::vector<VkWriteDescriptorSet> descriptorWrites(const ComputePipeline& p);
+
+/// Nearest, clamp-to-edge: the shaders read texels with texelFetch and filter themselves.
+SamplerHandle makeTexelSampler(VkDevice device);
 
 /// Whole-image layout transition with a full memory dependency between the given stages.
 void imageBarrier(VkCommandBuffer cmd, VkImage image, std::uint32_t layers, VkImageLayout from,

@@ -1,10 +1,9 @@
 #include "ukfpano/render/cpu_renderer.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <thread>
 
+#include "parallel.hpp"
 #include "ukfpano/render/binning.hpp"
 
 namespace ukfpano::render {
@@ -38,42 +37,35 @@ Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned thr
   std::vector<glm::mat3> R_cam_world(job.size());
   for (std::size_t k = 0; k < job.size(); ++k) R_cam_world[k] = glm::transpose(job.R_world_cam[k]);
   Rgba8Image out(region.width, region.height);
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    for (std::size_t t; (t = next++) < bins.tileCount();) {
-      const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
-      for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
-        for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
-          const glm::vec3 d = panoramaDirection(job.pano, float(region.x + x), float(region.y + y));
-          glm::vec4 acc(0.0f);
-          for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e) {
-            const std::uint32_t entry = bins.entries[e];
-            const auto uv = projectToCamera(job.camera, R_cam_world[entry] * d);
-            if (!uv || !insideFrame(job.camera, *uv)) continue;
-            const glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
-            if (job.blend == Blend::kLatest) {
-              acc = glm::vec4(glm::vec3(c), 1.0f);
-            } else {
-              const float w = featherWeight(job.camera, *uv);
-              acc += glm::vec4(glm::vec3(c) * w, w);
-            }
+  parallelFor(bins.tileCount(), threads, [&](std::size_t t) {
+    const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
+    for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
+      for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
+        const glm::vec3 d = panoramaDirection(job.pano, float(region.x + x), float(region.y + y));
+        glm::vec4 acc(0.0f);
+        for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e) {
+          const std::uint32_t entry = bins.entries[e];
+          const auto uv = projectToCamera(job.camera, R_cam_world[entry] * d);
+          if (!uv || !insideFrame(job.camera, *uv)) continue;
+          const glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
+          if (job.blend == Blend::kLatest) {
+            acc = glm::vec4(glm::vec3(c), 1.0f);
+          } else {
+            const float w = featherWeight(job.camera, *uv);
+            acc += glm::vec4(glm::vec3(c) * w, w);
           }
-          std::uint8_t* p = out.at(x, y);
-          if (acc.w > 0.0f) {
-            const glm::vec3 rgb =
-                job.blend == Blend::kLatest ? glm::vec3(acc) : glm::vec3(acc) / acc.w;
-            p[0] = toUnorm8(rgb.r);
-            p[1] = toUnorm8(rgb.g);
-            p[2] = toUnorm8(rgb.b);
-            p[3] = 255;
-          }  // else background: zero colour, alpha 0 (Rgba8Image starts zeroed)
         }
-    }
-  };
-  const unsigned n = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::jthread> pool;
-  for (unsigned i = 1; i < n; ++i) pool.emplace_back(worker);
-  worker();
+        std::uint8_t* p = out.at(x, y);
+        if (acc.w > 0.0f) {
+          const glm::vec3 rgb =
+              job.blend == Blend::kLatest ? glm::vec3(acc) : glm::vec3(acc) / acc.w;
+          p[0] = toUnorm8(rgb.r);
+          p[1] = toUnorm8(rgb.g);
+          p[2] = toUnorm8(rgb.b);
+          p[3] = 255;
+        }  // else background: zero colour, alpha 0 (Rgba8Image starts zeroed)
+      }
+  });
   return out;
 }
 

@@ -115,16 +115,8 @@ struct GpuRenderer::Impl {
   Impl(const VulkanContext& c, GpuRenderOptions o)
       : ctx(c),
         options(o),
-        layout(makeComputeLayout(c.device(), composite_spv, kBindings, sizeof(CompositePush))) {
-    VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-    info.magFilter = VK_FILTER_NEAREST;
-    info.minFilter = VK_FILTER_NEAREST;
-    info.addressModeU = info.addressModeV = info.addressModeW =
-        VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    VkSampler s = VK_NULL_HANDLE;
-    check(vkCreateSampler(c.device(), &info, nullptr, &s), "vkCreateSampler");
-    sampler = SamplerHandle(c.device(), s);
-  }
+        layout(makeComputeLayout(c.device(), composite_spv, kBindings, sizeof(CompositePush))),
+        sampler(makeTexelSampler(c.device())) {}
 
   VkPipeline pipeline(const CompositeJob& job) {
     auto key = std::tuple{job.pano.projection, job.camera.kind, job.blend};
@@ -152,14 +144,7 @@ struct GpuRenderer::Impl {
                                       VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     VkDescriptorImageInfo accum_info{VK_NULL_HANDLE, accum.view.get(), VK_IMAGE_LAYOUT_GENERAL};
     VkDescriptorImageInfo out_info{VK_NULL_HANDLE, out.view.get(), VK_IMAGE_LAYOUT_GENERAL};
-    std::array<VkWriteDescriptorSet, 5> w{};
-    for (std::uint32_t i = 0; i < w.size(); ++i) {
-      w[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-      w[i].dstSet = layout.set;
-      w[i].dstBinding = i;
-      w[i].descriptorCount = 1;
-      w[i].descriptorType = kBindings[i];
-    }
+    std::vector<VkWriteDescriptorSet> w = descriptorWrites(layout);
     w[0].pImageInfo = &frames_info;
     w[1].pTexelBufferView = &rotations;
     w[2].pTexelBufferView = &tiles;

@@ -1,8 +1,7 @@
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <thread>
 
+#include "parallel.hpp"
 #include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/render/synth.hpp"
 
@@ -39,32 +38,24 @@ FrameStack synthesizeCpu(const SynthJob& job, unsigned threads) {
   out.ts = job.ts;
   out.rgba.resize(out.count() * out.frameBytes());
   const int s = job.supersample;
-  std::atomic<std::size_t> next{0};
-  const std::size_t rows = out.count() * std::size_t(cam.height);
-  auto worker = [&] {
-    for (std::size_t r; (r = next++) < rows;) {
-      const std::size_t k = r / cam.height;
-      const int y = int(r % cam.height);
-      const glm::mat3& R = job.R_world_cam[k];
-      for (int x = 0; x < cam.width; ++x) {
-        glm::vec4 sum(0.0f);
-        for (int sy = 0; sy < s; ++sy)
-          for (int sx = 0; sx < s; ++sx) {
-            const glm::vec2 uv = glm::vec2(x, y) - 0.5f + (glm::vec2(sx, sy) + 0.5f) / float(s);
-            sum += sampleWorld(*job.world, R * cameraRay(cam, uv.x, uv.y));
-          }
-        const glm::vec3 c = glm::vec3(sum) / float(s * s);
-        std::uint8_t* p = out.frame(k) + (std::size_t(y) * cam.width + x) * 4;
-        for (int i = 0; i < 3; ++i)
-          p[i] = std::uint8_t(std::lround(std::clamp(c[i], 0.0f, 1.0f) * 255.0f));
-        p[3] = 255;
-      }
+  parallelFor(out.count() * std::size_t(cam.height), threads, [&](std::size_t r) {
+    const std::size_t k = r / cam.height;
+    const int y = int(r % cam.height);
+    const glm::mat3& R = job.R_world_cam[k];
+    for (int x = 0; x < cam.width; ++x) {
+      glm::vec4 sum(0.0f);
+      for (int sy = 0; sy < s; ++sy)
+        for (int sx = 0; sx < s; ++sx) {
+          const glm::vec2 uv = glm::vec2(x, y) - 0.5f + (glm::vec2(sx, sy) + 0.5f) / float(s);
+          sum += sampleWorld(*job.world, R * cameraRay(cam, uv.x, uv.y));
+        }
+      const glm::vec3 c = glm::vec3(sum) / float(s * s);
+      std::uint8_t* p = out.frame(k) + (std::size_t(y) * cam.width + x) * 4;
+      for (int i = 0; i < 3; ++i)
+        p[i] = std::uint8_t(std::lround(std::clamp(c[i], 0.0f, 1.0f) * 255.0f));
+      p[3] = 255;
     }
-  };
-  const unsigned n = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::jthread> pool;
-  for (unsigned i = 1; i < n; ++i) pool.emplace_back(worker);
-  worker();
+  });
   return out;
 }
 

@@ -32,15 +32,9 @@ struct GpuSynthesizer::Impl {
   SamplerHandle sampler;
 
   explicit Impl(const VulkanContext& c)
-      : ctx(c), layout(makeComputeLayout(c.device(), synth_spv, kBindings, sizeof(SynthPush))) {
-    VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-    info.magFilter = info.minFilter = VK_FILTER_NEAREST;
-    info.addressModeU = info.addressModeV = info.addressModeW =
-        VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    VkSampler s = VK_NULL_HANDLE;
-    check(vkCreateSampler(c.device(), &info, nullptr, &s), "vkCreateSampler");
-    sampler = SamplerHandle(c.device(), s);
-  }
+      : ctx(c),
+        layout(makeComputeLayout(c.device(), synth_spv, kBindings, sizeof(SynthPush))),
+        sampler(makeTexelSampler(c.device())) {}
 
   FrameStack render(const SynthJob& job) {
     UKFPANO_ENSURE(job.world && job.world->width > 0 && job.world->height > 0);
@@ -79,14 +73,7 @@ struct GpuSynthesizer::Impl {
                                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     VkBufferView rot_view = rotations_view.get();
     VkDescriptorBufferInfo out_info{frames_out.buffer.get(), 0, VK_WHOLE_SIZE};
-    std::array<VkWriteDescriptorSet, 3> w{};
-    for (std::uint32_t i = 0; i < w.size(); ++i) {
-      w[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-      w[i].dstSet = layout.set;
-      w[i].dstBinding = i;
-      w[i].descriptorCount = 1;
-      w[i].descriptorType = kBindings[i];
-    }
+    std::vector<VkWriteDescriptorSet> w = descriptorWrites(layout);
     w[0].pImageInfo = &world_info;
     w[1].pTexelBufferView = &rot_view;
     w[2].pBufferInfo = &out_info;
