@@ -15,7 +15,7 @@ layout(constant_id = 4) const uint kPixelsY = 8u;     // tile height = 4 * kPixe
 
 #include "geometry.glsl"
 
-layout(set = 0, binding = 0) uniform sampler2DArray uFrames;  // RGBA8, one layer per entry
+layout(set = 0, binding = 0) uniform samplerBuffer uFrames;  // RGBA8 frames, one after another
 layout(set = 0, binding = 1) uniform samplerBuffer uRotations;  // R_cam_world rows, 3 per entry
 layout(set = 0, binding = 2) uniform usamplerBuffer uTiles;  // offsets[tiles + 1], entries
 layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;  // batches: sum rgb*w, sum w
@@ -40,13 +40,15 @@ const uint kPixels = kPixelsX * kPixelsY;
 vec4 sampleBilinear(vec2 uv, int layer) {
   vec2 fl = floor(uv);
   vec2 t = uv - fl;
-  ivec2 maxi = ivec2(pc.frameSize) - 1;
-  ivec2 i0 = clamp(ivec2(fl), ivec2(0), maxi);
-  ivec2 i1 = clamp(ivec2(fl) + 1, ivec2(0), maxi);
-  vec4 a = texelFetch(uFrames, ivec3(i0.x, i0.y, layer), 0);
-  vec4 b = texelFetch(uFrames, ivec3(i1.x, i0.y, layer), 0);
-  vec4 c = texelFetch(uFrames, ivec3(i0.x, i1.y, layer), 0);
-  vec4 d = texelFetch(uFrames, ivec3(i1.x, i1.y, layer), 0);
+  ivec2 size = ivec2(pc.frameSize);
+  ivec2 i0 = clamp(ivec2(fl), ivec2(0), size - 1);
+  ivec2 i1 = clamp(ivec2(fl) + 1, ivec2(0), size - 1);
+  int base = layer * size.x * size.y;
+  int row0 = base + i0.y * size.x, row1 = base + i1.y * size.x;
+  vec4 a = texelFetch(uFrames, row0 + i0.x);
+  vec4 b = texelFetch(uFrames, row0 + i1.x);
+  vec4 c = texelFetch(uFrames, row1 + i0.x);
+  vec4 d = texelFetch(uFrames, row1 + i1.x);
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 

@@ -40,7 +40,7 @@ static_assert(sizeof(CompositePush) == 64);
 enum PushFlags : std::uint32_t { kLoadAccum = 1, kStoreAccum = 2, kStoreOutput = 4 };
 
 constexpr std::array kBindings = {
-    VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+    VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
     VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
     VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
 
@@ -74,7 +74,6 @@ struct GpuRenderer::Impl {
   const VulkanContext& ctx;
   GpuRenderOptions options;
   ComputePipeline layout;
-  SamplerHandle sampler;
   std::map<std::tuple<Projection, CameraKind, Blend>, PipelineHandle> pipelines;
 
   /// Kept between renders of the same sizes: repeated and streaming renders then touch
@@ -82,9 +81,9 @@ struct GpuRenderer::Impl {
   /// much as the copy itself).
   struct Resources {
     std::array<std::uint32_t, 6> key{};
-    Image out, accum, frame_array;
-    Buffer staging, rotations;
-    BufferViewHandle rotations_view;
+    Image out, accum;
+    Buffer frames, rotations;
+    BufferViewHandle frames_view, rotations_view;
     Buffer readback;
   };
   std::optional<Resources> cache;
@@ -101,10 +100,11 @@ struct GpuRenderer::Impl {
     // A float accumulator only when frames come in several batches (16 bytes per pixel).
     r.accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, accumulate ? W : 1, accumulate ? H : 1,
                               1, VK_IMAGE_USAGE_STORAGE_BIT);
-    r.frame_array = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, fw, fh, batch,
-                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
-    r.staging =
-        ctx.createBuffer(VkDeviceSize(batch) * fw * fh * 4, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+    // Frames live in a host-visible texel buffer that the shader reads directly: the upload is
+    // one memcpy, with no buffer-to-image copy (on lavapipe that copy cost as much again).
+    r.frames = ctx.createBuffer(VkDeviceSize(batch) * fw * fh * 4,
+                                VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+    r.frames_view = ctx.createBufferView(r.frames, VK_FORMAT_R8G8B8A8_UNORM);
     r.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
                                    VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     r.rotations_view = ctx.createBufferView(r.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -115,8 +115,7 @@ struct GpuRenderer::Impl {
   Impl(const VulkanContext& c, GpuRenderOptions o)
       : ctx(c),
         options(o),
-        layout(makeComputeLayout(c.device(), composite_spv, kBindings, sizeof(CompositePush))),
-        sampler(makeTexelSampler(c.device())) {}
+        layout(makeComputeLayout(c.device(), composite_spv, kBindings, sizeof(CompositePush))) {}
 
   VkPipeline pipeline(const CompositeJob& job) {
     auto key = std::tuple{job.pano.projection, job.camera.kind, job.blend};
@@ -133,19 +132,18 @@ struct GpuRenderer::Impl {
   std::uint32_t batchSize(const CompositeJob& job) const {
     const std::uint64_t by_budget =
         std::max<std::uint64_t>(1, options.frame_budget_bytes / job.frames->frameBytes());
-    std::uint64_t n = std::min<std::uint64_t>(by_budget, ctx.limits().maxImageArrayLayers);
+    const std::uint64_t texels = std::uint64_t(job.frames->width) * job.frames->height;
+    std::uint64_t n = std::min<std::uint64_t>(by_budget, ctx.limits().maxTexelBufferElements / texels);
     if (options.max_frames_per_batch) n = std::min<std::uint64_t>(n, options.max_frames_per_batch);
     return std::uint32_t(std::max<std::uint64_t>(1, std::min<std::uint64_t>(n, job.size())));
   }
 
-  void bind(const Image& frames, VkBufferView rotations, VkBufferView tiles, const Image& accum,
+  void bind(VkBufferView frames, VkBufferView rotations, VkBufferView tiles, const Image& accum,
             const Image& out) const {
-    VkDescriptorImageInfo frames_info{sampler.get(), frames.view.get(),
-                                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     VkDescriptorImageInfo accum_info{VK_NULL_HANDLE, accum.view.get(), VK_IMAGE_LAYOUT_GENERAL};
     VkDescriptorImageInfo out_info{VK_NULL_HANDLE, out.view.get(), VK_IMAGE_LAYOUT_GENERAL};
     std::vector<VkWriteDescriptorSet> w = descriptorWrites(layout);
-    w[0].pImageInfo = &frames_info;
+    w[0].pTexelBufferView = &frames;
     w[1].pTexelBufferView = &rotations;
     w[2].pTexelBufferView = &tiles;
     w[3].pImageInfo = &accum_info;
@@ -173,8 +171,6 @@ struct GpuRenderer::Impl {
                                std::uint32_t(frames.height), batch);
     Image& out = res.out;
     Image& accum = res.accum;
-    Image& frame_array = res.frame_array;
-    Buffer& staging = res.staging;
     Buffer& rotations = res.rotations;
     BufferViewHandle& rotations_view = res.rotations_view;
     Buffer& readback = res.readback;
@@ -184,7 +180,7 @@ struct GpuRenderer::Impl {
       t0 = Clock::now();
       const std::uint32_t begin = b * batch;
       const std::uint32_t count = std::min<std::uint32_t>(batch, std::uint32_t(job.size()) - begin);
-      auto* dst = static_cast<std::uint8_t*>(staging.mapped);
+      auto* dst = static_cast<std::uint8_t*>(res.frames.mapped);
       auto* rot = static_cast<glm::vec4*>(rotations.mapped);
       for (std::uint32_t i = 0; i < count; ++i) {
         std::memcpy(dst + std::size_t(i) * frames.frameBytes(),
@@ -199,7 +195,7 @@ struct GpuRenderer::Impl {
       BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
       stats.upload_s += since(t0);
 
-      bind(frame_array, rotations_view.get(), tiles_view.get(), accum, out);
+      bind(res.frames_view.get(), rotations_view.get(), tiles_view.get(), accum, out);
       CompositePush push{};
       push.camera[0] = job.camera.fx;
       push.camera[1] = job.camera.fy;
@@ -221,21 +217,6 @@ struct GpuRenderer::Impl {
 
       t0 = Clock::now();
       ctx.submitAndWait([&](VkCommandBuffer cmd) {
-        imageBarrier(cmd, frame_array.image.get(), batch, VK_IMAGE_LAYOUT_UNDEFINED,
-                     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0,
-                     VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
-        std::vector<VkBufferImageCopy> copies(count);
-        for (std::uint32_t i = 0; i < count; ++i) {
-          copies[i].bufferOffset = VkDeviceSize(i) * frames.frameBytes();
-          copies[i].imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, i, 1};
-          copies[i].imageExtent = frame_array.extent;
-        }
-        vkCmdCopyBufferToImage(cmd, staging.buffer.get(), frame_array.image.get(),
-                               VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, count, copies.data());
-        imageBarrier(cmd, frame_array.image.get(), batch, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                     VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                     VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                     VK_ACCESS_SHADER_READ_BIT);
         if (b == 0) {
           for (VkImage img : {out.image.get(), accum.image.get()})
             imageBarrier(cmd, img, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
