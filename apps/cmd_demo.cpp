@@ -101,7 +101,7 @@ int runDemo(const DemoArgs& a) {
   job.frame_index = matched.frame_index;
   job.R_world_cam = matched.R_world_cam;
   render::RenderStats stats;
-  const render::Rgba8Image pano = backend->render(job, &stats, false);
+  const render::Rgba8Image pano = backend->render(job, &stats);
   media::writeImage(dir / "panorama.png", pano);
   const render::Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
   const double psnr = media::psnrWhereCovered(pano, world_small, pano);

@@ -14,8 +14,8 @@
 namespace ukfpano::app {
 namespace {
 
-/// Widest panorama the CLI assembles (in regions of at most 16384 x 8192, in memory).
-constexpr int kMaxCliWidth = 2 * render::kMaxPanoramaSide;
+/// Widest panorama the CLI writes (band by band beyond 16384 x 8192).
+constexpr int kMaxCliWidth = 65536;
 
 struct RenderArgs {
   std::string cam, out;
@@ -29,6 +29,7 @@ struct RenderArgs {
   double time_offset_s = 0.0;
   double max_gap_s = 0.1;
   float sharpen = render::kDefaultSharpen;
+  Backend::Bands bands;
 };
 
 render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
@@ -84,18 +85,15 @@ int runRender(const RenderArgs& a) {
   Backend backend(a.backend);
   render::RenderStats stats;
   const auto t0 = std::chrono::steady_clock::now();
-  const render::Rgba8Image pano_img = backend.render(job, &stats, pano.width > 8192);
+  const double covered = backend.renderToFile(job, a.out, a.bands, &stats);
   const double render_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::size_t covered = 0;
-  for (std::size_t i = 3; i < pano_img.pixels.size(); i += 4) covered += pano_img.pixels[i] != 0;
-  media::writeImage(a.out, pano_img);
   std::printf(
       "wrote %s: %d x %d %s, %s blend, %zu frames, %.1f %% covered; prefilter %.2f s, "
-      "render %.2f s (%.0f M pixel-frame samples/s)\n",
+      "render and write %.2f s (%.0f M pixel-frame samples/s rendering)\n",
       a.out.c_str(), pano.width, pano.height, render::toString(pano.projection), a.blend.c_str(),
-      m.frame_index.size(), 100.0 * double(covered) / (double(pano.width) * pano.height), sharpen_s,
-      render_s, double(stats.samples) / render_s / 1e6);
+      m.frame_index.size(), 100.0 * covered, sharpen_s, render_s,
+      double(stats.samples) / stats.total_s() / 1e6);
   return kExitOk;
 }
 
@@ -182,6 +180,12 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--sharpen", a->sharpen,
                 "interpolation prefilter amount a of [-a, 1+2a, -a] (0: off)")
       ->check(CLI::Range(0.0f, 0.45f));
+  c->add_option("--band-rows", a->bands.rows,
+                "rows per band beyond 16384 x 8192 (bands are streamed to the file)")
+      ->check(CLI::Range(1, 8192));
+  c->add_option("--region-width", a->bands.region_width, "widest region rendered at once")
+      ->check(CLI::Range(16, render::kMaxPanoramaSide));
+  c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
   a->camera.addOptions(*c);
   a->backend.addOptions(*c);
   return [a] { return runRender(*a); };

@@ -9,6 +9,9 @@
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/media/strip_writer.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
 
 namespace ukfpano::app {
@@ -105,40 +108,55 @@ std::string Backend::deviceName() const {
   return context_ ? context_->deviceName() : std::string("CPU reference");
 }
 
-render::Rgba8Image Backend::render(const render::CompositeJob& job, render::RenderStats* stats,
-                                   bool progress) {
-  // Regions of at most 16384 x 8192: within lavapipe's image and allocation limits.
-  constexpr int kRegionW = render::kMaxPanoramaSide, kRegionH = render::kMaxPanoramaSide / 2;
-  const int nx = (job.pano.width + kRegionW - 1) / kRegionW;
-  const int ny = (job.pano.height + kRegionH - 1) / kRegionH;
-  if (nx * ny == 1 && !progress) {
-    if (gpu_) return gpu_->render(job, job.fullRegion(), stats);
-    const auto t0 = std::chrono::steady_clock::now();
-    render::Rgba8Image img = render::renderCpu(job, job.fullRegion());
-    if (stats)
-      stats->gpu_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return img;
+namespace {
+
+constexpr int kOneGoWidth = render::kMaxPanoramaSide, kOneGoHeight = render::kMaxPanoramaSide / 2;
+
+std::size_t coveredPixels(const render::Rgba8Image& img) {
+  std::size_t n = 0;
+  for (std::size_t i = 3; i < img.pixels.size(); i += 4) n += img.pixels[i] != 0;
+  return n;
+}
+
+}  // namespace
+
+render::Rgba8Image Backend::render(const render::CompositeJob& job, render::RenderStats* stats) {
+  UKFPANO_ENSURE(job.pano.width <= kOneGoWidth && job.pano.height <= kOneGoHeight);
+  if (gpu_) return gpu_->render(job, job.fullRegion(), stats);
+  return render::renderCpu(job, job.fullRegion(), 0, stats);
+}
+
+double Backend::renderToFile(const render::CompositeJob& job, const std::filesystem::path& out,
+                             const Bands& bands, render::RenderStats* stats) {
+  const int W = job.pano.width, H = job.pano.height;
+  if (!bands.force && W <= kOneGoWidth && H <= kOneGoHeight) {
+    const render::Rgba8Image img = render(job, stats);
+    media::writeImage(out, img);
+    return double(coveredPixels(img)) / (double(W) * H);
   }
-  render::Rgba8Image out(job.pano.width, job.pano.height);
-  int done = 0;
-  for (int ry = 0; ry < ny; ++ry)
-    for (int rx = 0; rx < nx; ++rx) {
-      const render::Region r{rx * kRegionW, ry * kRegionH,
-                             std::min(kRegionW, job.pano.width - rx * kRegionW),
-                             std::min(kRegionH, job.pano.height - ry * kRegionH)};
-      if (progress)
-        std::fprintf(stderr, "render: region %d/%d (%d x %d at %d,%d)\n", ++done, nx * ny, r.width,
-                     r.height, r.x, r.y);
-      const auto t0 = std::chrono::steady_clock::now();
+  UKFPANO_ENSURE(bands.rows > 0 && bands.region_width > 0);
+  const int rows = std::min(bands.rows, kOneGoHeight);
+  const int region_w = std::min(bands.region_width, kOneGoWidth);
+  media::StripWriter writer(out, W, H);
+  std::size_t covered = 0;
+  const int band_count = (H + rows - 1) / rows;
+  for (int b = 0; b < band_count; ++b) {
+    const int y0 = b * rows, h = std::min(rows, H - y0);
+    std::fprintf(stderr, "render: band %d/%d (rows %d-%d of %d)\n", b + 1, band_count, y0,
+                 y0 + h - 1, H);
+    render::Rgba8Image band(W, h);
+    for (int x0 = 0; x0 < W; x0 += region_w) {
+      const render::Region r{x0, y0, std::min(region_w, W - x0), h};
       const render::Rgba8Image part =
-          gpu_ ? gpu_->render(job, r, stats) : render::renderCpu(job, r);
-      if (!gpu_ && stats)
-        stats->gpu_s +=
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      for (int y = 0; y < r.height; ++y)
-        std::copy_n(part.at(0, y), std::size_t(r.width) * 4, out.at(r.x, r.y + y));
+          gpu_ ? gpu_->render(job, r, stats) : render::renderCpu(job, r, 0, stats);
+      for (int y = 0; y < h; ++y)
+        std::copy_n(part.at(0, y), std::size_t(r.width) * 4, band.at(x0, y));
     }
-  return out;
+    covered += coveredPixels(band);
+    writer.write(band);
+  }
+  writer.commit();
+  return double(covered) / (double(W) * H);
 }
 
 }  // namespace ukfpano::app

@@ -2,6 +2,7 @@
 /// What the render, synth, bench render and demo commands share: camera files, rotation
 /// sources, camera models, the Vulkan context and the GPU-or-CPU backend.
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,10 +53,20 @@ class Backend {
   const render::VulkanContext* context() const { return context_.get(); }
   std::string deviceName() const;
 
-  /// The whole panorama, region by region when a side exceeds the GPU's image limit, with
-  /// progress on stderr when `progress` is set.
-  render::Rgba8Image render(const render::CompositeJob& job, render::RenderStats* stats,
-                            bool progress);
+  /// The whole panorama in one region (at most 16384 x 8192).
+  render::Rgba8Image render(const render::CompositeJob& job, render::RenderStats* stats);
+
+  /// Renders straight into an image file. Panoramas within one region are rendered whole;
+  /// larger ones (or any, when `bands` asks for it) band by band of `bands.rows` rows, each
+  /// band in regions at most `bands.region_width` wide, and streamed to the file, so memory
+  /// stays bounded by one band. Progress on stderr per band. Returns the covered fraction.
+  struct Bands {
+    int rows = 2048;
+    int region_width = render::kMaxPanoramaSide;
+    bool force = false;
+  };
+  double renderToFile(const render::CompositeJob& job, const std::filesystem::path& out,
+                      const Bands& bands, render::RenderStats* stats);
 
  private:
   std::unique_ptr<render::VulkanContext> context_;

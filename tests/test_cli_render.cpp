@@ -48,6 +48,10 @@ TEST_F(CliRender, SynthThenRenderWritesAPanoramaWithAlpha) {
   const render::Rgba8Image pano = media::readImage(path("pano.png"));
   EXPECT_EQ(pano.width, 256);
   EXPECT_EQ(pano.height, 128);
+  // A slow turn about z at the horizon: covered pixels opaque, the sky and ground transparent.
+  EXPECT_EQ(pano.at(128, 64)[3], 255);
+  EXPECT_EQ(pano.at(128, 2)[3], 0);
+  EXPECT_EQ(pano.at(128, 125)[3], 0);
   // The last frame (ts 102.05) minus the offset is inside the log; without the offset it is not.
   const CliRun late = render(path("cam.mat"), path("pano2.png"));
   ASSERT_EQ(late.exit_code, 0) << late.output;
@@ -130,7 +134,7 @@ TEST_F(CliRender, OutOfRangeSizesAndOutputTypesAreRefused) {
     int code;
     std::string problem;
   };
-  for (const Case& c : {Case{"--width 8", 1, "--width"}, Case{"--width 40000", 1, "--width"},
+  for (const Case& c : {Case{"--width 8", 1, "--width"}, Case{"--width 70000", 1, "--width"},
                         Case{"--width 256 --height 100000", 1, "--height"},
                         Case{"--width 256 --lat-max 95", 1, "--lat-max"},
                         Case{"--width 256 --blend average", 1, "--blend"}}) {
@@ -144,6 +148,24 @@ TEST_F(CliRender, OutOfRangeSizesAndOutputTypesAreRefused) {
   EXPECT_EQ(bmp.exit_code, 2) << bmp.output;
   EXPECT_NE(bmp.output.find("unsupported output type"), std::string::npos) << bmp.output;
   EXPECT_FALSE(fs::exists(path("pano.bmp")));
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, BandedOutputIsTheSameImage) {
+  ASSERT_EQ(synth().exit_code, 0);
+  ASSERT_EQ(render(path("cam.mat"), path("whole.png")).exit_code, 0);
+  const render::Rgba8Image whole = media::readImage(path("whole.png"));
+  for (const char* ext : {".png", ".tif"}) {
+    const std::string out = path(std::string("banded") + ext);
+    // Bands of 24 rows, regions 100 wide: 6 bands of 3 regions for a 256 x 128 panorama.
+    const CliRun r = render(path("cam.mat"), out, "--banded --band-rows 24 --region-width 100");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("band 6/6"), std::string::npos) << r.output;
+    const render::Rgba8Image banded = media::readImage(out);
+    EXPECT_EQ(banded.pixels, whole.pixels) << ext;
+  }
+  const CliRun bad = render(path("cam.mat"), path("no/such/dir/p.png"), "--banded");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
   expectNoTemporaries();
 }
 

@@ -1,5 +1,6 @@
 #include "ukfpano/io/cam_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "mat_file.hpp"
@@ -32,15 +33,25 @@ CameraFrames loadCameraFile(const std::filesystem::path& path) {
   out.height = int(h);
   out.rgba.resize(k * h * w * 4);
   const auto* src = static_cast<const std::uint8_t*>(cam->data);
-  // cam(row, col, ch, f) sits at row + h * (col + w * (ch + 3 * f)).
-  for (std::size_t f = 0; f < k; ++f)
-    for (std::size_t ch = 0; ch < 3; ++ch) {
-      const std::uint8_t* plane = src + h * w * (ch + 3 * f);
-      std::uint8_t* dst = out.rgba.data() + f * h * w * 4 + ch;
-      for (std::size_t col = 0; col < w; ++col)
-        for (std::size_t row = 0; row < h; ++row) dst[(row * w + col) * 4] = plane[row + h * col];
-    }
-  for (std::size_t i = 3; i < out.rgba.size(); i += 4) out.rgba[i] = 255;
+  // cam(row, col, ch, f) sits at row + h * (col + w * (ch + 3 * f)). Transposed in 32 x 32
+  // blocks so that both the column-major reads and the row-major writes stay in cache.
+  constexpr std::size_t kBlock = 32;
+  for (std::size_t f = 0; f < k; ++f) {
+    const std::uint8_t* planes[3] = {src + h * w * (3 * f), src + h * w * (3 * f + 1),
+                                     src + h * w * (3 * f + 2)};
+    std::uint8_t* dst = out.rgba.data() + f * h * w * 4;
+    for (std::size_t c0 = 0; c0 < w; c0 += kBlock)
+      for (std::size_t r0 = 0; r0 < h; r0 += kBlock)
+        for (std::size_t col = c0; col < std::min(w, c0 + kBlock); ++col)
+          for (std::size_t row = r0; row < std::min(h, r0 + kBlock); ++row) {
+            std::uint8_t* p = dst + (row * w + col) * 4;
+            const std::size_t i = row + h * col;
+            p[0] = planes[0][i];
+            p[1] = planes[1][i];
+            p[2] = planes[2][i];
+            p[3] = 255;
+          }
+  }
   return out;
 }
 

@@ -28,11 +28,25 @@ cv::Mat wrap(const render::Rgba8Image& img) {
 render::Rgba8Image readImage(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw io::InputError(path.string(), "no such file");
-  const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) throw io::InputError(path.string(), "not an image OpenCV can read");
-  render::Rgba8Image out(bgr.cols, bgr.rows);
+  cv::Mat img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw io::InputError(path.string(), "not an image OpenCV can read");
+  if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257.0 : 255.0);
+  render::Rgba8Image out(img.cols, img.rows);
   cv::Mat rgba = wrap(out);
-  cv::cvtColor(bgr, rgba, cv::COLOR_BGR2RGBA);
+  switch (img.channels()) {
+    case 1:
+      cv::cvtColor(img, rgba, cv::COLOR_GRAY2RGBA);
+      break;
+    case 3:
+      cv::cvtColor(img, rgba, cv::COLOR_BGR2RGBA);
+      break;
+    case 4:
+      cv::cvtColor(img, rgba, cv::COLOR_BGRA2RGBA);
+      break;
+    default:
+      throw io::InputError(path.string(), "unsupported channel count " +
+                                              std::to_string(img.channels()));
+  }
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "ukfpano/render/cpu_renderer.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "parallel.hpp"
@@ -32,8 +33,17 @@ glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv) 
   return glm::mix(top, bottom, t.y);
 }
 
-Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads) {
+Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads,
+                     RenderStats* stats) {
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
   const TileBins bins = binFrames(job, region);
+  if (stats) {
+    stats->bin_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    stats->samples += binnedSamples(bins, region);
+    ++stats->batches;
+  }
+  t0 = Clock::now();
   std::vector<glm::mat3> R_cam_world(job.size());
   for (std::size_t k = 0; k < job.size(); ++k) R_cam_world[k] = glm::transpose(job.R_world_cam[k]);
   Rgba8Image out(region.width, region.height);
@@ -66,6 +76,7 @@ Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned thr
         }  // else background: zero colour, alpha 0 (Rgba8Image starts zeroed)
       }
   });
+  if (stats) stats->gpu_s += std::chrono::duration<double>(Clock::now() - t0).count();
   return out;
 }
 

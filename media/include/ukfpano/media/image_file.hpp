@@ -6,7 +6,7 @@
 
 namespace ukfpano::media {
 
-/// Any format OpenCV reads, as RGBA (alpha 255 where the file has none). InputError otherwise.
+/// Any format OpenCV reads, as 8-bit RGBA (the file's alpha, else 255). InputError otherwise.
 render::Rgba8Image readImage(const std::filesystem::path& path);
 
 /// True for the extensions writeImage supports: .png, .jpg/.jpeg, .tif/.tiff.

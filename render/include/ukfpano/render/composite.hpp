@@ -31,6 +31,18 @@ struct CompositeJob {
   Region fullRegion() const { return {0, 0, pano.width, pano.height}; }
 };
 
+/// Where the time of a render went.
+struct RenderStats {
+  double bin_s = 0;           ///< CPU tile binning
+  double upload_s = 0;        ///< filling staging memory (frames, rotations, tile lists)
+  double gpu_s = 0;           ///< submitted work: copies, dispatches, readback copy
+  double readback_s = 0;      ///< copying the result out of mapped memory
+  std::uint64_t samples = 0;  ///< pixel-frame pairs tested (binned)
+  int batches = 0;
+  RenderStats& operator+=(const RenderStats& o);
+  double total_s() const { return bin_s + upload_s + gpu_s + readback_s; }
+};
+
 /// Contract checks shared by both renderers: sizes in range, one rotation per entry, frames
 /// of the camera's size, the region inside the panorama.
 void ensureValid(const CompositeJob& job, const Region& region);

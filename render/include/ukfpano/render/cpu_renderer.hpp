@@ -10,6 +10,7 @@ namespace ukfpano::render {
 glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv);
 
 /// Renders `region` of the job's panorama; threads = 0 uses every core.
-Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads = 0);
+Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads = 0,
+                     RenderStats* stats = nullptr);
 
 }  // namespace ukfpano::render

@@ -18,16 +18,6 @@ struct GpuRenderOptions {
   std::uint32_t max_frames_per_batch = 0;
 };
 
-struct RenderStats {
-  double bin_s = 0;           ///< CPU tile binning
-  double upload_s = 0;        ///< filling staging memory (frames, rotations, tile lists)
-  double gpu_s = 0;           ///< submitted work: copies, dispatches, readback copy
-  double readback_s = 0;      ///< copying the result out of mapped memory
-  std::uint64_t samples = 0;  ///< pixel-frame pairs tested (binned)
-  int batches = 0;
-  RenderStats& operator+=(const RenderStats& o);
-  double total_s() const { return bin_s + upload_s + gpu_s + readback_s; }
-};
 
 class GpuRenderer {
  public:
