@@ -98,7 +98,11 @@ Backend::Backend(const BackendOptions& o) {
   }
   context_ =
       std::make_unique<render::VulkanContext>(render::ContextOptions{o.device, o.validation});
-  gpu_ = std::make_unique<render::GpuRenderer>(*context_);
+  render::GpuRenderOptions gpu_options;
+  gpu_options.progress = [this](std::size_t done, std::size_t total) {
+    reportProgress(done, total);
+  };
+  gpu_ = std::make_unique<render::GpuRenderer>(*context_, gpu_options);
   std::fprintf(stderr, "renderer: Vulkan on %s\n", context_->deviceName().c_str());
 }
 
@@ -120,7 +124,18 @@ std::size_t coveredPixels(const render::Rgba8Image& img) {
 
 }  // namespace
 
+void Backend::reportProgress(std::size_t done, std::size_t total) {
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  const int percent = int(100 * done / std::max<std::size_t>(total, 1));
+  if (elapsed < 1.0 || percent < reported_percent_ + 10) return;
+  std::fprintf(stderr, "render: %d %% (%.1f s)\n", percent, elapsed);
+  reported_percent_ = percent;
+}
+
 render::Rgba8Image Backend::render(const render::CompositeJob& job, render::RenderStats* stats) {
+  started_ = std::chrono::steady_clock::now();
+  reported_percent_ = 0;
   UKFPANO_ENSURE(job.pano.width <= kOneGoWidth && job.pano.height <= kOneGoHeight);
   if (gpu_) return gpu_->render(job, job.fullRegion(), stats);
   return render::renderCpu(job, job.fullRegion(), 0, stats);
@@ -135,6 +150,8 @@ double Backend::renderToFile(const render::CompositeJob& job, const std::filesys
     return double(coveredPixels(img)) / (double(W) * H);
   }
   UKFPANO_ENSURE(bands.rows > 0 && bands.region_width > 0);
+  started_ = std::chrono::steady_clock::now();
+  reported_percent_ = 100;  // bands report themselves
   const int rows = std::min(bands.rows, kOneGoHeight);
   const int region_w = std::min(bands.region_width, kOneGoWidth);
   media::StripWriter writer(out, W, H);

@@ -2,6 +2,7 @@
 /// What the render, synth, bench render and demo commands share: camera files, rotation
 /// sources, camera models, the Vulkan context and the GPU-or-CPU backend.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -69,8 +70,13 @@ class Backend {
                       const Bands& bands, render::RenderStats* stats);
 
  private:
+  /// Prints "render: N %" on stderr once a render has run for a second, every 10 %.
+  void reportProgress(std::size_t done, std::size_t total);
+
   std::unique_ptr<render::VulkanContext> context_;
   std::unique_ptr<render::GpuRenderer> gpu_;
+  std::chrono::steady_clock::time_point started_;
+  int reported_percent_ = 0;
 };
 
 }  // namespace ukfpano::app

@@ -31,6 +31,7 @@ layout(push_constant) uniform Push {
   uint flags;          // 1: load accumulator, 2: store accumulator, 4: store output
   uint tilesX;
   uint entryBase;      // first entry index of this batch (entries are global)
+  uint tileRowBase;    // first tile row of this dispatch (long renders go in chunks)
 }
 pc;
 
@@ -53,7 +54,8 @@ vec4 sampleBilinear(vec2 uv, int layer) {
 }
 
 void main() {
-  const ivec2 tileOrigin = ivec2(gl_WorkGroupID.xy) * ivec2(8 * kPixelsX, 4 * kPixelsY);
+  const uvec2 tileId = uvec2(gl_WorkGroupID.x, gl_WorkGroupID.y + pc.tileRowBase);
+  const ivec2 tileOrigin = ivec2(tileId) * ivec2(8 * kPixelsX, 4 * kPixelsY);
   const ivec2 lane = ivec2(gl_LocalInvocationID.xy);
   vec3 dir[kPixels];
   vec4 acc[kPixels];
@@ -63,7 +65,7 @@ void main() {
     bool inside = all(lessThan(p, pc.regionSize));
     acc[i] = ((pc.flags & 1u) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
   }
-  const uint tile = gl_WorkGroupID.y * pc.tilesX + gl_WorkGroupID.x;
+  const uint tile = tileId.y * pc.tilesX + tileId.x;
   const uint begin = texelFetch(uTiles, int(tile)).x;
   const uint end = texelFetch(uTiles, int(tile) + 1).x;
   for (uint e = begin; e < end; ++e) {

@@ -171,11 +171,23 @@ TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
     job.R_world_cam = R;
     for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
     GpuRenderer whole(*gpuContext());
-    GpuRenderer batched(*gpuContext(), GpuRenderOptions{512ull << 20, 3});
+    // Batches of 3 frames, and dispatches in pieces for progress reports.
+    std::size_t calls = 0, last_done = 0, last_total = 0;
+    GpuRenderOptions options;
+    options.max_frames_per_batch = 3;
+    options.progress = [&](std::size_t done, std::size_t total) {
+      ++calls;
+      EXPECT_GT(done, last_done);
+      last_done = done;
+      last_total = total;
+    };
+    GpuRenderer batched(*gpuContext(), options);
     RenderStats stats;
     const Rgba8Image a = whole.render(job, job.fullRegion());
     const Rgba8Image b = batched.render(job, job.fullRegion(), &stats);
     EXPECT_EQ(stats.batches, 7);
+    EXPECT_GT(calls, 7u);
+    EXPECT_EQ(last_done, last_total);
     EXPECT_GE(compareImages(a, b).fraction(), 0.999) << toString(blend);
     // A region equals the same rectangle of the whole panorama.
     const Region region{100, 37, 333, 200};

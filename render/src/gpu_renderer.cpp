@@ -34,8 +34,9 @@ struct CompositePush {
   std::uint32_t flags;
   std::uint32_t tiles_x;
   std::uint32_t entry_base;
+  std::uint32_t tile_row_base;
 };
-static_assert(sizeof(CompositePush) == 64);
+static_assert(sizeof(CompositePush) == 68);
 
 enum PushFlags : std::uint32_t { kLoadAccum = 1, kStoreAccum = 2, kStoreOutput = 4 };
 
@@ -133,7 +134,8 @@ struct GpuRenderer::Impl {
     const std::uint64_t by_budget =
         std::max<std::uint64_t>(1, options.frame_budget_bytes / job.frames->frameBytes());
     const std::uint64_t texels = std::uint64_t(job.frames->width) * job.frames->height;
-    std::uint64_t n = std::min<std::uint64_t>(by_budget, ctx.limits().maxTexelBufferElements / texels);
+    std::uint64_t n =
+        std::min<std::uint64_t>(by_budget, ctx.limits().maxTexelBufferElements / texels);
     if (options.max_frames_per_batch) n = std::min<std::uint64_t>(n, options.max_frames_per_batch);
     return std::uint32_t(std::max<std::uint64_t>(1, std::min<std::uint64_t>(n, job.size())));
   }
@@ -175,6 +177,9 @@ struct GpuRenderer::Impl {
     BufferViewHandle& rotations_view = res.rotations_view;
     Buffer& readback = res.readback;
     const VkPipeline pipe = pipeline(job);
+    const auto tiles_y = std::uint32_t(bins.tiles_y);
+    // With a progress callback, about ten submissions per batch instead of one.
+    const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;
 
     for (std::uint32_t b = 0; b < batches; ++b) {
       t0 = Clock::now();
@@ -216,43 +221,51 @@ struct GpuRenderer::Impl {
       push.flags = (b > 0 ? kLoadAccum : 0u) | (last ? kStoreOutput : kStoreAccum);
 
       t0 = Clock::now();
-      ctx.submitAndWait([&](VkCommandBuffer cmd) {
-        if (b == 0) {
-          for (VkImage img : {out.image.get(), accum.image.get()})
-            imageBarrier(cmd, img, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
-                         VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
-        }
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.layout.get(), 0, 1,
-                                &layout.set, 0, nullptr);
-        vkCmdPushConstants(cmd, layout.layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push,
-                           &push);
-        vkCmdDispatch(cmd, std::uint32_t(bins.tiles_x), std::uint32_t(bins.tiles_y), 1);
-        if (last) {
-          imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_GENERAL,
-                       VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                       VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                       VK_ACCESS_TRANSFER_READ_BIT);
-          VkBufferImageCopy copy{};
-          copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-          copy.imageExtent = out.extent;
-          vkCmdCopyImageToBuffer(cmd, out.image.get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                                 readback.buffer.get(), 1, &copy);
-          VkMemoryBarrier host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-          host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-          host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-          vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0,
-                               1, &host, 0, nullptr, 0, nullptr);
-        } else {
-          VkMemoryBarrier next{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-          next.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-          next.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-          vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                               VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &next, 0, nullptr, 0,
-                               nullptr);
-        }
-      });
+      for (std::uint32_t row0 = 0; row0 < tiles_y; row0 += chunk_rows) {
+        const std::uint32_t rows = std::min(chunk_rows, tiles_y - row0);
+        const bool first_chunk = row0 == 0, last_chunk = row0 + rows == tiles_y;
+        push.tile_row_base = row0;
+        ctx.submitAndWait([&](VkCommandBuffer cmd) {
+          if (b == 0 && first_chunk) {
+            for (VkImage img : {out.image.get(), accum.image.get()})
+              imageBarrier(cmd, img, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
+                           VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0,
+                           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                           VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
+          }
+          vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
+          vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.layout.get(), 0, 1,
+                                  &layout.set, 0, nullptr);
+          vkCmdPushConstants(cmd, layout.layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push,
+                             &push);
+          vkCmdDispatch(cmd, std::uint32_t(bins.tiles_x), rows, 1);
+          if (!last_chunk) return;  // later chunks write other pixels: no dependency
+          if (last) {
+            imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_GENERAL,
+                         VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_ACCESS_TRANSFER_READ_BIT);
+            VkBufferImageCopy copy{};
+            copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            copy.imageExtent = out.extent;
+            vkCmdCopyImageToBuffer(cmd, out.image.get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                                   readback.buffer.get(), 1, &copy);
+            VkMemoryBarrier host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+            host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0,
+                                 1, &host, 0, nullptr, 0, nullptr);
+          } else {
+            VkMemoryBarrier next{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            next.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+            next.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                 VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &next, 0, nullptr, 0,
+                                 nullptr);
+          }
+        });
+        if (options.progress) options.progress(b * tiles_y + row0 + rows, batches * tiles_y);
+      }
       stats.gpu_s += since(t0);
       ++stats.batches;
     }

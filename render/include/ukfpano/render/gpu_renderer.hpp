@@ -3,6 +3,7 @@
 /// image per batch (one large copy), rotations and tile lists as texel buffers; the panorama
 /// region comes back in one copy. Batches are as large as the device allows.
 #include <cstdint>
+#include <functional>
 #include <memory>
 
 #include "ukfpano/render/composite.hpp"
@@ -16,6 +17,9 @@ struct GpuRenderOptions {
   std::uint64_t frame_budget_bytes = 512ull << 20;
   /// Upper bound on frames per batch (0: the device's maxImageArrayLayers).
   std::uint32_t max_frames_per_batch = 0;
+  /// Called as work completes (done and total in tile rows, over all batches); when set, each
+  /// batch is dispatched in about ten pieces so that long renders report as they go.
+  std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
 
