@@ -5,11 +5,11 @@
 #include <thread>
 
 #include "inputs.hpp"
+#include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
-#include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/media/strip_writer.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"

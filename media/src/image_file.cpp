@@ -44,8 +44,8 @@ render::Rgba8Image readImage(const std::filesystem::path& path) {
       cv::cvtColor(img, rgba, cv::COLOR_BGRA2RGBA);
       break;
     default:
-      throw io::InputError(path.string(), "unsupported channel count " +
-                                              std::to_string(img.channels()));
+      throw io::InputError(path.string(),
+                           "unsupported channel count " + std::to_string(img.channels()));
   }
   return out;
 }

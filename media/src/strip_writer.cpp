@@ -165,8 +165,7 @@ class JpegEncoder : public StripWriter::Encoder {
 
 }  // namespace
 
-StripWriter::StripWriter(const std::filesystem::path& path, int width, int height,
-                         int jpeg_quality)
+StripWriter::StripWriter(const std::filesystem::path& path, int width, int height, int jpeg_quality)
     : path_(path), width_(width), height_(height) {
   UKFPANO_ENSURE(width > 0 && height > 0);
   const std::string ext = lowerExtension(path);

@@ -22,7 +22,6 @@ struct GpuRenderOptions {
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
-
 class GpuRenderer {
  public:
   explicit GpuRenderer(const VulkanContext& context, GpuRenderOptions options = {});
