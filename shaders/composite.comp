@@ -28,10 +28,12 @@ layout(push_constant) uniform Push {
   ivec2 regionOrigin;  // region top-left in the full panorama
   ivec2 regionSize;
   float tanLatMax;     // cylindrical only
-  uint flags;          // 1: load accumulator, 2: store accumulator, 4: store output
+  uint flags;          // 1: load accumulator, 2: store accumulator, 4: store output,
+                       // 8: leave tiles without frames untouched
   uint tilesX;
   uint entryBase;      // first entry index of this batch (entries are global)
   uint tileRowBase;    // first tile row of this dispatch (long renders go in chunks)
+  uint tileColBase;    // first tile column (streaming updates dispatch a frame's footprint)
 }
 pc;
 
@@ -54,9 +56,13 @@ vec4 sampleBilinear(vec2 uv, int layer) {
 }
 
 void main() {
-  const uvec2 tileId = uvec2(gl_WorkGroupID.x, gl_WorkGroupID.y + pc.tileRowBase);
+  const uvec2 tileId = gl_WorkGroupID.xy + uvec2(pc.tileColBase, pc.tileRowBase);
   const ivec2 tileOrigin = ivec2(tileId) * ivec2(8 * kPixelsX, 4 * kPixelsY);
   const ivec2 lane = ivec2(gl_LocalInvocationID.xy);
+  const uint tile = tileId.y * pc.tilesX + tileId.x;
+  const uint begin = texelFetch(uTiles, int(tile)).x;
+  const uint end = texelFetch(uTiles, int(tile) + 1).x;
+  if ((pc.flags & 8u) != 0u && begin == end) return;  // uniform per workgroup
   vec3 dir[kPixels];
   vec4 acc[kPixels];
   for (uint i = 0u; i < kPixels; ++i) {
@@ -65,9 +71,6 @@ void main() {
     bool inside = all(lessThan(p, pc.regionSize));
     acc[i] = ((pc.flags & 1u) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
   }
-  const uint tile = tileId.y * pc.tilesX + tileId.x;
-  const uint begin = texelFetch(uTiles, int(tile)).x;
-  const uint end = texelFetch(uTiles, int(tile) + 1).x;
   for (uint e = begin; e < end; ++e) {
     const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);
     const vec3 r0 = texelFetch(uRotations, 3 * local).xyz;

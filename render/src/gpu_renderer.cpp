@@ -9,8 +9,7 @@
 #include <optional>
 #include <tuple>
 
-#include "composite_spv.h"
-#include "compute_pipeline.hpp"
+#include "composite_kernel.hpp"
 #include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/render/binning.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
@@ -21,42 +20,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-/// Mirrors `Push` in shaders/composite.comp (std430 push-constant layout).
-struct CompositePush {
-  float camera[4];
-  float pano_size[2];
-  float frame_size[2];
-  std::int32_t region_origin[2];
-  std::int32_t region_size[2];
-  float tan_lat_max;
-  std::uint32_t flags;
-  std::uint32_t tiles_x;
-  std::uint32_t entry_base;
-  std::uint32_t tile_row_base;
-};
-static_assert(sizeof(CompositePush) == 68);
-
-enum PushFlags : std::uint32_t { kLoadAccum = 1, kStoreAccum = 2, kStoreOutput = 4 };
-
-constexpr std::array kBindings = {
-    VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-    VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
-    VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
-
-/// Tile lists of entries [begin, end) only, in the shader's layout: offsets then entries.
-std::vector<std::uint32_t> batchLists(const TileBins& bins, std::uint32_t begin,
-                                      std::uint32_t end) {
-  const std::size_t tiles = bins.tileCount();
-  std::vector<std::uint32_t> out(tiles + 1);
-  for (std::size_t t = 0; t < tiles; ++t) {
-    out[t] = std::uint32_t(out.size());
-    for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e)
-      if (bins.entries[e] >= begin && bins.entries[e] < end) out.push_back(bins.entries[e]);
-  }
-  out[tiles] = std::uint32_t(out.size());
-  return out;
 }
 
 }  // namespace
@@ -74,8 +37,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
 struct GpuRenderer::Impl {
   const VulkanContext& ctx;
   GpuRenderOptions options;
-  ComputePipeline layout;
-  std::map<std::tuple<Projection, CameraKind, Blend>, PipelineHandle> pipelines;
+  CompositeKernel kernel;
 
   /// Kept between renders of the same sizes: repeated and streaming renders then touch
   /// memory that is already mapped (on a CPU device the first touch of fresh memory costs as
@@ -113,22 +75,7 @@ struct GpuRenderer::Impl {
     return cache.emplace(std::move(r));
   }
 
-  Impl(const VulkanContext& c, GpuRenderOptions o)
-      : ctx(c),
-        options(o),
-        layout(makeComputeLayout(c.device(), composite_spv, kBindings, sizeof(CompositePush))) {}
-
-  VkPipeline pipeline(const CompositeJob& job) {
-    auto key = std::tuple{job.pano.projection, job.camera.kind, job.blend};
-    auto it = pipelines.find(key);
-    if (it == pipelines.end()) {
-      const std::array<std::uint32_t, 5> constants = {
-          std::uint32_t(job.pano.projection), std::uint32_t(job.camera.kind),
-          std::uint32_t(job.blend), kTileWidth / 8, kTileHeight / 4};
-      it = pipelines.emplace(key, specialize(ctx.device(), layout, constants)).first;
-    }
-    return it->second.get();
-  }
+  Impl(const VulkanContext& c, GpuRenderOptions o) : ctx(c), options(o), kernel(c) {}
 
   std::uint32_t batchSize(const CompositeJob& job) const {
     const std::uint64_t by_budget =
@@ -138,19 +85,6 @@ struct GpuRenderer::Impl {
         std::min<std::uint64_t>(by_budget, ctx.limits().maxTexelBufferElements / texels);
     if (options.max_frames_per_batch) n = std::min<std::uint64_t>(n, options.max_frames_per_batch);
     return std::uint32_t(std::max<std::uint64_t>(1, std::min<std::uint64_t>(n, job.size())));
-  }
-
-  void bind(VkBufferView frames, VkBufferView rotations, VkBufferView tiles, const Image& accum,
-            const Image& out) const {
-    VkDescriptorImageInfo accum_info{VK_NULL_HANDLE, accum.view.get(), VK_IMAGE_LAYOUT_GENERAL};
-    VkDescriptorImageInfo out_info{VK_NULL_HANDLE, out.view.get(), VK_IMAGE_LAYOUT_GENERAL};
-    std::vector<VkWriteDescriptorSet> w = descriptorWrites(layout);
-    w[0].pTexelBufferView = &frames;
-    w[1].pTexelBufferView = &rotations;
-    w[2].pTexelBufferView = &tiles;
-    w[3].pImageInfo = &accum_info;
-    w[4].pImageInfo = &out_info;
-    vkUpdateDescriptorSets(ctx.device(), std::uint32_t(w.size()), w.data(), 0, nullptr);
   }
 
   Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats& stats) {
@@ -176,7 +110,7 @@ struct GpuRenderer::Impl {
     Buffer& rotations = res.rotations;
     BufferViewHandle& rotations_view = res.rotations_view;
     Buffer& readback = res.readback;
-    const VkPipeline pipe = pipeline(job);
+    const VkPipeline pipe = kernel.pipeline(job.pano.projection, job.camera.kind, job.blend);
     const auto tiles_y = std::uint32_t(bins.tiles_y);
     // With a progress callback, about ten submissions per batch instead of one.
     const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;
@@ -200,22 +134,8 @@ struct GpuRenderer::Impl {
       BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
       stats.upload_s += since(t0);
 
-      bind(res.frames_view.get(), rotations_view.get(), tiles_view.get(), accum, out);
-      CompositePush push{};
-      push.camera[0] = job.camera.fx;
-      push.camera[1] = job.camera.fy;
-      push.camera[2] = job.camera.cx;
-      push.camera[3] = job.camera.cy;
-      push.pano_size[0] = float(job.pano.width);
-      push.pano_size[1] = float(job.pano.height);
-      push.frame_size[0] = float(frames.width);
-      push.frame_size[1] = float(frames.height);
-      push.region_origin[0] = region.x;
-      push.region_origin[1] = region.y;
-      push.region_size[0] = region.width;
-      push.region_size[1] = region.height;
-      push.tan_lat_max = std::tan(job.pano.lat_max_rad);
-      push.tiles_x = std::uint32_t(bins.tiles_x);
+      kernel.bind(res.frames_view.get(), rotations_view.get(), tiles_view.get(), accum, out);
+      CompositePush push = CompositeKernel::push(job.pano, job.camera, region, bins.tiles_x);
       push.entry_base = begin;
       const bool last = b + 1 == batches;
       push.flags = (b > 0 ? kLoadAccum : 0u) | (last ? kStoreOutput : kStoreAccum);
@@ -224,7 +144,6 @@ struct GpuRenderer::Impl {
       for (std::uint32_t row0 = 0; row0 < tiles_y; row0 += chunk_rows) {
         const std::uint32_t rows = std::min(chunk_rows, tiles_y - row0);
         const bool first_chunk = row0 == 0, last_chunk = row0 + rows == tiles_y;
-        push.tile_row_base = row0;
         ctx.submitAndWait([&](VkCommandBuffer cmd) {
           if (b == 0 && first_chunk) {
             for (VkImage img : {out.image.get(), accum.image.get()})
@@ -233,36 +152,12 @@ struct GpuRenderer::Impl {
                            VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                            VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
           }
-          vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
-          vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.layout.get(), 0, 1,
-                                  &layout.set, 0, nullptr);
-          vkCmdPushConstants(cmd, layout.layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push,
-                             &push);
-          vkCmdDispatch(cmd, std::uint32_t(bins.tiles_x), rows, 1);
+          kernel.dispatch(cmd, pipe, push, 0, std::uint32_t(bins.tiles_x), row0, rows);
           if (!last_chunk) return;  // later chunks write other pixels: no dependency
-          if (last) {
-            imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_GENERAL,
-                         VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_ACCESS_TRANSFER_READ_BIT);
-            VkBufferImageCopy copy{};
-            copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-            copy.imageExtent = out.extent;
-            vkCmdCopyImageToBuffer(cmd, out.image.get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                                   readback.buffer.get(), 1, &copy);
-            VkMemoryBarrier host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-            host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-            host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0,
-                                 1, &host, 0, nullptr, 0, nullptr);
-          } else {
-            VkMemoryBarrier next{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-            next.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-            next.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                                 VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &next, 0, nullptr, 0,
-                                 nullptr);
-          }
+          if (last)
+            CompositeKernel::recordReadback(cmd, out, readback);
+          else
+            CompositeKernel::computeToCompute(cmd);
         });
         if (options.progress) options.progress(b * tiles_y + row0 + rows, batches * tiles_y);
       }
