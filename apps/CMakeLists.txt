@@ -13,6 +13,7 @@ add_executable(ukfpano
   render_setup.cpp
   cmd_render.cpp
   bench_render.cpp
+  video_render.cpp
 )
 target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
   ukfpano::opencv CLI11::CLI11)

@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
+#include "video_render.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
@@ -30,6 +31,7 @@ struct RenderArgs {
   double max_gap_s = 0.1;
   float sharpen = render::kDefaultSharpen;
   Backend::Bands bands;
+  VideoOptions video;
 };
 
 render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
@@ -83,6 +85,14 @@ int runRender(const RenderArgs& a) {
   job.R_world_cam = m.R_world_cam;
 
   Backend backend(a.backend);
+  if (!a.video.path.empty()) {
+    const StreamResult r = renderVideo(backend, job, a.out, a.video);
+    std::printf("wrote %s (%d video frames) and %s: %zu frames streamed at %.0f frames/s, %.1f %% "
+                "covered\n",
+                a.video.path.c_str(), r.video_frames, a.out.c_str(), job.size(),
+                double(job.size()) / r.add_frames_s, 100.0 * r.covered);
+    return kExitOk;
+  }
   render::RenderStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   const double covered = backend.renderToFile(job, a.out, a.bands, &stats);
@@ -186,6 +196,13 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--region-width", a->bands.region_width, "widest region rendered at once")
       ->check(CLI::Range(16, render::kMaxPanoramaSide));
   c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
+  c->add_option("--video", a->video.path,
+                "also write the panorama as it grows, one video frame per camera frame (.mp4, .avi)");
+  c->add_option("--fps", a->video.fps, "video frame rate")->check(CLI::Range(1.0, 240.0));
+  c->add_option("--video-every", a->video.every, "one video frame per N camera frames")
+      ->check(CLI::Range(1, 100000));
+  c->add_option("--video-width", a->video.max_width, "largest video width (scaled down)")
+      ->check(CLI::Range(16, 16384));
   a->camera.addOptions(*c);
   a->backend.addOptions(*c);
   return [a] { return runRender(*a); };

@@ -5,6 +5,7 @@ pkg_check_modules(IMAGE_CODECS REQUIRED IMPORTED_TARGET libpng libtiff-4 libjpeg
 add_library(ukfpano_media
   src/image_file.cpp
   src/strip_writer.cpp
+  src/video_file.cpp
 )
 add_library(ukfpano::media ALIAS ukfpano_media)
 target_compile_features(ukfpano_media PUBLIC cxx_std_20)

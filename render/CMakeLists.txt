@@ -12,6 +12,7 @@ add_library(ukfpano_render
   src/compute_pipeline.cpp
   src/composite_kernel.cpp
   src/gpu_renderer.cpp
+  src/panorama.cpp
   src/synth_cpu.cpp
   src/synth_gpu.cpp
   src/procedural_world.cpp

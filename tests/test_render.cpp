@@ -6,6 +6,7 @@
 #include "ukfpano/render/binning.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/panorama.hpp"
 
 namespace ukfpano::test {
 namespace {
@@ -211,6 +212,41 @@ TEST(GpuRenderer, NoFramesGivesAnEmptyPanorama) {
   GpuRenderer gpu(*gpuContext());
   const Rgba8Image img = gpu.render(job, job.fullRegion());
   EXPECT_TRUE(std::all_of(img.pixels.begin(), img.pixels.end(), [](auto v) { return v == 0; }));
+  expectNoValidationMessages();
+}
+
+TEST(Panorama, StreamingEqualsBatchAndTouchesOnlyTheFootprint) {
+  UKFPANO_REQUIRE_GPU();
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = proceduralWorld(512);
+  const auto R = hardOrientations(9);  // includes the seam and both poles
+  const FrameStack frames = framesOf(cam, world, R);
+  for (Blend blend : {Blend::kLatest, Blend::kFeather}) {
+    CompositeJob job;
+    job.pano = {640, 320};
+    job.camera = cam;
+    job.blend = blend;
+    job.frames = &frames;
+    job.R_world_cam = R;
+    for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+    const Rgba8Image batch = GpuRenderer(*gpuContext()).render(job, job.fullRegion());
+    Panorama pano(*gpuContext(), job.pano, cam, blend);
+    const std::size_t tiles = std::size_t((640 + kTileWidth - 1) / kTileWidth) *
+                              ((320 + kTileHeight - 1) / kTileHeight);
+    for (std::uint32_t k = 0; k < R.size(); ++k) {
+      pano.addFrame(frames.frame(k), R[k]);
+      if (k == 0) {
+        EXPECT_LT(pano.lastTilesTouched(), tiles / 4);  // a frame at the horizon
+      }
+    }
+    EXPECT_EQ(pano.frameCount(), R.size());
+    const Rgba8Image streamed = pano.snapshot();
+    if (blend == Blend::kLatest) {
+      EXPECT_EQ(streamed.pixels, batch.pixels);
+    } else {
+      EXPECT_GE(compareImages(streamed, batch).fraction(), 0.999);
+    }
+  }
   expectNoValidationMessages();
 }
 
