@@ -9,6 +9,7 @@
 #include "inputs.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/panorama.hpp"
 #include "ukfpano/render/procedural_world.hpp"
 #include "ukfpano/render/synth.hpp"
 
@@ -89,6 +90,22 @@ int runBenchRender(const BenchRenderArgs& a) {
     c = timeRuns(a.cpu_repeats,
                  [&](render::RenderStats&) { render::renderCpu(job, job.fullRegion()); });
 
+  // Streaming: every frame into a 2048x1024 `latest` panorama, footprint updates only; and
+  // with a readback (snapshot) after each frame, as `render --video` does.
+  const render::PanoramaSpec stream_pano{2048, 1024};
+  auto stream = [&](bool snapshots, std::size_t n) {
+    render::Panorama p(ctx, stream_pano, job.camera, render::Blend::kLatest);
+    const auto t0 = Clock::now();
+    for (std::size_t k = 0; k < n; ++k) {
+      p.addFrame(frames.frame(k), job.R_world_cam[k]);
+      if (snapshots) p.snapshot();
+    }
+    return double(n) / std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  stream(false, std::min<std::size_t>(20, frames.count()));  // warm-up
+  const double stream_fps = stream(false, frames.count());
+  const double snapshot_fps = stream(true, std::min<std::size_t>(200, frames.count()));
+
   const double samples = double(g.stats.samples);
   nlohmann::json out = {{"benchmark", "render"},
                         {"workload",
@@ -115,6 +132,9 @@ int runBenchRender(const BenchRenderArgs& a) {
                             {"gpu", g.stats.gpu_s},
                             {"readback", g.stats.readback_s}}},
                           {"batches", g.stats.batches}}}};
+  out["streaming"] = {{"panorama", {2048, 1024}}, {"blend", "latest"},
+                      {"frames", frames.count()}, {"frames_per_s", stream_fps},
+                      {"frames_per_s_with_snapshot", snapshot_fps}};
   if (c)
     out["cpu_reference"] = {{"median_s", c->median_s},
                             {"min_s", c->min_s},
@@ -131,6 +151,8 @@ int runBenchRender(const BenchRenderArgs& a) {
         samples / g.median_s / 1e6);
     std::printf("     phases: bin %.3f s, upload %.3f s, gpu %.3f s, readback %.3f s\n",
                 g.stats.bin_s, g.stats.upload_s, g.stats.gpu_s, g.stats.readback_s);
+    std::printf("stream %zu frames -> 2048x1024 latest: %.0f frames/s (%.0f with a snapshot each)\n",
+                frames.count(), stream_fps, snapshot_fps);
     if (c)
       std::printf("CPU  %.3f s median, %.0f M samples/s; GPU speedup %.1fx\n", c->median_s,
                   samples / c->median_s / 1e6, c->median_s / g.median_s);

@@ -151,6 +151,23 @@ TEST_F(CliRender, OutOfRangeSizesAndOutputTypesAreRefused) {
   expectNoTemporaries();
 }
 
+TEST_F(CliRender, VideoGrowsFrameByFrame) {
+  ASSERT_EQ(synth().exit_code, 0);
+  const CliRun r = render(path("cam.mat"), path("final.png"),
+                          "--video " + path("grow.mp4") + " --fps 10 --blend latest");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("(11 video frames)"), std::string::npos) << r.output;
+  EXPECT_GT(fs::file_size(path("grow.mp4")), 1000u);
+  // The streamed final panorama equals the batch render for `latest`.
+  ASSERT_EQ(render(path("cam.mat"), path("batch.png"), "--blend latest").exit_code, 0);
+  EXPECT_EQ(media::readImage(path("final.png")).pixels, media::readImage(path("batch.png")).pixels);
+  const CliRun cpu = render(path("cam.mat"), path("x.png"), "--cpu --video " + path("x.mp4"));
+  EXPECT_EQ(cpu.exit_code, 2) << cpu.output;
+  EXPECT_NE(cpu.output.find("--video needs the Vulkan renderer"), std::string::npos);
+  EXPECT_FALSE(fs::exists(path("x.mp4")));
+  expectNoTemporaries();
+}
+
 TEST_F(CliRender, BandedOutputIsTheSameImage) {
   ASSERT_EQ(synth().exit_code, 0);
   ASSERT_EQ(render(path("cam.mat"), path("whole.png")).exit_code, 0);
