@@ -14,6 +14,7 @@ add_executable(ukfpano
   cmd_render.cpp
   bench_render.cpp
   video_render.cpp
+  cmd_align.cpp
 )
 target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
   ukfpano::opencv CLI11::CLI11)

@@ -132,8 +132,10 @@ int runBenchRender(const BenchRenderArgs& a) {
                             {"gpu", g.stats.gpu_s},
                             {"readback", g.stats.readback_s}}},
                           {"batches", g.stats.batches}}}};
-  out["streaming"] = {{"panorama", {2048, 1024}}, {"blend", "latest"},
-                      {"frames", frames.count()}, {"frames_per_s", stream_fps},
+  out["streaming"] = {{"panorama", {2048, 1024}},
+                      {"blend", "latest"},
+                      {"frames", frames.count()},
+                      {"frames_per_s", stream_fps},
                       {"frames_per_s_with_snapshot", snapshot_fps}};
   if (c)
     out["cpu_reference"] = {{"median_s", c->median_s},
@@ -151,8 +153,9 @@ int runBenchRender(const BenchRenderArgs& a) {
         samples / g.median_s / 1e6);
     std::printf("     phases: bin %.3f s, upload %.3f s, gpu %.3f s, readback %.3f s\n",
                 g.stats.bin_s, g.stats.upload_s, g.stats.gpu_s, g.stats.readback_s);
-    std::printf("stream %zu frames -> 2048x1024 latest: %.0f frames/s (%.0f with a snapshot each)\n",
-                frames.count(), stream_fps, snapshot_fps);
+    std::printf(
+        "stream %zu frames -> 2048x1024 latest: %.0f frames/s (%.0f with a snapshot each)\n",
+        frames.count(), stream_fps, snapshot_fps);
     if (c)
       std::printf("CPU  %.3f s median, %.0f M samples/s; GPU speedup %.1fx\n", c->median_s,
                   samples / c->median_s / 1e6, c->median_s / g.median_s);

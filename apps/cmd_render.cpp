@@ -2,15 +2,16 @@
 #include <cmath>
 #include <cstdio>
 
+#include "alignment.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
-#include "video_render.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/synth.hpp"
+#include "video_render.hpp"
 
 namespace ukfpano::app {
 namespace {
@@ -27,7 +28,7 @@ struct RenderArgs {
   std::optional<int> height;
   std::string projection = "equirect", blend = "feather";
   double lat_max_deg = 75.0;
-  double time_offset_s = 0.0;
+  std::string time_offset = "0";
   double max_gap_s = 0.1;
   float sharpen = render::kDefaultSharpen;
   Backend::Bands bands;
@@ -58,14 +59,16 @@ int runRender(const RenderArgs& a) {
   render::FrameStack frames = toFrameStack(io::loadCameraFile(a.cam));
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
   const RotationLog log = a.source.load();
-  const render::MatchedFrames m = render::matchFrames(frames.ts, log, a.time_offset_s, a.max_gap_s);
+  const double time_offset_s =
+      a.time_offset == "auto" ? autoTimeOffset(frames, camera, log) : std::stod(a.time_offset);
+  const render::MatchedFrames m = render::matchFrames(frames.ts, log, time_offset_s, a.max_gap_s);
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
                m.frame_index.size());
   if (m.skipped())
     std::fprintf(stderr,
                  "; skipped %zu outside the rotation time range [%.3f, %.3f] s and %zu "
                  "in tracking gaps (time offset %+.3f s)",
-                 m.outside_range, log.t.front(), log.t.back(), m.in_gap, a.time_offset_s);
+                 m.outside_range, log.t.front(), log.t.back(), m.in_gap, time_offset_s);
   std::fprintf(stderr, "\n");
   if (m.frame_index.empty())
     throw io::InputError(a.cam, "no frame has a rotation: frame times [" +
@@ -87,10 +90,11 @@ int runRender(const RenderArgs& a) {
   Backend backend(a.backend);
   if (!a.video.path.empty()) {
     const StreamResult r = renderVideo(backend, job, a.out, a.video);
-    std::printf("wrote %s (%d video frames) and %s: %zu frames streamed at %.0f frames/s, %.1f %% "
-                "covered\n",
-                a.video.path.c_str(), r.video_frames, a.out.c_str(), job.size(),
-                double(job.size()) / r.add_frames_s, 100.0 * r.covered);
+    std::printf(
+        "wrote %s (%d video frames) and %s: %zu frames streamed at %.0f frames/s, %.1f %% "
+        "covered\n",
+        a.video.path.c_str(), r.video_frames, a.out.c_str(), job.size(),
+        double(job.size()) / r.add_frames_s, 100.0 * r.covered);
     return kExitOk;
   }
   render::RenderStats stats;
@@ -184,9 +188,19 @@ Action addRenderCommand(CLI::App& app) {
       ->check(CLI::Range(1.0, 89.0));
   c->add_option("--blend", a->blend, "feather (default) or latest")
       ->check(CLI::IsMember({"latest", "feather"}));
-  c->add_option("--time-offset", a->time_offset_s,
-                "camera clock offset in seconds: frame ts was captured at ts - offset")
-      ->check(CLI::Range(-3600.0, 3600.0));
+  c->add_option("--time-offset", a->time_offset,
+                "camera clock offset in seconds (frame ts was captured at ts - offset), or "
+                "auto to estimate it from the frames")
+      ->check([](const std::string& s) -> std::string {
+        if (s == "auto") return "";
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(s, &used);
+          if (used == s.size() && std::abs(v) <= 3600.0) return "";
+        } catch (const std::exception&) {
+        }
+        return "must be a number of seconds in [-3600, 3600] or auto";
+      });
   c->add_option("--sharpen", a->sharpen,
                 "interpolation prefilter amount a of [-a, 1+2a, -a] (0: off)")
       ->check(CLI::Range(0.0f, 0.45f));
@@ -196,8 +210,9 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--region-width", a->bands.region_width, "widest region rendered at once")
       ->check(CLI::Range(16, render::kMaxPanoramaSide));
   c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
-  c->add_option("--video", a->video.path,
-                "also write the panorama as it grows, one video frame per camera frame (.mp4, .avi)");
+  c->add_option(
+      "--video", a->video.path,
+      "also write the panorama as it grows, one video frame per camera frame (.mp4, .avi)");
   c->add_option("--fps", a->video.fps, "video frame rate")->check(CLI::Range(1.0, 240.0));
   c->add_option("--video-every", a->video.every, "one video frame per N camera frames")
       ->check(CLI::Range(1, 100000));

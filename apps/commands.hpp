@@ -14,5 +14,6 @@ Action addDemoCommand(CLI::App& app);
 Action addRenderCommand(CLI::App& app);
 Action addSynthCommand(CLI::App& app);
 Action addDevicesCommand(CLI::App& app);
+Action addAlignCommand(CLI::App& app);
 
 }  // namespace ukfpano::app

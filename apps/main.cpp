@@ -3,6 +3,7 @@
 #include <exception>
 #include <vector>
 
+#include "alignment.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   add(addBenchCommand);
   add(addRenderCommand);
   add(addSynthCommand);
+  add(addAlignCommand);
   add(addDevicesCommand);
   add(addDemoCommand);
   try {
@@ -47,6 +49,9 @@ int main(int argc, char** argv) {
   } catch (const ukfpano::render::NoVulkanDevice& e) {
     std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
     return kExitNoDevice;
+  } catch (const AlignmentRefused& e) {
+    std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
+    return kExitNumerical;
   } catch (const ukfpano::io::InputError& e) {
     std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
     return kExitInputError;

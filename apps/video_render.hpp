@@ -10,13 +10,13 @@ namespace ukfpano::app {
 struct VideoOptions {
   std::string path;
   double fps = 30.0;
-  int every = 1;        ///< one video frame per this many camera frames
-  int max_width = 2048; ///< video frames are scaled down to at most this width
+  int every = 1;         ///< one video frame per this many camera frames
+  int max_width = 2048;  ///< video frames are scaled down to at most this width
 };
 
 struct StreamResult {
-  double covered = 0;           ///< fraction of the final panorama
-  double add_frames_s = 0;      ///< time in Panorama::addFrame
+  double covered = 0;       ///< fraction of the final panorama
+  double add_frames_s = 0;  ///< time in Panorama::addFrame
   int video_frames = 0;
 };
 

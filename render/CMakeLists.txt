@@ -17,6 +17,7 @@ add_library(ukfpano_render
   src/synth_gpu.cpp
   src/procedural_world.cpp
   src/prefilter.cpp
+  src/time_alignment.cpp
 )
 add_library(ukfpano::render ALIAS ukfpano_render)
 target_compile_features(ukfpano_render PUBLIC cxx_std_20)

@@ -231,8 +231,8 @@ TEST(Panorama, StreamingEqualsBatchAndTouchesOnlyTheFootprint) {
     for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
     const Rgba8Image batch = GpuRenderer(*gpuContext()).render(job, job.fullRegion());
     Panorama pano(*gpuContext(), job.pano, cam, blend);
-    const std::size_t tiles = std::size_t((640 + kTileWidth - 1) / kTileWidth) *
-                              ((320 + kTileHeight - 1) / kTileHeight);
+    const std::size_t tiles =
+        std::size_t((640 + kTileWidth - 1) / kTileWidth) * ((320 + kTileHeight - 1) / kTileHeight);
     for (std::uint32_t k = 0; k < R.size(); ++k) {
       pano.addFrame(frames.frame(k), R[k]);
       if (k == 0) {

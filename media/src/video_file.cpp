@@ -32,13 +32,15 @@ VideoFile::VideoFile(const std::filesystem::path& path, int width, int height, d
     throw io::InputError(path.string(), "unsupported video type (use .mp4 or .avi)");
   impl_->path = path;
   // The temporary keeps the extension: OpenCV picks the container from it.
-  impl_->tmp = path.parent_path() / (path.stem().string() + ".tmp." + std::to_string(::getpid()) + ext);
+  impl_->tmp =
+      path.parent_path() / (path.stem().string() + ".tmp." + std::to_string(::getpid()) + ext);
   impl_->width = width;
   impl_->height = height;
   impl_->writer.open(impl_->tmp.string(), cv::CAP_FFMPEG, fourcc, fps, cv::Size(width, height));
   if (!impl_->writer.isOpened())
-    throw io::InputError(path.string(), "cannot open a video writer (OpenCV without FFmpeg, or "
-                                        "the folder is not writable)");
+    throw io::InputError(path.string(),
+                         "cannot open a video writer (OpenCV without FFmpeg, or "
+                         "the folder is not writable)");
 }
 
 VideoFile::~VideoFile() {

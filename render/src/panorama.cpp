@@ -11,7 +11,8 @@ namespace {
 
 /// The columns of tiles that hold entries, as at most two ranges [begin, end): a footprint
 /// that crosses the +-180 deg seam is split where the longest run of empty columns is not.
-std::vector<std::pair<std::uint32_t, std::uint32_t>> occupiedColumns(const std::vector<char>& used) {
+std::vector<std::pair<std::uint32_t, std::uint32_t>> occupiedColumns(
+    const std::vector<char>& used) {
   const auto n = std::uint32_t(used.size());
   if (std::none_of(used.begin(), used.end(), [](char c) { return c; })) return {};
   // Longest circular run of empty columns.
@@ -63,8 +64,8 @@ struct Panorama::Impl {
                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
     frames = ctx.createBuffer(one.frameBytes(), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     frames_view = ctx.createBufferView(frames, VK_FORMAT_R8G8B8A8_UNORM);
-    rotations = ctx.createBuffer(3 * sizeof(glm::vec4), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
-                                 true);
+    rotations =
+        ctx.createBuffer(3 * sizeof(glm::vec4), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     rotations_view = ctx.createBufferView(rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
     readback = ctx.createBuffer(VkDeviceSize(W) * H * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
     ctx.submitAndWait([&](VkCommandBuffer cmd) {

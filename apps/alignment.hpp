@@ -1,0 +1,28 @@
+#pragma once
+/// Camera-IMU time alignment for the commands (align, render --time-offset auto, run).
+#include <stdexcept>
+
+#include "render_setup.hpp"
+#include "ukfpano/render/time_alignment.hpp"
+
+namespace ukfpano::app {
+
+/// The estimate refused to guess: the CLI exits with kExitNumerical and the reason.
+class AlignmentRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct AlignmentOutcome {
+  render::AlignmentResult result;
+  double seconds;  ///< run time
+};
+
+AlignmentOutcome alignFrames(const render::FrameStack& frames, const render::CameraModel& camera,
+                             const RotationLog& log, double search_s = 1.0);
+
+/// The offset, printed with its uncertainty on stderr; throws AlignmentRefused.
+double autoTimeOffset(const render::FrameStack& frames, const render::CameraModel& camera,
+                      const RotationLog& log, double search_s = 1.0);
+
+}  // namespace ukfpano::app

@@ -1,0 +1,104 @@
+// Camera clock offset from images and rotations: frames synthesised from Vicon sets with known
+// offsets, the shared fixture (+0.120 s), and a refusal when the motion does not constrain it.
+#include <cmath>
+
+#include "render_support.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/io/mat_loader.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/time_alignment.hpp"
+
+namespace ukfpano::test {
+namespace {
+
+using namespace ukfpano::render;
+
+/// The accuracy target for the offset.
+constexpr double kOffsetTolerance = 0.010;
+
+/// Frames of `world` at `rate_hz` along the log, stamped ts = t_capture + offset.
+FrameStack synthAlong(const RotationLog& log, const Rgba8Image& world, double rate_hz,
+                      double offset_s) {
+  SynthJob s;
+  s.camera = defaultPinhole();
+  s.world = &world;
+  s.supersample = 1;
+  const auto n = std::size_t((log.t.back() - log.t.front()) * rate_hz);
+  for (std::size_t k = 0; k <= n; ++k) {
+    const double t = log.t.front() + double(k) / rate_hz;
+    const MatchedFrames m = matchFrames({t}, log, 0.0);
+    if (m.frame_index.empty()) continue;
+    s.R_world_cam.push_back(m.R_world_cam.front());
+    s.ts.push_back(t + offset_s);
+  }
+  return synthesizeCpu(s);
+}
+
+struct Case {
+  int set;
+  double rate_hz;
+  double offset_s;
+};
+
+TEST(TimeAlignment, RecoversKnownOffsetsOnViconSets) {
+  const auto world_file = dataDir() / "worlds/jordan_pond_4096x2048.jpg";
+  UKFPANO_REQUIRE_DATA(world_file);
+  const Rgba8Image world = media::readImage(world_file);
+  for (const Case& c : {Case{1, 10, -0.37}, Case{4, 20, 0.45}, Case{8, 15, -0.25}}) {
+    UKFPANO_REQUIRE_DATA(viconFile(c.set));
+    const RotationLog log = io::loadVicon(viconFile(c.set)).rotations;
+    const FrameStack frames = synthAlong(log, world, c.rate_hz, c.offset_s);
+    const AlignmentResult r = estimateTimeOffset(frames, defaultPinhole(), log);
+    ASSERT_TRUE(r.ok) << "set " << c.set << ": " << r.reason;
+    EXPECT_NEAR(r.offset_s, c.offset_s, kOffsetTolerance) << "set " << c.set;
+    EXPECT_LT(r.uncertainty_s, kOffsetTolerance);
+    EXPECT_GT(r.confidence, 0.3);
+  }
+}
+
+TEST(TimeAlignment, FindsTheSharedFixtureOffset) {
+  const auto fixture = dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
+  UKFPANO_REQUIRE_DATA(fixture);
+  io::CameraFrames f = io::loadCameraFile(fixture);
+  FrameStack frames;
+  frames.width = f.width;
+  frames.height = f.height;
+  frames.rgba = std::move(f.rgba);
+  frames.ts = std::move(f.ts);
+  const AlignmentResult r =
+      estimateTimeOffset(frames, defaultPinhole(), io::loadVicon(viconFile(8)).rotations);
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_NEAR(r.offset_s, 0.120, kOffsetTolerance);
+}
+
+TEST(TimeAlignment, RefusesWhenTheCameraDoesNotMove) {
+  const Rgba8Image world = proceduralWorld(1024);
+  RotationLog still;
+  for (int i = 0; i <= 1000; ++i) {
+    still.t.push_back(0.01 * i);
+    still.q_world_body.push_back(Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ())));
+    still.valid.push_back(true);
+  }
+  const FrameStack frames = synthAlong(still, world, 10, 0.2);
+  const AlignmentResult r = estimateTimeOffset(frames, defaultPinhole(), still);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reason.find("does not constrain"), std::string::npos) << r.reason;
+}
+
+TEST(TimeAlignment, RefusesWithTooFewFrames) {
+  const Rgba8Image world = proceduralWorld(256);
+  RotationLog log;
+  for (int i = 0; i <= 100; ++i) {
+    log.t.push_back(0.01 * i);
+    log.q_world_body.push_back(Quat(Eigen::AngleAxisd(0.01 * i, Vec3::UnitZ())));
+    log.valid.push_back(true);
+  }
+  const FrameStack frames = synthAlong(log, world, 2, 0.0);  // 3 frames in 1 s
+  const AlignmentResult r = estimateTimeOffset(frames, defaultPinhole(), log);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reason.find("frame pairs"), std::string::npos) << r.reason;
+}
+
+}  // namespace
+}  // namespace ukfpano::test
