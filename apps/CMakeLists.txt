@@ -15,6 +15,7 @@ add_executable(ukfpano
   bench_render.cpp
   video_render.cpp
   cmd_align.cpp
+  cmd_run.cpp
 )
 target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
   ukfpano::opencv CLI11::CLI11)

@@ -1,6 +1,7 @@
 #pragma once
 /// Camera-IMU time alignment for the commands (align, render --time-offset auto, run).
 #include <stdexcept>
+#include <string>
 
 #include "render_setup.hpp"
 #include "ukfpano/render/time_alignment.hpp"
@@ -24,5 +25,8 @@ AlignmentOutcome alignFrames(const render::FrameStack& frames, const render::Cam
 /// The offset, printed with its uncertainty on stderr; throws AlignmentRefused.
 double autoTimeOffset(const render::FrameStack& frames, const render::CameraModel& camera,
                       const RotationLog& log, double search_s = 1.0);
+
+/// CLI check for --time-offset: seconds in [-3600, 3600] or "auto"; "" when valid.
+std::string timeOffsetValidator(const std::string& value);
 
 }  // namespace ukfpano::app

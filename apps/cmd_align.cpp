@@ -1,4 +1,5 @@
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -29,6 +30,17 @@ double autoTimeOffset(const render::FrameStack& frames, const render::CameraMode
                a.result.offset_s, 1e3 * a.result.uncertainty_s, a.result.confidence, a.result.pairs,
                a.seconds);
   return a.result.offset_s;
+}
+
+std::string timeOffsetValidator(const std::string& value) {
+  if (value == "auto") return "";
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(value, &used);
+    if (used == value.size() && std::abs(v) <= 3600.0) return "";
+  } catch (const std::exception&) {
+  }
+  return "must be a number of seconds in [-3600, 3600] or auto";
 }
 
 namespace {

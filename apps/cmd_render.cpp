@@ -191,16 +191,7 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--time-offset", a->time_offset,
                 "camera clock offset in seconds (frame ts was captured at ts - offset), or "
                 "auto to estimate it from the frames")
-      ->check([](const std::string& s) -> std::string {
-        if (s == "auto") return "";
-        try {
-          std::size_t used = 0;
-          const double v = std::stod(s, &used);
-          if (used == s.size() && std::abs(v) <= 3600.0) return "";
-        } catch (const std::exception&) {
-        }
-        return "must be a number of seconds in [-3600, 3600] or auto";
-      });
+      ->check(timeOffsetValidator);
   c->add_option("--sharpen", a->sharpen,
                 "interpolation prefilter amount a of [-a, 1+2a, -a] (0: off)")
       ->check(CLI::Range(0.0f, 0.45f));

@@ -15,5 +15,6 @@ Action addRenderCommand(CLI::App& app);
 Action addSynthCommand(CLI::App& app);
 Action addDevicesCommand(CLI::App& app);
 Action addAlignCommand(CLI::App& app);
+Action addRunCommand(CLI::App& app);
 
 }  // namespace ukfpano::app

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add(addCalibrateCommand);
   add(addTuneCommand);
   add(addBenchCommand);
+  add(addRunCommand);
   add(addRenderCommand);
   add(addSynthCommand);
   add(addAlignCommand);

@@ -84,6 +84,12 @@ render::CameraModel CameraOptions::model(int width, int height, const std::strin
   return m;
 }
 
+std::string panoramaXmp(const render::PanoramaSpec& pano) {
+  return pano.projection == render::Projection::kEquirect
+             ? media::photoSphereXmp(pano.width, pano.height)
+             : std::string();
+}
+
 void BackendOptions::addOptions(CLI::App& c) {
   c.add_flag("--cpu", cpu, "use the CPU reference renderer instead of Vulkan");
   c.add_option("--device", device, "Vulkan device index (see `ukfpano devices`)");
@@ -146,7 +152,7 @@ double Backend::renderToFile(const render::CompositeJob& job, const std::filesys
   const int W = job.pano.width, H = job.pano.height;
   if (!bands.force && W <= kOneGoWidth && H <= kOneGoHeight) {
     const render::Rgba8Image img = render(job, stats);
-    media::writeImage(out, img);
+    media::writeImage(out, img, 92, panoramaXmp(job.pano));
     return double(coveredPixels(img)) / (double(W) * H);
   }
   UKFPANO_ENSURE(bands.rows > 0 && bands.region_width > 0);
@@ -154,7 +160,7 @@ double Backend::renderToFile(const render::CompositeJob& job, const std::filesys
   reported_percent_ = 100;  // bands report themselves
   const int rows = std::min(bands.rows, kOneGoHeight);
   const int region_w = std::min(bands.region_width, kOneGoWidth);
-  media::StripWriter writer(out, W, H);
+  media::StripWriter writer(out, W, H, 92, panoramaXmp(job.pano));
   std::size_t covered = 0;
   const int band_count = (H + rows - 1) / rows;
   for (int b = 0; b < band_count; ++b) {

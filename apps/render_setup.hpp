@@ -37,6 +37,9 @@ struct CameraOptions {
   render::CameraModel model(int width, int height, const std::string& source) const;
 };
 
+/// Photo Sphere XMP for an equirectangular panorama (viewers show it as a sphere), else "".
+std::string panoramaXmp(const render::PanoramaSpec& pano);
+
 /// --cpu, --device, --validation.
 struct BackendOptions {
   bool cpu = false;

@@ -37,7 +37,7 @@ StreamResult renderVideo(const Backend& backend, const render::CompositeJob& job
     }
   }
   const render::Rgba8Image final_image = pano.snapshot();
-  media::writeImage(out, final_image);
+  media::writeImage(out, final_image, 92, panoramaXmp(job.pano));
   r.video_frames = file.framesWritten();
   file.close();
   std::size_t covered = 0;

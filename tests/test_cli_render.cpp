@@ -8,6 +8,7 @@
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/procedural_world.hpp"
+#include "xmp_check.hpp"
 
 namespace ukfpano {
 namespace {
@@ -165,6 +166,44 @@ TEST_F(CliRender, VideoGrowsFrameByFrame) {
   EXPECT_EQ(cpu.exit_code, 2) << cpu.output;
   EXPECT_NE(cpu.output.find("--video needs the Vulkan renderer"), std::string::npos);
   EXPECT_FALSE(fs::exists(path("x.mp4")));
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
+  ASSERT_EQ(synth().exit_code, 0);
+  for (const char* extra : {"", "--banded --band-rows 40"}) {
+    const CliRun r = render(path("cam.mat"), path("pano.jpg"), extra);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto xmp = test::jpegXmp(path("pano.jpg"));
+    ASSERT_TRUE(xmp.has_value()) << extra;
+    EXPECT_EQ(test::xmlProblem(*xmp), "");
+    for (const char* field :
+         {"GPano:ProjectionType=\"equirectangular\"", "GPano:FullPanoWidthPixels=\"256\"",
+          "GPano:FullPanoHeightPixels=\"128\"", "GPano:CroppedAreaImageWidthPixels=\"256\"",
+          "GPano:CroppedAreaLeftPixels=\"0\"", "GPano:UsePanoramaViewer=\"True\""})
+      EXPECT_NE(xmp->find(field), std::string::npos) << field;
+    EXPECT_EQ(media::readImage(path("pano.jpg")).width, 256);  // still an ordinary JPEG
+  }
+  // Cylindrical panoramas are not photo spheres: no GPano claim.
+  ASSERT_EQ(render(path("cam.mat"), path("cyl.jpg"), "--projection cylindrical").exit_code, 0);
+  EXPECT_FALSE(test::jpegXmp(path("cyl.jpg")).has_value());
+}
+
+TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
+  const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
+  UKFPANO_REQUIRE_DATA(fixture);
+  UKFPANO_REQUIRE_DATA(test::imuFile(8));
+  const CliRun r = runCli("run --imu " + test::imuFile(8).string() + " --cam " + fixture.string() +
+                          " --vicon " + test::viconFile(8).string() + " --out " + path("p.jpg"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::size_t at = r.output.find("time offset: ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  // The fixture's clock offset is +0.120 s; estimated against the UKF's rotations here.
+  EXPECT_NEAR(std::stod(r.output.substr(at + 13)), 0.120, 0.010) << r.output;
+  for (const char* line : {"frames: 34 of 34 used", "faults: 3", "accuracy vs Vicon", "stages:"})
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
+  EXPECT_TRUE(fs::exists(path("p_rpy.png")));
+  ASSERT_TRUE(test::jpegXmp(path("p.jpg")).has_value());
   expectNoTemporaries();
 }
 

@@ -9,6 +9,7 @@
 #include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/strip_writer.hpp"
 
 namespace ukfpano::media {
 namespace {
@@ -56,15 +57,20 @@ bool isSupportedImagePath(const std::filesystem::path& path) {
 }
 
 void writeImage(const std::filesystem::path& path, const render::Rgba8Image& image,
-                int jpeg_quality) {
+                int jpeg_quality, const std::string& xmp) {
   if (!isSupportedImagePath(path))
     throw io::InputError(path.string(), "unsupported image type (use .png, .jpg or .tif)");
   const std::string ext = lowerExtension(path);
   const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  if (jpeg) {  // libjpeg directly: OpenCV cannot embed XMP
+    StripWriter w(path, image.width, image.height, jpeg_quality, xmp);
+    w.write(image);
+    w.commit();
+    return;
+  }
   cv::Mat converted;
-  cv::cvtColor(wrap(image), converted, jpeg ? cv::COLOR_RGBA2BGR : cv::COLOR_RGBA2BGRA);
+  cv::cvtColor(wrap(image), converted, cv::COLOR_RGBA2BGRA);
   std::vector<int> params;
-  if (jpeg) params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
   io::writeAtomically(path, [&](const std::filesystem::path& tmp) {
     // OpenCV picks the encoder from the extension, so the temporary keeps it.
     const std::filesystem::path named = tmp.string() + ext;
@@ -81,6 +87,34 @@ void writeImage(const std::filesystem::path& path, const render::Rgba8Image& ima
     }
     std::filesystem::rename(named, tmp);
   });
+}
+
+std::string photoSphereXmp(int width, int height) {
+  const std::string w = std::to_string(width), h = std::to_string(height);
+  return "<?xpacket begin=\"\xEF\xBB\xBF\" id=\"W5M0MpCehiHzreSzNTczkc9d\"?>\n"
+         "<x:xmpmeta xmlns:x=\"adobe:ns:meta/\">\n"
+         " <rdf:RDF xmlns:rdf=\"http://www.w3.org/1999/02/22-rdf-syntax-ns#\">\n"
+         "  <rdf:Description rdf:about=\"\" "
+         "xmlns:GPano=\"http://ns.google.com/photos/1.0/panorama/\"\n"
+         "    GPano:ProjectionType=\"equirectangular\"\n"
+         "    GPano:UsePanoramaViewer=\"True\"\n"
+         "    GPano:FullPanoWidthPixels=\"" +
+         w +
+         "\"\n"
+         "    GPano:FullPanoHeightPixels=\"" +
+         h +
+         "\"\n"
+         "    GPano:CroppedAreaImageWidthPixels=\"" +
+         w +
+         "\"\n"
+         "    GPano:CroppedAreaImageHeightPixels=\"" +
+         h +
+         "\"\n"
+         "    GPano:CroppedAreaLeftPixels=\"0\"\n"
+         "    GPano:CroppedAreaTopPixels=\"0\"/>\n"
+         " </rdf:RDF>\n"
+         "</x:xmpmeta>\n"
+         "<?xpacket end=\"w\"?>";
 }
 
 render::Rgba8Image resizeArea(const render::Rgba8Image& image, int width, int height) {

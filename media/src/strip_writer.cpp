@@ -115,7 +115,8 @@ struct JpegErrorJump {
 
 class JpegEncoder : public StripWriter::Encoder {
  public:
-  JpegEncoder(FILE* f, int w, int h, int quality) : file_(f), rgb_(std::size_t(w) * 3) {
+  JpegEncoder(FILE* f, int w, int h, int quality, const std::string& xmp)
+      : file_(f), rgb_(std::size_t(w) * 3) {
     cinfo_.err = jpeg_std_error(&err_.base);
     err_.base.error_exit = [](j_common_ptr c) {
       std::longjmp(reinterpret_cast<JpegErrorJump*>(c->err)->jump, 1);
@@ -134,6 +135,16 @@ class JpegEncoder : public StripWriter::Encoder {
     jpeg_set_defaults(&cinfo_);
     jpeg_set_quality(&cinfo_, quality, TRUE);
     jpeg_start_compress(&cinfo_, TRUE);
+    if (!xmp.empty()) {
+      // XMP in JPEG: an APP1 segment of the namespace URI, a NUL, then the packet (XMP spec
+      // part 3, 1.1.3); one segment holds at most 65533 bytes.
+      static constexpr char kNamespace[] = "http://ns.adobe.com/xap/1.0/";
+      std::string segment(kNamespace, sizeof kNamespace);  // includes the NUL
+      segment += xmp;
+      if (segment.size() <= 65533)
+        jpeg_write_marker(&cinfo_, JPEG_APP0 + 1, reinterpret_cast<const JOCTET*>(segment.data()),
+                          static_cast<unsigned>(segment.size()));
+    }
   }
   ~JpegEncoder() override {
     if (created_) jpeg_destroy_compress(&cinfo_);
@@ -165,7 +176,8 @@ class JpegEncoder : public StripWriter::Encoder {
 
 }  // namespace
 
-StripWriter::StripWriter(const std::filesystem::path& path, int width, int height, int jpeg_quality)
+StripWriter::StripWriter(const std::filesystem::path& path, int width, int height, int jpeg_quality,
+                         const std::string& xmp)
     : path_(path), width_(width), height_(height) {
   UKFPANO_ENSURE(width > 0 && height > 0);
   const std::string ext = lowerExtension(path);
@@ -185,7 +197,7 @@ StripWriter::StripWriter(const std::filesystem::path& path, int width, int heigh
   } else if (ext == ".jpg" || ext == ".jpeg") {
     if (width > 65500 || height > 65500)
       throw io::InputError(path_.string(), "JPEG is limited to 65500 pixels a side");
-    auto e = std::make_unique<JpegEncoder>(openFile(), width, height, jpeg_quality);
+    auto e = std::make_unique<JpegEncoder>(openFile(), width, height, jpeg_quality, xmp);
     if (e->ok()) encoder_ = std::move(e);
   } else {
     throw io::InputError(path_.string(), "unsupported image type (use .png, .jpg or .tif)");

@@ -1,6 +1,7 @@
 #pragma once
 /// Image files through OpenCV: panoramas out (PNG, JPEG, TIFF), world photos in.
 #include <filesystem>
+#include <string>
 
 #include "ukfpano/render/image.hpp"
 
@@ -13,9 +14,14 @@ render::Rgba8Image readImage(const std::filesystem::path& path);
 bool isSupportedImagePath(const std::filesystem::path& path);
 
 /// Writes atomically by extension. PNG and TIFF keep the alpha channel (0 = no frame covers
-/// the pixel); JPEG has none, so its uncovered pixels show the black background only.
+/// the pixel); JPEG has none, so its uncovered pixels show the black background only. `xmp`
+/// is embedded in JPEG files (see photoSphereXmp).
 void writeImage(const std::filesystem::path& path, const render::Rgba8Image& image,
-                int jpeg_quality = 92);
+                int jpeg_quality = 92, const std::string& xmp = "");
+
+/// Photo Sphere XMP (Google's GPano namespace) for an equirectangular panorama that is the
+/// whole sphere: 360-degree viewers open such a JPEG as a sphere.
+std::string photoSphereXmp(int width, int height);
 
 /// Area-averaging resize (OpenCV INTER_AREA), all four channels.
 render::Rgba8Image resizeArea(const render::Rgba8Image& image, int width, int height);

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <string>
 
 #include "ukfpano/render/image.hpp"
 
@@ -14,7 +15,9 @@ namespace ukfpano::media {
 class StripWriter {
  public:
   /// Throws io::InputError if the type is unsupported or the file cannot be created.
-  StripWriter(const std::filesystem::path& path, int width, int height, int jpeg_quality = 92);
+  /// `xmp`: an XMP packet embedded in JPEG files (APP1), ignored for the other types.
+  StripWriter(const std::filesystem::path& path, int width, int height, int jpeg_quality = 92,
+              const std::string& xmp = "");
   ~StripWriter();  ///< removes the temporary unless committed
   StripWriter(const StripWriter&) = delete;
   StripWriter& operator=(const StripWriter&) = delete;

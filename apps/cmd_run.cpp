@@ -1,0 +1,150 @@
+#include <chrono>
+#include <cstdio>
+
+#include "alignment.hpp"
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "render_setup.hpp"
+#include "rpy_plot.hpp"
+#include "ukfpano/filter/evaluation.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/json_io.hpp"
+#include "ukfpano/media/image_file.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/prefilter.hpp"
+#include "video_render.hpp"
+
+namespace ukfpano::app {
+namespace {
+
+struct RunArgs {
+  std::string imu, cam, vicon, out, plot;
+  std::string time_offset = "auto";
+  int width = 2048;
+  std::string blend = "feather";
+  CameraOptions camera;
+  BackendOptions backend;
+  VideoOptions video;
+};
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+int runRun(const RunArgs& a) {
+  if (!media::isSupportedImagePath(a.out))
+    throw io::InputError(a.out, "unsupported output type (use .png, .jpg or .tif)");
+  struct Stage {
+    const char* name;
+    double s;
+  };
+  std::vector<Stage> stages;
+  auto t = Clock::now();
+  const PreparedImu imu = loadImu(a.imu, io::defaultCalibration());
+  std::vector<FaultInterval> faults = imu.faults;
+  RotationLog vicon;
+  if (!a.vicon.empty()) vicon = loadViconChecked(a.vicon, faults);
+  render::FrameStack frames = toFrameStack(io::loadCameraFile(a.cam));
+  const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
+  stages.push_back({"load", since(t)});
+
+  t = Clock::now();
+  const FilterResult filtered = runFilter(imu, io::defaultFilterParams(), FilterMode::kUkf);
+  const RotationLog rotations = filtered.asRotationLog();
+  stages.push_back({"filter", since(t)});
+
+  t = Clock::now();
+  const double offset = a.time_offset == "auto" ? autoTimeOffset(frames, camera, rotations)
+                                                : std::stod(a.time_offset);
+  stages.push_back({"align", since(t)});
+
+  t = Clock::now();
+  const render::MatchedFrames m = render::matchFrames(frames.ts, rotations, offset);
+  if (m.frame_index.empty())
+    throw io::InputError(
+        a.cam, "no frame falls within the IMU recording (offset " + std::to_string(offset) + " s)");
+  render::sharpenFrames(frames, render::kDefaultSharpen);
+  render::CompositeJob job;
+  job.pano = {a.width, a.width / 2};
+  job.camera = camera;
+  job.blend = *render::parseBlend(a.blend);
+  job.frames = &frames;
+  job.frame_index = m.frame_index;
+  job.R_world_cam = m.R_world_cam;
+  Backend backend(a.backend);
+  double covered;
+  if (!a.video.path.empty()) {
+    VideoOptions v = a.video;
+    covered = renderVideo(backend, job, a.out, v).covered;
+  } else {
+    covered = backend.renderToFile(job, a.out, {}, nullptr);
+  }
+  stages.push_back({"render", since(t)});
+
+  std::optional<Metrics> metrics;
+  if (!a.vicon.empty()) {
+    t = Clock::now();
+    const double lag = estimateViconLag(imu.samples, vicon, 1.0);
+    metrics = evaluate(rotations, vicon, {.vicon_lag_s = lag});
+    const std::string plot =
+        a.plot.empty() ? (std::filesystem::path(a.out).replace_extension("").string() + "_rpy.png")
+                       : a.plot;
+    const RotationLog predicted =
+        runFilter(imu, io::defaultFilterParams(), FilterMode::kPredict).asRotationLog();
+    writeRpyPlot(plot, std::filesystem::path(a.imu).filename().string(),
+                 {{"Vicon", &vicon, -lag, 0.0},
+                  {"gyro only", &predicted, 0.0, headingRad(metrics)},
+                  {"UKF", &rotations, 0.0, headingRad(metrics)}},
+                 imu.samples.front().t);
+    std::printf("wrote %s\n", plot.c_str());
+    stages.push_back({"evaluate", since(t)});
+  }
+
+  std::printf("wrote %s: %d x %d, %.1f %% covered%s%s\n", a.out.c_str(), job.pano.width,
+              job.pano.height, 100.0 * covered, a.video.path.empty() ? "" : ", video ",
+              a.video.path.c_str());
+  std::printf("frames: %zu of %zu used (%zu outside the IMU recording, %zu in gaps)\n",
+              m.frame_index.size(), frames.count(), m.outside_range, m.in_gap);
+  std::printf("time offset: %+.4f s (%s)\n", offset,
+              a.time_offset == "auto" ? "estimated" : "given");
+  std::printf("faults: %zu", faults.size());
+  for (const FaultInterval& f : faults)
+    std::printf("%s%s %s %s %.2f s", &f == &faults.front() ? " (" : ", ", f.source.c_str(),
+                f.channel.c_str(), f.kind.c_str(), f.t_end - f.t_start);
+  std::printf("%s\n", faults.empty() ? "" : ")");
+  if (metrics)
+    std::printf("accuracy vs Vicon: geodesic mean %.2f deg, roll/pitch RMS %.2f/%.2f deg\n",
+                metrics->geodesic_mean_deg, metrics->roll_rms_deg, metrics->pitch_rms_deg);
+  std::printf("stages:");
+  for (const Stage& s : stages) std::printf(" %s %.2f s", s.name, s.s);
+  std::printf("\n");
+  return kExitOk;
+}
+
+}  // namespace
+
+Action addRunCommand(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* c = app.add_subcommand(
+      "run", "IMU + camera file -> panorama: calibrate, filter, align the clocks, render");
+  c->add_option("--imu", a->imu, "raw IMU file imuRawN.mat")->required();
+  c->add_option("--cam", a->cam, "camera file camN.mat")->required();
+  c->add_option("--out", a->out, "panorama (.jpg carries Photo Sphere metadata, .png, .tif)")
+      ->required();
+  c->add_option("--vicon", a->vicon, "Vicon file: adds accuracy and the RPY plot");
+  c->add_option("--plot", a->plot, "RPY plot path (default: OUT_rpy.png, with --vicon)");
+  c->add_option("--video", a->video.path, "also write the panorama as it grows (.mp4, .avi)");
+  c->add_option("--fps", a->video.fps, "video frame rate")->check(CLI::Range(1.0, 240.0));
+  c->add_option("--time-offset", a->time_offset, "camera clock offset in seconds, or auto")
+      ->check(timeOffsetValidator);
+  c->add_option("--width", a->width, "panorama width (height = width / 2)")
+      ->check(CLI::Range(16, 16384));
+  c->add_option("--blend", a->blend, "feather (default) or latest")
+      ->check(CLI::IsMember({"latest", "feather"}));
+  a->camera.addOptions(*c);
+  a->backend.addOptions(*c);
+  return [a] { return runRun(*a); };
+}
+
+}  // namespace ukfpano::app
