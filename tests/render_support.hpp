@@ -90,6 +90,20 @@ inline render::FrameStack framesOf(const render::CameraModel& cam, const render:
   return render::synthesizeCpu(s);
 }
 
+/// Every frame of `frames`, in order, with its rotation.
+inline render::CompositeJob jobOf(const render::PanoramaSpec& pano, const render::CameraModel& cam,
+                                  render::Blend blend, const render::FrameStack& frames,
+                                  const std::vector<glm::mat3>& R) {
+  render::CompositeJob job;
+  job.pano = pano;
+  job.camera = cam;
+  job.blend = blend;
+  job.frames = &frames;
+  job.R_world_cam = R;
+  for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+  return job;
+}
+
 struct ImageAgreement {
   std::size_t covered = 0;     ///< pixels covered in either image
   std::size_t within_one = 0;  ///< covered in both, every channel within 1 level

@@ -78,12 +78,8 @@ TEST(Binning, ListsEveryFrameThatCoversAPixel) {
     for (Projection proj : {Projection::kEquirect, Projection::kCylindrical}) {
       const auto R = hardOrientations(20);
       const FrameStack frames = framesOf(cam, world, R);
-      CompositeJob job;
-      job.pano = {360, naturalHeight(proj, 360, glm::radians(75.0f)), proj};
-      job.camera = cam;
-      job.frames = &frames;
-      job.R_world_cam = R;
-      for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+      const CompositeJob job = jobOf({360, naturalHeight(proj, 360, glm::radians(75.0f)), proj},
+                                     cam, Blend::kFeather, frames, R);
       const TileBins bins = binFrames(job, job.fullRegion());
       std::size_t covered = 0, listed = 0, missed = 0;
       for (int y = 0; y < job.pano.height; ++y)
@@ -130,13 +126,9 @@ TEST_P(GpuMatchesCpu, OnAtLeast999PerMilleOfCoveredPixels) {
   const Rgba8Image world = proceduralWorld(1024);
   const auto R = hardOrientations(c.frames - 7);
   const FrameStack frames = framesOf(cam, world, R);
-  CompositeJob job;
-  job.pano = {c.width, naturalHeight(c.projection, c.width, glm::radians(75.0f)), c.projection};
-  job.camera = cam;
-  job.blend = c.blend;
-  job.frames = &frames;
-  job.R_world_cam = R;
-  for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+  const CompositeJob job =
+      jobOf({c.width, naturalHeight(c.projection, c.width, glm::radians(75.0f)), c.projection}, cam,
+            c.blend, frames, R);
   GpuRenderer gpu(*gpuContext());
   const Rgba8Image g = gpu.render(job, job.fullRegion());
   const Rgba8Image r = renderCpu(job, job.fullRegion());
@@ -164,13 +156,7 @@ TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
   const auto R = hardOrientations(13);
   const FrameStack frames = framesOf(cam, world, R);
   for (Blend blend : {Blend::kFeather, Blend::kLatest}) {
-    CompositeJob job;
-    job.pano = {600, 300};
-    job.camera = cam;
-    job.blend = blend;
-    job.frames = &frames;
-    job.R_world_cam = R;
-    for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+    const CompositeJob job = jobOf({600, 300}, cam, blend, frames, R);
     GpuRenderer whole(*gpuContext());
     // Batches of 3 frames, and dispatches in pieces for progress reports.
     std::size_t calls = 0, last_done = 0, last_total = 0;
@@ -222,13 +208,7 @@ TEST(Panorama, StreamingEqualsBatchAndTouchesOnlyTheFootprint) {
   const auto R = hardOrientations(9);  // includes the seam and both poles
   const FrameStack frames = framesOf(cam, world, R);
   for (Blend blend : {Blend::kLatest, Blend::kFeather}) {
-    CompositeJob job;
-    job.pano = {640, 320};
-    job.camera = cam;
-    job.blend = blend;
-    job.frames = &frames;
-    job.R_world_cam = R;
-    for (std::uint32_t k = 0; k < R.size(); ++k) job.frame_index.push_back(k);
+    const CompositeJob job = jobOf({640, 320}, cam, blend, frames, R);
     const Rgba8Image batch = GpuRenderer(*gpuContext()).render(job, job.fullRegion());
     Panorama pano(*gpuContext(), job.pano, cam, blend);
     const std::size_t tiles =
