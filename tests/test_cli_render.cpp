@@ -1,6 +1,7 @@
 // `ukfpano synth` and `ukfpano render` from the command line: a small end-to-end run, and bad
 // input giving one clear error, the documented exit code and no partial output.
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
 #include "mat_writer.hpp"
@@ -205,6 +206,44 @@ TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   EXPECT_TRUE(fs::exists(path("p_rpy.png")));
   ASSERT_TRUE(test::jpegXmp(path("p.jpg")).has_value());
   expectNoTemporaries();
+}
+
+TEST_F(CliRender, AlignReportsTheFixtureOffsetAndRenderUsesIt) {
+  const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
+  UKFPANO_REQUIRE_DATA(fixture);
+  const std::string vicon = test::viconFile(8).string();
+  const CliRun a = runCli("align --json --cam " + fixture.string() + " --vicon " + vicon);
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const auto j = nlohmann::json::parse(a.output.substr(a.output.find('{')));
+  EXPECT_NEAR(j["offset_s"].get<double>(), 0.120, 0.010);
+  EXPECT_LT(j["uncertainty_s"].get<double>(), 0.010);
+  EXPECT_GT(j["confidence"].get<double>(), 0.3);
+  const CliRun r = runCli("render --time-offset auto --cam " + fixture.string() + " --vicon " +
+                          vicon + " --out " + path("p.png") + " --width 512");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("time offset: +0.12"), std::string::npos) << r.output;
+}
+
+TEST_F(CliRender, AlignRefusesWhenTheCameraDoesNotTurn) {
+  RotationLog still;
+  for (int i = 0; i <= 300; ++i) {
+    still.t.push_back(100.0 + 0.01 * i);
+    still.q_world_body.push_back(Quat::Identity());
+    still.valid.push_back(true);
+  }
+  io::writeRotationCsv(path("still.csv"), still);
+  ASSERT_EQ(runCli("synth --world " + path("world.png") + " --rotations " + path("still.csv") +
+                   " --rate 10 --supersample 1 --cpu --out " + path("still.mat"))
+                .exit_code,
+            0);
+  const CliRun r = runCli("align --cam " + path("still.mat") + " --rotations " + path("still.csv"));
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("does not constrain"), std::string::npos) << r.output;
+  const CliRun auto_render =
+      runCli("render --time-offset auto --cam " + path("still.mat") + " --rotations " +
+             path("still.csv") + " --out " + path("still.png"));
+  EXPECT_EQ(auto_render.exit_code, 3) << auto_render.output;
+  EXPECT_FALSE(fs::exists(path("still.png")));
 }
 
 TEST_F(CliRender, BandedOutputIsTheSameImage) {

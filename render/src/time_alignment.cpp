@@ -133,10 +133,20 @@ double parabolicMinimum(const std::vector<double>& y, double x0, double step) {
 
 std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
                               const AlignmentOptions& o) {
+  // Only frames with a rotation at every candidate offset: a pair that lost a frame at some
+  // offsets would make the cost reward offsets that keep frames inside the log.
   std::vector<std::optional<glm::vec3>> axis(frames.count());
-  for (std::size_t k = 0; k < frames.count(); ++k)
+  const int steps = int(std::floor(2 * (o.search_s + kFineHalfWidth) / kFineStep + 1e-9));
+  for (std::size_t k = 0; k < frames.count(); ++k) {
+    bool usable = true;
+    for (int i = 0; i <= steps && usable; i += 5)  // every 10 ms: finer than any gap bound
+      usable = interpolateRotation(log, frames.ts[k] + o.search_s + kFineHalfWidth - i * kFineStep,
+                                   o.max_gap_s)
+                   .has_value();
+    if (!usable) continue;
     if (auto q = interpolateRotation(log, frames.ts[k], o.max_gap_s))
       axis[k] = toMat3(*q) * glm::vec3(1, 0, 0);
+  }
   const float cos_max = std::cos(glm::radians(float(o.max_pair_angle_deg)));
   std::vector<Pair> all;
   for (std::uint32_t i = 0; i < frames.count(); ++i)
@@ -159,8 +169,9 @@ AlignmentResult estimateTimeOffset(const FrameStack& frames, const CameraModel& 
   r.pairs = pairs.size();
   if (pairs.size() < 8) {
     r.reason = "only " + std::to_string(pairs.size()) +
-               " overlapping frame pairs at least 0.25 s apart (need 8): too little motion or "
-               "too few frames";
+               " overlapping frame pairs at least 0.25 s apart with rotations over the whole "
+               "search range (need 8): too few frames, or a rotation log that does not reach "
+               "the search range beyond them";
     return r;
   }
   Problem problem(frames, rotations, o);
@@ -203,12 +214,12 @@ AlignmentResult estimateTimeOffset(const FrameStack& frames, const CameraModel& 
   r.uncertainty_s = std::sqrt(var / (kGroups - 1)) / std::sqrt(double(kGroups));
   r.evaluations = problem.evaluations;
 
-  if (best == 0 || best + 1 == coarse_cost.size())
-    r.reason = "the best offset lies at the edge of the search range (+-" +
-               std::to_string(o.search_s) + " s)";
-  else if (r.confidence < 0.02)
+  if (r.confidence < 0.02)
     r.reason = "the motion does not constrain the offset (no distinct minimum, confidence " +
                std::to_string(r.confidence) + ")";
+  else if (best == 0 || best + 1 == coarse_cost.size())
+    r.reason = "the best offset lies at the edge of the search range (+-" +
+               std::to_string(o.search_s) + " s): widen it with --search";
   else if (r.uncertainty_s > 0.05)
     r.reason = "the estimate is too uncertain (" + std::to_string(r.uncertainty_s) + " s)";
   else

@@ -5,6 +5,10 @@
 /// correlation. The offset is the minimum of the mean (1 - NCC) over the pairs, searched
 /// coarse to fine (20 ms on 80 x 60 images, then 2 ms on 160 x 120, then a parabola).
 ///
+/// Only frames that have a rotation at every candidate offset take part (frames within the
+/// search range of the log's ends or of a tracking gap are left out), so the cost cannot
+/// prefer offsets that merely keep more frames inside the log.
+///
 /// Why pairs far apart in time: a time shift changes the relative rotation of two frames only
 /// through the difference of the angular velocities at their two times, so pairs at least a
 /// quarter second apart carry the signal; time-adjacent frames hardly do.
