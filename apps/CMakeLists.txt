@@ -16,6 +16,7 @@ add_executable(ukfpano
   video_render.cpp
   cmd_align.cpp
   cmd_run.cpp
+  cmd_evaluate.cpp
 )
 target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
   ukfpano::opencv CLI11::CLI11)

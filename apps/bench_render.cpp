@@ -17,6 +17,7 @@ namespace ukfpano::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using nlohmann::json;
 
 /// A hand-held sweep: yaw turns steadily, pitch and roll wander, so frames overlap their
 /// neighbours and cover most of the sphere over 1000 frames.
@@ -41,6 +42,7 @@ std::vector<glm::mat3> sweep(int frames) {
 struct Timing {
   double median_s, min_s, max_s;
   render::RenderStats stats;  // of the median run
+  int runs;
 };
 
 template <typename Run>
@@ -54,111 +56,188 @@ Timing timeRuns(int repeats, Run run) {
   }
   std::sort(runs.begin(), runs.end(), [](auto& a, auto& b) { return a.first < b.first; });
   return {runs[runs.size() / 2].first, runs.front().first, runs.back().first,
-          runs[runs.size() / 2].second};
+          runs[runs.size() / 2].second, repeats};
+}
+
+json figures(const Timing& t, double samples) {
+  return {{"median_s", t.median_s},
+          {"min_s", t.min_s},
+          {"max_s", t.max_s},
+          {"runs", t.runs},
+          {"samples_per_s", samples / t.median_s}};
+}
+
+class Bench {
+ public:
+  Bench(const BenchRenderArgs& a, const render::VulkanContext& ctx, int max_frames)
+      : a_(a), ctx_(ctx), gpu_(ctx), roofline_(ctx, rooflineOptions()) {
+    world_ = render::proceduralWorld(4096);
+    render::SynthJob s;
+    s.camera = render::defaultPinhole();
+    s.world = &world_;
+    s.R_world_cam = sweep(max_frames);
+    for (int k = 0; k < max_frames; ++k) s.ts.push_back(k / 30.0);
+    s.supersample = 1;
+    frames_ = render::GpuSynthesizer(ctx).render(s);
+    rotations_ = s.R_world_cam;
+  }
+
+  render::CompositeJob job(int frames, int width, render::Blend blend) const {
+    render::CompositeJob j;
+    j.pano = {width, width / 2};
+    j.camera = render::defaultPinhole();
+    j.blend = blend;
+    j.frames = &frames_;
+    // Frames spread over the whole sweep, so every count sees the same motion.
+    for (int k = 0; k < frames; ++k) {
+      const auto i = std::uint32_t(std::size_t(k) * frames_.count() / std::size_t(frames));
+      j.frame_index.push_back(i);
+      j.R_world_cam.push_back(rotations_[i]);
+    }
+    return j;
+  }
+
+  /// GPU (and roofline, and CPU when `cpu_repeats` > 0) on one workload.
+  json measure(const render::CompositeJob& j, int repeats, int cpu_repeats, bool roofline) {
+    render::RenderStats warm;
+    gpu_.render(j, j.fullRegion(), &warm);  // warm-up: pipeline compilation, first touch
+    // Long workloads get fewer repeats: the spread of a 40 s run is not worth minutes.
+    const int n = warm.total_s() > 10.0 ? 1 : repeats;
+    const Timing g =
+        timeRuns(n, [&](render::RenderStats& st) { gpu_.render(j, j.fullRegion(), &st); });
+    const double samples = double(g.stats.samples);
+    json out = {{"frames", j.size()},
+                {"panorama", {j.pano.width, j.pano.height}},
+                {"blend", render::toString(j.blend)},
+                {"pixel_frame_samples", g.stats.samples},
+                {"gpu", figures(g, samples)}};
+    out["gpu"]["phases_s"] = {{"bin", g.stats.bin_s},
+                              {"upload", g.stats.upload_s},
+                              {"gpu", g.stats.gpu_s},
+                              {"readback", g.stats.readback_s}};
+    out["gpu"]["batches"] = g.stats.batches;
+    if (roofline) {
+      roofline_.render(j, j.fullRegion(), &warm);
+      const Timing r =
+          timeRuns(n, [&](render::RenderStats& st) { roofline_.render(j, j.fullRegion(), &st); });
+      out["roofline"] = figures(r, samples);
+      out["roofline"]["gpu_fraction_of_roofline"] = r.median_s / g.median_s;
+    }
+    if (cpu_repeats > 0) {
+      const Timing c = timeRuns(cpu_repeats, [&](render::RenderStats& st) {
+        render::renderCpu(j, j.fullRegion(), 0, &st);
+      });
+      out["cpu_reference"] = figures(c, samples);
+      out["cpu_reference"]["gpu_speedup"] = c.median_s / g.median_s;
+      cpu_rate_ = samples / c.median_s;
+    }
+    return out;
+  }
+
+  /// Streaming into a 2048x1024 `latest` panorama, footprint updates only; and with a readback
+  /// after each frame, as `render --video` does.
+  json streaming(int frames) {
+    const render::CompositeJob j = job(frames, 2048, render::Blend::kLatest);
+    auto run = [&](bool snapshots, std::size_t n) {
+      render::Panorama p(ctx_, j.pano, j.camera, render::Blend::kLatest);
+      const auto t0 = Clock::now();
+      for (std::size_t k = 0; k < n; ++k) {
+        p.addFrame(frames_.frame(j.frame_index[k]), j.R_world_cam[k]);
+        if (snapshots) p.snapshot();
+      }
+      return double(n) / std::chrono::duration<double>(Clock::now() - t0).count();
+    };
+    run(false, std::min<std::size_t>(20, j.size()));  // warm-up
+    return {{"panorama", {2048, 1024}},
+            {"blend", "latest"},
+            {"frames", j.size()},
+            {"frames_per_s", run(false, j.size())},
+            {"frames_per_s_with_snapshot", run(true, std::min<std::size_t>(200, j.size()))}};
+  }
+
+  /// CPU samples/s of the last CPU measurement (0 before any).
+  double cpuRate() const { return cpu_rate_; }
+
+ private:
+  static render::GpuRenderOptions rooflineOptions() {
+    render::GpuRenderOptions o;
+    o.roofline = true;
+    return o;
+  }
+  const BenchRenderArgs& a_;
+  const render::VulkanContext& ctx_;
+  render::Rgba8Image world_;
+  render::FrameStack frames_;
+  std::vector<glm::mat3> rotations_;
+  render::GpuRenderer gpu_, roofline_;
+  double cpu_rate_ = 0;
+};
+
+void printRow(const json& r) {
+  std::printf("%5zu frames -> %5dx%-5d %-7s GPU %8.3f s (%4.0f M samples/s)",
+              r["frames"].get<std::size_t>(), r["panorama"][0].get<int>(),
+              r["panorama"][1].get<int>(), r["blend"].get<std::string>().c_str(),
+              r["gpu"]["median_s"].get<double>(), r["gpu"]["samples_per_s"].get<double>() / 1e6);
+  if (r.contains("roofline"))
+    std::printf("  roofline %.3f s (GPU path at %.0f %% of it)",
+                r["roofline"]["median_s"].get<double>(),
+                100.0 * r["roofline"]["gpu_fraction_of_roofline"].get<double>());
+  if (r.contains("cpu_reference"))
+    std::printf("  CPU %.2f s (GPU %.1fx)", r["cpu_reference"]["median_s"].get<double>(),
+                r["cpu_reference"]["gpu_speedup"].get<double>());
+  std::printf("\n");
 }
 
 }  // namespace
 
 int runBenchRender(const BenchRenderArgs& a) {
-  const render::Rgba8Image world = render::proceduralWorld(4096);
-  render::SynthJob s;
-  s.camera = render::defaultPinhole();
-  s.world = &world;
-  s.R_world_cam = sweep(a.frames);
-  for (int k = 0; k < a.frames; ++k) s.ts.push_back(k / 30.0);
-  s.supersample = 1;
   render::VulkanContext ctx({a.device, false});
+  const std::vector<int> sizes = {1024, 2048, 4096, 8192, 16384}, counts = {100, 500, 1000, 2000};
+  const int max_frames = a.matrix ? counts.back() : a.frames;
   std::fprintf(stderr, "bench render: %d frames of 320x240 from the procedural world on %s\n",
-               a.frames, ctx.deviceName().c_str());
-  const render::FrameStack frames = render::GpuSynthesizer(ctx).render(s);
-
-  render::CompositeJob job;
-  job.pano = {a.width, a.width / 2};
-  job.camera = s.camera;
-  job.blend = *render::parseBlend(a.blend);
-  job.frames = &frames;
-  job.R_world_cam = s.R_world_cam;
-  for (int k = 0; k < a.frames; ++k) job.frame_index.push_back(std::uint32_t(k));
-
-  render::GpuRenderer gpu(ctx);
-  render::RenderStats warm;
-  gpu.render(job, job.fullRegion(), &warm);  // warm-up: pipeline compilation, first touch
-  const Timing g =
-      timeRuns(a.repeats, [&](render::RenderStats& st) { gpu.render(job, job.fullRegion(), &st); });
-  std::optional<Timing> c;
-  if (a.cpu_repeats > 0)
-    c = timeRuns(a.cpu_repeats,
-                 [&](render::RenderStats&) { render::renderCpu(job, job.fullRegion()); });
-
-  // Streaming: every frame into a 2048x1024 `latest` panorama, footprint updates only; and
-  // with a readback (snapshot) after each frame, as `render --video` does.
-  const render::PanoramaSpec stream_pano{2048, 1024};
-  auto stream = [&](bool snapshots, std::size_t n) {
-    render::Panorama p(ctx, stream_pano, job.camera, render::Blend::kLatest);
-    const auto t0 = Clock::now();
-    for (std::size_t k = 0; k < n; ++k) {
-      p.addFrame(frames.frame(k), job.R_world_cam[k]);
-      if (snapshots) p.snapshot();
-    }
-    return double(n) / std::chrono::duration<double>(Clock::now() - t0).count();
-  };
-  stream(false, std::min<std::size_t>(20, frames.count()));  // warm-up
-  const double stream_fps = stream(false, frames.count());
-  const double snapshot_fps = stream(true, std::min<std::size_t>(200, frames.count()));
-
-  const double samples = double(g.stats.samples);
-  nlohmann::json out = {{"benchmark", "render"},
-                        {"workload",
-                         {{"frames", a.frames},
-                          {"frame_size", "320x240"},
-                          {"panorama", {a.width, a.width / 2}},
-                          {"projection", "equirect"},
-                          {"camera", "pinhole"},
-                          {"blend", a.blend},
-                          {"world", "procedural 4096x2048"},
-                          {"motion", "3 yaw turns, pitch +-46 deg, roll +-17 deg"}}},
-                        {"device", ctx.deviceName()},
-                        {"warmup_runs", 1},
-                        {"repeats", a.repeats},
-                        {"pixel_frame_samples", g.stats.samples},
-                        {"gpu",
-                         {{"median_s", g.median_s},
-                          {"min_s", g.min_s},
-                          {"max_s", g.max_s},
-                          {"samples_per_s", samples / g.median_s},
-                          {"phases_s",
-                           {{"bin", g.stats.bin_s},
-                            {"upload", g.stats.upload_s},
-                            {"gpu", g.stats.gpu_s},
-                            {"readback", g.stats.readback_s}}},
-                          {"batches", g.stats.batches}}}};
-  out["streaming"] = {{"panorama", {2048, 1024}},
-                      {"blend", "latest"},
-                      {"frames", frames.count()},
-                      {"frames_per_s", stream_fps},
-                      {"frames_per_s_with_snapshot", snapshot_fps}};
-  if (c)
-    out["cpu_reference"] = {{"median_s", c->median_s},
-                            {"min_s", c->min_s},
-                            {"max_s", c->max_s},
-                            {"repeats", a.cpu_repeats},
-                            {"samples_per_s", samples / c->median_s},
-                            {"gpu_speedup", c->median_s / g.median_s}};
+               max_frames, ctx.deviceName().c_str());
+  Bench bench(a, ctx, max_frames);
+  json results = json::array();
+  if (!a.matrix) {
+    results.push_back(bench.measure(bench.job(a.frames, a.width, *render::parseBlend(a.blend)),
+                                    a.repeats, a.cpu_repeats, true));
+  } else {
+    for (int w : sizes)
+      for (int n : counts)
+        for (render::Blend b : {render::Blend::kFeather, render::Blend::kLatest}) {
+          const render::CompositeJob j = bench.job(n, w, b);
+          // The CPU reference where it takes under a minute (estimated from its last rate).
+          int cpu = 0;
+          if (a.cpu_repeats > 0 && b == render::Blend::kFeather) {
+            const double guess_s =
+                bench.cpuRate() > 0 ? double(n) * w * w / 2 * 0.06 / bench.cpuRate() : 0;
+            cpu = guess_s < 60.0 ? 1 : 0;
+          }
+          results.push_back(bench.measure(j, a.repeats, cpu, b == render::Blend::kFeather));
+          if (!a.json) printRow(results.back());
+        }
+  }
+  json out = {{"benchmark", "render"},
+              {"workload",
+               {{"frame_size", "320x240"},
+                {"projection", "equirect"},
+                {"camera", "pinhole"},
+                {"world", "procedural 4096x2048"},
+                {"motion", "3 yaw turns, pitch +-46 deg, roll +-17 deg"}}},
+              {"device", ctx.deviceName()},
+              {"warmup_runs", 1},
+              {"repeats", a.repeats},
+              {"results", results},
+              {"streaming", bench.streaming(std::min(max_frames, 1000))}};
   if (a.json) {
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    std::printf(
-        "GPU  %d frames -> %dx%d %s: %.3f s median (min %.3f, max %.3f), %.0f M samples/s\n",
-        a.frames, a.width, a.width / 2, a.blend.c_str(), g.median_s, g.min_s, g.max_s,
-        samples / g.median_s / 1e6);
-    std::printf("     phases: bin %.3f s, upload %.3f s, gpu %.3f s, readback %.3f s\n",
-                g.stats.bin_s, g.stats.upload_s, g.stats.gpu_s, g.stats.readback_s);
+    if (!a.matrix) printRow(results.back());
+    const json& s = out["streaming"];
     std::printf(
         "stream %zu frames -> 2048x1024 latest: %.0f frames/s (%.0f with a snapshot each)\n",
-        frames.count(), stream_fps, snapshot_fps);
-    if (c)
-      std::printf("CPU  %.3f s median, %.0f M samples/s; GPU speedup %.1fx\n", c->median_s,
-                  samples / c->median_s / 1e6, c->median_s / g.median_s);
+        s["frames"].get<std::size_t>(), s["frames_per_s"].get<double>(),
+        s["frames_per_s_with_snapshot"].get<double>());
   }
   return kExitOk;
 }
@@ -174,6 +253,8 @@ void addBenchRenderOptions(CLI::App& c, BenchRenderArgs& a) {
       ->check(CLI::Range(1, 100));
   c.add_option("--cpu-repeats", a.cpu_repeats, "timed CPU reference runs (0: skip)")
       ->check(CLI::Range(0, 100));
+  c.add_flag("--matrix", a.matrix,
+             "sizes 1024..16384 x frame counts 100..2000 x both blends (CPU where under 1 min)");
   c.add_option("--device", a.device, "Vulkan device index");
 }
 

@@ -14,6 +14,7 @@ struct BenchRenderArgs {
   std::string blend = "feather";
   int repeats = 3;
   int cpu_repeats = 1;
+  bool matrix = false;
   std::optional<int> device;
 };
 

@@ -16,5 +16,7 @@ Action addSynthCommand(CLI::App& app);
 Action addDevicesCommand(CLI::App& app);
 Action addAlignCommand(CLI::App& app);
 Action addRunCommand(CLI::App& app);
+Action addEvaluateCommand(CLI::App& app);
+Action addExportImuCommand(CLI::App& app);
 
 }  // namespace ukfpano::app

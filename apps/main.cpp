@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   add(addEstimateCommand);
   add(addCalibrateCommand);
   add(addTuneCommand);
+  add(addEvaluateCommand);
+  add(addExportImuCommand);
   add(addBenchCommand);
   add(addRunCommand);
   add(addRenderCommand);

@@ -12,6 +12,10 @@ layout(constant_id = 1) const uint kCamera = 0u;      // 0 pinhole, 1 equiangula
 layout(constant_id = 2) const uint kBlend = 1u;       // 0 latest, 1 feather
 layout(constant_id = 3) const uint kPixelsX = 4u;     // tile width = 8 * kPixelsX
 layout(constant_id = 4) const uint kPixelsY = 8u;     // tile height = 4 * kPixelsY
+// 1: benchmark roofline. The same tiles and lists, but each pixel only adds one value per
+// listed frame (one list fetch and an add: the least work that still visits every pixel once
+// per frame footprint) and is written once.
+layout(constant_id = 5) const uint kRoofline = 0u;
 
 #include "geometry.glsl"
 
@@ -63,6 +67,15 @@ void main() {
   const uint begin = texelFetch(uTiles, int(tile)).x;
   const uint end = texelFetch(uTiles, int(tile) + 1).x;
   if ((pc.flags & 8u) != 0u && begin == end) return;  // uniform per workgroup
+  if (kRoofline != 0u) {
+    for (uint i = 0u; i < kPixels; ++i) {
+      ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
+      float a = 0.0;
+      for (uint e = begin; e < end; ++e) a += float(texelFetch(uTiles, int(e)).x & 1u);
+      if (all(lessThan(p, pc.regionSize))) imageStore(uOut, p, vec4(a * (1.0 / 1024.0)));
+    }
+    return;
+  }
   vec3 dir[kPixels];
   vec4 acc[kPixels];
   for (uint i = 0u; i < kPixels; ++i) {

@@ -80,6 +80,19 @@ ImuLog loadImuCsv(const std::filesystem::path& path) {
   return log;
 }
 
+void writeImuCsv(const std::filesystem::path& path, const ImuLog& imu) {
+  std::ostringstream out;
+  out << "t,gx,gy,gz,ax,ay,az\n";
+  char buf[200];
+  for (const ImuSample& s : imu) {
+    const Vec3 a = s.accel_g * kStandardGravity;
+    std::snprintf(buf, sizeof buf, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.t, s.gyro_rad_s.x(),
+                  s.gyro_rad_s.y(), s.gyro_rad_s.z(), a.x(), a.y(), a.z());
+    out << buf;
+  }
+  writeTextAtomically(path, out.str());
+}
+
 void writeRotationCsv(const std::filesystem::path& path, const RotationLog& rotations) {
   std::ostringstream out;
   out << "t,qw,qx,qy,qz\n";

@@ -1,6 +1,7 @@
 #include "composite_kernel.hpp"
 
 #include <cmath>
+#include <cstdlib>
 
 #include "composite_spv.h"
 
@@ -31,8 +32,8 @@ CompositeKernel::CompositeKernel(const VulkanContext& ctx)
     : ctx_(ctx),
       layout_(makeComputeLayout(ctx.device(), composite_spv, kBindings, sizeof(CompositePush))) {}
 
-VkPipeline CompositeKernel::pipeline(Projection p, CameraKind c, Blend b) {
-  const auto key = std::tuple{p, c, b};
+VkPipeline CompositeKernel::pipeline(Projection p, CameraKind c, Blend b, bool roofline) {
+  const auto key = std::tuple{p, c, b, roofline};
   auto it = pipelines_.find(key);
   if (it == pipelines_.end()) {
     const std::array<std::uint32_t, 5> constants = {

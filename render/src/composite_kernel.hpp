@@ -44,7 +44,8 @@ class CompositeKernel {
  public:
   explicit CompositeKernel(const VulkanContext& ctx);
 
-  VkPipeline pipeline(Projection p, CameraKind c, Blend b);
+  /// roofline: the benchmark variant (see kRoofline in the shader).
+  VkPipeline pipeline(Projection p, CameraKind c, Blend b, bool roofline = false);
 
   /// Points the descriptor set at the given resources (valid until the next bind).
   void bind(VkBufferView frames, VkBufferView rotations, VkBufferView tiles, const Image& accum,
@@ -68,7 +69,7 @@ class CompositeKernel {
  private:
   const VulkanContext& ctx_;
   ComputePipeline layout_;
-  std::map<std::tuple<Projection, CameraKind, Blend>, PipelineHandle> pipelines_;
+  std::map<std::tuple<Projection, CameraKind, Blend, bool>, PipelineHandle> pipelines_;
 };
 
 }  // namespace ukfpano::render

@@ -110,7 +110,8 @@ struct GpuRenderer::Impl {
     Buffer& rotations = res.rotations;
     BufferViewHandle& rotations_view = res.rotations_view;
     Buffer& readback = res.readback;
-    const VkPipeline pipe = kernel.pipeline(job.pano.projection, job.camera.kind, job.blend);
+    const VkPipeline pipe =
+        kernel.pipeline(job.pano.projection, job.camera.kind, job.blend, options.roofline);
     const auto tiles_y = std::uint32_t(bins.tiles_y);
     // With a progress callback, about ten submissions per batch instead of one.
     const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;

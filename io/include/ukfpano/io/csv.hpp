@@ -9,6 +9,9 @@ namespace ukfpano::io {
 /// increasing), gyro in rad/s, accel in m/s^2 (converted to g with g0 = 9.80665).
 ImuLog loadImuCsv(const std::filesystem::path& path);
 
+/// Writes the same format (the calibrated stream, for other tools), atomically.
+void writeImuCsv(const std::filesystem::path& path, const ImuLog& imu);
+
 /// Orientation CSV `t,qw,qx,qy,qz` (Hamilton, body -> world), written atomically.
 void writeRotationCsv(const std::filesystem::path& path, const RotationLog& rotations);
 RotationLog loadRotationCsv(const std::filesystem::path& path);
