@@ -16,6 +16,7 @@ add_subdirectory(render)
 add_subdirectory(media)
 add_subdirectory(data)
 add_subdirectory(apps)
+add_subdirectory(bench)
 
 if(UKFPANO_BUILD_TESTS)
   enable_testing()

@@ -8,14 +8,16 @@
 #include "inputs.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/simulator.hpp"
+#include "ukfpano/io/json_io.hpp"
 
 namespace ukfpano::app {
 namespace {
 
 struct BenchArgs {
   bool json = false;
-  double samples = 1e6;
-  int repeats = 5;
+  double samples = 1e7;
+  int repeats = 3;
+  std::string ese650;  ///< dataset folder: also time the real recordings
 };
 
 struct Figure {
@@ -35,13 +37,10 @@ Figure timeRuns(const PreparedImu& imu, const FilterParams& p, FilterMode mode, 
   return {rates[rates.size() / 2], rates.front(), rates.back()};
 }
 
-int runBenchEstimate(const BenchArgs& a) {
-  SimulatorOptions so;
-  so.duration_s = a.samples / so.rate_hz;
-  const SimulatedRecording sim = simulateImu(so);
-  const PreparedImu imu = prepareImu(sim.raw, so.sensor);
-  nlohmann::json results = nlohmann::json::array();
-  FilterParams p;
+/// The three filter variants on one recording, appended to `results`.
+void timeVariants(const std::string& workload, const PreparedImu& imu, int repeats, bool json,
+                  nlohmann::json& results) {
+  FilterParams p = io::defaultFilterParams();
   struct Variant {
     const char* name;
     bool bias;
@@ -51,19 +50,38 @@ int runBenchEstimate(const BenchArgs& a) {
                           Variant{"ukf_3d", false, FilterMode::kUkf},
                           Variant{"predict", false, FilterMode::kPredict}}) {
     p.bias_state = v.bias;
-    const Figure f = timeRuns(imu, p, v.mode, a.repeats);
-    results.push_back({{"variant", v.name},
+    const Figure f = timeRuns(imu, p, v.mode, repeats);
+    results.push_back({{"workload", workload},
+                       {"variant", v.name},
                        {"samples", imu.samples.size()},
                        {"samples_per_s_median", f.median},
                        {"samples_per_s_min", f.min},
                        {"samples_per_s_max", f.max}});
-    if (!a.json)
-      std::printf("%-16s %10zu samples  %12.0f samples/s (min %.0f, max %.0f)\n", v.name,
-                  imu.samples.size(), f.median, f.min, f.max);
+    if (!json)
+      std::printf("%-22s %-16s %10zu samples  %12.0f samples/s (min %.0f, max %.0f)\n",
+                  workload.c_str(), v.name, imu.samples.size(), f.median, f.min, f.max);
   }
+}
+
+int runBenchEstimate(const BenchArgs& a) {
+  nlohmann::json results = nlohmann::json::array();
+  if (!a.ese650.empty()) {
+    // The real recordings, each filtered whole (1 warm-up + repeats).
+    for (int n = 1; n <= 13; ++n) {
+      const auto file =
+          std::filesystem::path(a.ese650) / "imu" / ("imuRaw" + std::to_string(n) + ".mat");
+      timeVariants("ese650 imuRaw" + std::to_string(n),
+                   loadImu(file, io::defaultCalibration()), a.repeats, a.json, results);
+    }
+  }
+  SimulatorOptions so;
+  so.duration_s = a.samples / so.rate_hz;
+  const SimulatedRecording sim = simulateImu(so);
+  timeVariants("simulated", prepareImu(sim.raw, so.sensor), a.repeats, a.json, results);
   if (a.json) {
     const nlohmann::json out = {{"benchmark", "estimate"},
-                                {"workload", "simulated 100 Hz recording, one thread"},
+                                {"workload", "simulated 100 Hz recording (and the ESE650 sets "
+                                              "with --ese650), one thread"},
                                 {"repeats", a.repeats},
                                 {"warmup_runs", 1},
                                 {"results", results}};
@@ -82,6 +100,7 @@ Action addBenchCommand(CLI::App& app) {
   est->add_flag("--json", args->json, "machine-readable output");
   est->add_option("--samples", args->samples, "length of the simulated recording")
       ->check(CLI::Range(1e3, 1e8));
+  est->add_option("--ese650", args->ese650, "dataset folder (ese650/): also time imuRaw1-13");
   est->add_option("--repeats", args->repeats, "timed runs after one warm-up")
       ->check(CLI::Range(1, 100));
   auto render_args = std::make_shared<BenchRenderArgs>();

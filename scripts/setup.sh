@@ -13,7 +13,7 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   libpng-dev libjpeg-dev libtiff-dev
   libvulkan-dev glslang-tools libglm-dev mesa-vulkan-drivers vulkan-validationlayers
-  libgtest-dev
+  libgtest-dev libbenchmark-dev
 )
 
 missing=()
