@@ -1,0 +1,427 @@
+#!/usr/bin/env python3
+"""Peers for ukfpano, on the same inputs, in one run; writes docs/benchmarks.md.
+
+Estimation: imufusion, ahrs (Madgwick, Mahony, EKF, UKF) and a filterpy UKF against Vicon on
+ESE650 sets 1-9, each fed the same calibrated CSV streams that ukfpano exports (datasheet and
+learned calibration), each peer's gain tuned on sets 1-9 by grid search, every estimate scored
+by `ukfpano evaluate` (the same rules as ukfpano's own figures).
+Rendering: OpenCV's spherical warper + feather blender and Hugin's nona against
+`ukfpano render`, same frames, same rotations, same output size, PSNR against the world.
+"""
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+import scipy.io as sio
+from scipy.spatial.transform import Rotation, Slerp
+
+SETS = range(1, 10)
+
+
+def run(cmd, **kw):
+    return subprocess.run(cmd, check=True, capture_output=True, text=True, **kw)
+
+
+# ---------------------------------------------------------------- estimation peers
+def tilt_quaternion(acc):
+    """Hamilton (w, x, y, z) body->world with zero yaw whose body z-axis reading is `acc`."""
+    a = acc / np.linalg.norm(acc)
+    roll = np.arctan2(a[1], a[2])
+    pitch = np.arctan2(-a[0], np.hypot(a[1], a[2]))
+    q = Rotation.from_euler("ZYX", [0.0, pitch, roll]).as_quat()  # x, y, z, w
+    return np.array([q[3], q[0], q[1], q[2]])
+
+
+def run_imufusion(t, gyr, acc, gain):
+    import imufusion
+    ahrs = imufusion.Ahrs()
+    s = imufusion.AhrsSettings()
+    s.convention = imufusion.CONVENTION_NWU
+    s.gain = gain
+    s.gyroscope_range = 2000.0
+    s.acceleration_rejection = 10.0
+    s.magnetic_rejection = 0.0
+    s.rejection_timeout = int(5 * 100)
+    ahrs.set_settings(s)
+    q = np.empty((len(t), 4))
+    gd = np.degrees(gyr)
+    ag = acc / 9.80665
+    for i in range(len(t)):
+        ahrs.set_sample_period(t[i] - t[i - 1] if i else 0.01)
+        ahrs.update_no_magnetometer(gd[i], ag[i])
+        q[i] = ahrs.get_quaternion()
+    return q
+
+
+def run_ahrs(cls, t, gyr, acc, **params):
+    f = cls(**params)
+    q = np.empty((len(t), 4))
+    q[0] = tilt_quaternion(acc[0])
+    for i in range(1, len(t)):
+        q[i] = f.updateIMU(q[i - 1], gyr[i], acc[i], dt=t[i] - t[i - 1])
+    return q
+
+
+def run_ahrs_update(cls, t, gyr, acc, **params):
+    f = cls(frequency=100.0, **params)
+    q = np.empty((len(t), 4))
+    q[0] = tilt_quaternion(acc[0])
+    for i in range(1, len(t)):
+        q[i] = f.update(q[i - 1], gyr[i], acc[i], dt=t[i] - t[i - 1])
+    return q
+
+
+def run_filterpy(t, gyr, acc, q_noise, r_noise):
+    """A filterpy UKF as its users write one: the quaternion itself is the state (additive
+    sigma points, renormalised), gyro as control, normalised gravity as measurement."""
+    from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
+
+    def omega(w):
+        x, y, z = w
+        return np.array([[0, -x, -y, -z], [x, 0, z, -y], [y, -z, 0, x], [z, y, -x, 0]])
+
+    def fx(q, dt, w):
+        qn = (np.eye(4) + 0.5 * dt * omega(w)) @ q
+        return qn / np.linalg.norm(qn)
+
+    def hx(q):
+        w, x, y, z = q / np.linalg.norm(q)
+        # world up (0, 0, 1) in the body frame: R^T e_z
+        return np.array([2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z])
+
+    pts = MerweScaledSigmaPoints(4, alpha=1e-3, beta=2.0, kappa=0.0)
+    ukf = UnscentedKalmanFilter(dim_x=4, dim_z=3, dt=0.01, fx=fx, hx=hx, points=pts)
+    ukf.x = tilt_quaternion(acc[0])
+    ukf.P *= 1e-3
+    ukf.Q = np.eye(4) * q_noise
+    ukf.R = np.eye(3) * r_noise
+    q = np.empty((len(t), 4))
+    q[0] = ukf.x
+    for i in range(1, len(t)):
+        dt = t[i] - t[i - 1]
+        ukf.predict(dt=dt, w=gyr[i])
+        ukf.update(acc[i] / np.linalg.norm(acc[i]))
+        ukf.x /= np.linalg.norm(ukf.x)
+        q[i] = ukf.x
+    return q
+
+
+def peers():
+    from ahrs.filters import EKF, UKF, Madgwick, Mahony
+    return {
+        "imufusion": (lambda t, g, a, p: run_imufusion(t, g, a, p), [0.1, 0.25, 0.5, 1.0, 2.0],
+                      "gain"),
+        "ahrs Madgwick": (lambda t, g, a, p: run_ahrs(Madgwick, t, g, a, gain=p),
+                          [0.005, 0.01, 0.033, 0.1, 0.3], "beta"),
+        "ahrs Mahony": (lambda t, g, a, p: run_ahrs(Mahony, t, g, a, k_P=p, k_I=0.1 * p),
+                        [0.1, 0.3, 1.0, 3.0], "k_P (k_I = k_P / 10)"),
+        "ahrs EKF": (lambda t, g, a, p: run_ahrs_update(EKF, t, g, a, noises=[p, 0.5 ** 2, 0.8 ** 2]),
+                     [1e-4, 1e-3, 1e-2, 1e-1], "gyro noise variance"),
+        "ahrs UKF": (lambda t, g, a, p: run_ahrs_update(UKF, t, g, a, noises=[p, 0.5 ** 2, 0.8 ** 2]),
+                     [1e-3, 1e-2, 1e-1], "gyro noise variance"),
+        "filterpy UKF": (lambda t, g, a, p: run_filterpy(t, g, a, p, 0.05),
+                         [1e-7, 1e-6, 1e-5, 1e-4], "Q (R = 0.05)"),
+    }
+
+
+def write_rot_csv(path, t, q):
+    with open(path, "w") as f:
+        f.write("t,qw,qx,qy,qz\n")
+        for ti, qi in zip(t, q):
+            n = qi / np.linalg.norm(qi)
+            f.write("%.6f,%.9f,%.9f,%.9f,%.9f\n" % (ti, *n))
+
+
+class Scorer:
+    def __init__(self, ukfpano, data, work):
+        self.ukfpano, self.data, self.work = ukfpano, data, work
+        self.lag = {}
+
+    def vicon(self, n):
+        return os.path.join(self.data, "ese650/vicon/viconRot%d.mat" % n)
+
+    def imu(self, n):
+        return os.path.join(self.data, "ese650/imu/imuRaw%d.mat" % n)
+
+    def score(self, n, t, q, conj=False):
+        if conj:
+            q = q * np.array([1, -1, -1, -1])
+        path = os.path.join(self.work, "est%d.csv" % n)
+        write_rot_csv(path, t, q)
+        cmd = [self.ukfpano, "evaluate", "--rotations", path, "--vicon", self.vicon(n)]
+        cmd += ["--lag", str(self.lag[n])] if n in self.lag else ["--imu", self.imu(n)]
+        m = json.loads(run(cmd).stdout)
+        self.lag[n] = m["vicon_lag_s"]
+        return m["geodesic_mean_deg"]
+
+
+def load_csv(path):
+    d = np.loadtxt(path, delimiter=",", skiprows=1)
+    return d[:, 0], d[:, 1:4], d[:, 4:7]
+
+
+def estimation(args, scorer, log):
+    streams = {}
+    for calib in ("datasheet", "learned"):
+        for n in SETS:
+            path = os.path.join(args.work, "imu%d_%s.csv" % (n, calib))
+            cmd = [args.ukfpano, "export-imu", "--imu", scorer.imu(n), "--out", path]
+            if calib == "datasheet":
+                cmd.append("--datasheet")
+            run(cmd)
+            streams[(calib, n)] = load_csv(path)
+    rows = []
+    for name, (fn, grid, param) in peers().items():
+        if args.quick:
+            grid = grid[len(grid) // 2: len(grid) // 2 + 1]
+        # Quaternion convention: the one that scores better on set 1 (libraries differ).
+        t, g, a = streams[("learned", 1)]
+        q = fn(t, g, a, grid[len(grid) // 2])
+        conj = scorer.score(1, t, q, conj=True) < scorer.score(1, t, q)
+        for calib in ("datasheet", "learned"):
+            best = None
+            for p in grid:
+                errs, samples, secs = [], 0, 0.0
+                for n in SETS:
+                    t, g, a = streams[(calib, n)]
+                    t0 = time.perf_counter()
+                    q = fn(t, g, a, p)
+                    secs += time.perf_counter() - t0
+                    samples += len(t)
+                    errs.append(scorer.score(n, t, q, conj))
+                mean = float(np.mean(errs))
+                log("  %-14s %-9s %s=%g: mean %.2f deg" % (name, calib, param, p, mean))
+                if best is None or mean < best["mean_deg"]:
+                    best = {"peer": name, "calibration": calib, "param": param, "value": p,
+                            "mean_deg": mean, "worst_deg": float(np.max(errs)),
+                            "worst_set": int(np.argmax(errs)) + 1, "per_set_deg": errs,
+                            "samples_per_s": samples / secs, "conjugated": conj}
+            rows.append(best)
+    # ukfpano on the very same CSV streams (its shipped filter parameters; the learned
+    # calibration is the shipped one, learned on sets 1-9).
+    for calib in ("datasheet", "learned"):
+        errs = []
+        for n in SETS:
+            path = os.path.join(args.work, "imu%d_%s.csv" % (n, calib))
+            out = os.path.join(args.work, "ukf%d.csv" % n)
+            run([args.ukfpano, "estimate", "--imu", path, "--out", out])
+            d = np.loadtxt(out, delimiter=",", skiprows=1)
+            errs.append(scorer.score(n, d[:, 0], d[:, 1:5]))
+        rows.append({"peer": "ukfpano UKF", "calibration": calib, "param": "shipped Q/R",
+                     "value": "", "mean_deg": float(np.mean(errs)), "worst_deg": float(np.max(errs)),
+                     "worst_set": int(np.argmax(errs)) + 1, "per_set_deg": errs,
+                     "samples_per_s": None, "conjugated": False})
+    # ukfpano's own path: the raw .mat counts, where flat-lined gyro channels are detected
+    # (the CSV streams above carry the faults undetected, for every tool alike).
+    errs = []
+    for n in SETS:
+        out = os.path.join(args.work, "ukfraw%d.csv" % n)
+        run([args.ukfpano, "estimate", "--imu", scorer.imu(n), "--out", out])
+        d = np.loadtxt(out, delimiter=",", skiprows=1)
+        errs.append(scorer.score(n, d[:, 0], d[:, 1:5]))
+    rows.append({"peer": "ukfpano UKF on the raw .mat (fault detection on counts)",
+                 "calibration": "learned", "param": "shipped Q/R", "value": "",
+                 "mean_deg": float(np.mean(errs)), "worst_deg": float(np.max(errs)),
+                 "worst_set": int(np.argmax(errs)) + 1, "per_set_deg": errs,
+                 "samples_per_s": None, "conjugated": False})
+    bench = json.loads(run([args.ukfpano, "bench", "estimate", "--json", "--samples", "1e6"]).stdout)
+    for r in bench["results"]:
+        if r["variant"] == "ukf_3d":
+            for row in rows:
+                if row["peer"].startswith("ukfpano UKF"):
+                    row["samples_per_s"] = r["samples_per_s_median"]
+    return rows
+
+
+# ---------------------------------------------------------------- rendering peers
+W, H = 2048, 1024
+F, CX, CY = 160 / np.tan(np.radians(30)), 159.5, 119.5
+
+
+def fixture_frames(data):
+    m = sio.loadmat(os.path.join(data, "synthetic/cam8_jordan_pond_1hz.mat"))
+    cam, ts = m["cam"], m["ts"].ravel()
+    v = sio.loadmat(os.path.join(data, "ese650/vicon/viconRot8.mat"))
+    rots, vts = v["rots"], v["ts"].ravel()
+    ok = np.isfinite(rots).all(axis=(0, 1))
+    slerp = Slerp(vts[ok], Rotation.from_matrix(np.moveaxis(rots[:, :, ok], 2, 0)))
+    R = slerp(ts - 0.120).as_matrix()  # R_world_cam at capture time
+    frames = [np.ascontiguousarray(cam[:, :, :, k]) for k in range(cam.shape[3])]  # RGB
+    return frames, R
+
+
+def psnr(img_bgr, covered, world_bgr):
+    d = img_bgr.astype(np.float64) - world_bgr.astype(np.float64)
+    mse = (d[covered] ** 2).mean()
+    return 10 * np.log10(255.0 ** 2 / mse)
+
+
+def opencv_stitch(frames, R):
+    import cv2
+    # ukfpano axes (x forward, y left, z up) -> OpenCV (x right, y down, z forward).
+    C = np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]], float)   # cam_ours = C cam_cv
+    Wm = np.array([[0, -1, 0], [0, 0, -1], [1, 0, 0]], float)  # world_cv = Wm world_ours
+    K = np.array([[F, 0, CX], [0, F, CY], [0, 0, 1]], np.float32)
+    t0 = time.perf_counter()
+    warper = cv2.PyRotationWarper("spherical", W / (2 * np.pi))
+    blender = cv2.detail_FeatherBlender(0.02)
+    blender.prepare((-W // 2, 0, W, H))
+    mask = np.full(frames[0].shape[:2], 255, np.uint8)
+    for img, Rk in zip(frames, R):
+        Rcv = (Wm @ Rk @ C).astype(np.float32)
+        bgr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+        corner, warped = warper.warp(bgr, K, Rcv, cv2.INTER_LINEAR, cv2.BORDER_REFLECT)
+        _, wmask = warper.warp(mask, K, Rcv, cv2.INTER_NEAREST, cv2.BORDER_CONSTANT)
+        x, y = corner
+        h, w = warped.shape[:2]
+        if x < -W // 2 or y < 0 or x + w > W // 2 or y + h > H:  # clip to the canvas
+            x0, y0 = max(x, -W // 2), max(y, 0)
+            x1, y1 = min(x + w, W // 2), min(y + h, H)
+            warped = warped[y0 - y:y1 - y, x0 - x:x1 - x]
+            wmask = wmask[y0 - y:y1 - y, x0 - x:x1 - x]
+            x, y = x0, y0
+        blender.feed(warped.astype(np.int16), wmask, (x, y))
+    result, rmask = blender.blend(None, None)
+    secs = time.perf_counter() - t0
+    return np.clip(result, 0, 255).astype(np.uint8), rmask > 0, secs
+
+
+def hugin_stitch(frames, R, work):
+    import cv2
+    paths = []
+    for k, img in enumerate(frames):
+        p = os.path.join(work, "frame%03d.png" % k)
+        cv2.imwrite(p, cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+        paths.append(p)
+    lines = ["p f2 w%d h%d v360 n\"TIFF_m c:NONE\"" % (W, H), "m i0"]
+    for p, Rk in zip(paths, R):
+        d = Rk[:, 0]
+        yaw = -np.degrees(np.arctan2(d[1], d[0]))
+        pitch = np.degrees(np.arcsin(np.clip(d[2], -1, 1)))
+        Rp = (Rotation.from_euler("ZY", [np.arctan2(d[1], d[0]), -np.arcsin(np.clip(d[2], -1, 1))])
+              .as_matrix().T @ Rk)
+        roll = np.degrees(np.arctan2(Rp[2, 1], Rp[1, 1]))  # sign found by PSNR: 33 dB vs 22
+        lines.append("i w320 h240 f0 v60 r%.6f p%.6f y%.6f n\"%s\"" % (roll, pitch, yaw, p))
+    pto = os.path.join(work, "fixture.pto")
+    with open(pto, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    out = os.path.join(work, "nona")
+    t0 = time.perf_counter()
+    run(["nona", "-o", out, "-m", "TIFF", pto])
+    secs = time.perf_counter() - t0
+    img = cv2.imread(out + ".tif", cv2.IMREAD_UNCHANGED)
+    covered = img[:, :, 3] > 0 if img.shape[2] == 4 else img.sum(axis=2) > 0
+    return img[:, :, :3], covered, secs
+
+
+def rendering(args, log):
+    import cv2
+    world = cv2.resize(cv2.imread(os.path.join(args.data, "worlds/jordan_pond_4096x2048.jpg")),
+                       (W, H), interpolation=cv2.INTER_AREA)
+    frames, R = fixture_frames(args.data)
+    rows = []
+    out = os.path.join(args.work, "ukfpano.png")
+    t0 = time.perf_counter()
+    run([args.ukfpano, "render", "--cam", os.path.join(args.data, "synthetic/cam8_jordan_pond_1hz.mat"),
+         "--vicon", os.path.join(args.data, "ese650/vicon/viconRot8.mat"), "--time-offset", "0.120",
+         "--out", out, "--width", str(W)])
+    secs = time.perf_counter() - t0
+    img = cv2.imread(out, cv2.IMREAD_UNCHANGED)
+    rows.append({"tool": "ukfpano render (Vulkan, lavapipe)", "seconds": secs,
+                 "psnr_db": psnr(img[:, :, :3], img[:, :, 3] > 0, world),
+                 "what": "whole process: load, prefilter, render, write PNG"})
+    img, cov, secs = opencv_stitch(frames, R)
+    # OpenCV's spherical warper puts output pixel x at u = x (ukfpano, Hugin: x + 0.5), so it
+    # is also scored against the world resampled half a pixel over.
+    shifted = cv2.warpAffine(world, np.float32([[1, 0, 0.5], [0, 1, 0.5]]), (W, H),
+                             flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+    rows.append({"tool": "OpenCV spherical warper + feather blender", "seconds": secs,
+                 "psnr_db": psnr(img, cov, world), "psnr_half_pixel_db": psnr(img, cov, shifted),
+                 "what": "in-process warp + blend only"})
+    try:
+        img, cov, secs = hugin_stitch(frames, R, args.work)
+        rows.append({"tool": "Hugin nona", "seconds": secs, "psnr_db": psnr(img, cov, world),
+                     "what": "whole process (TIFF, no seam blending)"})
+    except (subprocess.CalledProcessError, FileNotFoundError) as e:
+        log("nona failed: %s" % e)
+    for r in rows:
+        log("  %-45s %.2f s  %.2f dB" % (r["tool"], r["seconds"], r["psnr_db"]))
+    return rows
+
+
+# ---------------------------------------------------------------- report
+def markdown(est, ren, args):
+    L = ["# Benchmarks", "",
+         "Generated by `bench/peers/run.sh` on %s (%s, %d CPUs, %s). Commands: `%s`." % (
+             datetime.date.today().isoformat(), platform.processor() or platform.machine(),
+             os.cpu_count(), platform.platform(), " ".join(sys.argv)), "",
+         "## Orientation against Vicon (ESE650 sets 1-9)", "",
+         "Every tool gets the same calibrated IMU stream (`ukfpano export-imu`, datasheet or "
+         "learned calibration), each peer's gain is tuned by grid search on sets 1-9, and every "
+         "estimate is scored by `ukfpano evaluate` (heading aligned once per set, Vicon lag "
+         "estimated from the IMU, Vicon faults masked). ukfpano runs its shipped parameters "
+         "(tuned on sets 1-9, like the peers' gains); its leave-one-out figure, with calibration "
+         "and Q/R learned without the set, is 1.82 deg (docs/filter.md). Speed: samples/s of "
+         "each tool's own loop in this process (Python for the peers, `bench estimate` for "
+         "ukfpano). The CSV streams carry the recordings' stuck-gyro faults (sets 1, 2, 4, 5, 8, "
+         "9) undetected for every tool, ukfpano included: its flat-line detector works on raw "
+         "counts, so its own row on the raw `.mat` files is listed too.", "",
+         "| tool | calibration | tuned | mean geodesic error | worst set | samples/s |",
+         "| --- | --- | --- | --- | --- | --- |"]
+    for r in sorted(est, key=lambda r: (r["calibration"], r["mean_deg"])):
+        L.append("| %s | %s | %s %s | %.2f deg | %.2f deg (set %d) | %s |" % (
+            r["peer"], r["calibration"], r["param"], r["value"], r["mean_deg"], r["worst_deg"],
+            r["worst_set"], "%.0f" % r["samples_per_s"] if r["samples_per_s"] else "-"))
+    conj = [r["peer"] for r in est if r["conjugated"]]
+    if conj:
+        L += ["", "Quaternions of %s are the conjugate of ukfpano's body-to-world convention "
+              "and were conjugated (chosen by the better score on set 1)." % ", ".join(sorted(set(conj)))]
+    L += ["", "## Stitching the shared fixture (34 frames, 2048x1024)", "",
+          "Same frames (`cam8_jordan_pond_1hz.mat`), same rotations (Vicon set 8 at ts - 0.120 s), "
+          "same output size; PSNR over covered pixels against the world photo resized by area "
+          "averaging.", "", "| tool | time | what is timed | PSNR |", "| --- | --- | --- | --- |"]
+    for r in ren:
+        extra = (" (%.2f dB against the world shifted to its half-pixel convention)" %
+                 r["psnr_half_pixel_db"]) if "psnr_half_pixel_db" in r else ""
+        L.append("| %s | %.2f s | %s | %.2f dB%s |" % (r["tool"], r["seconds"], r["what"],
+                                                    r["psnr_db"], extra))
+    L += ["", "Time ratios from this run: OpenCV / ukfpano %.2f, nona / ukfpano %s (ukfpano's "
+          "figure is a whole process including file I/O; OpenCV's is the in-process warp and "
+          "blend only). For throughput at scale see `ukfpano bench render`: %s" % (
+              ren[1]["seconds"] / ren[0]["seconds"],
+              "%.2f" % (ren[2]["seconds"] / ren[0]["seconds"]) if len(ren) > 2 else "-",
+              args.render_summary)]
+    return "\n".join(L) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ukfpano", required=True)
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--quick", action="store_true", help="one gain per peer (smoke run)")
+    ap.add_argument("--render-summary", default="", help="headline of ukfpano bench render")
+    args = ap.parse_args()
+    os.makedirs(args.work, exist_ok=True)
+    log = lambda s: print(s, file=sys.stderr, flush=True)
+    scorer = Scorer(args.ukfpano, args.data, args.work)
+    log("rendering peers")
+    ren = rendering(args, log)
+    log("estimation peers")
+    est = estimation(args, scorer, log)
+    with open(args.out, "w") as f:
+        f.write(markdown(est, ren, args))
+    with open(os.path.join(args.work, "results.json"), "w") as f:
+        json.dump({"estimation": est, "rendering": ren}, f, indent=2)
+    log("wrote %s" % args.out)
+
+
+if __name__ == "__main__":
+    main()
