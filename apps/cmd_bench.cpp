@@ -1,7 +1,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "bench_render.hpp"
 #include "commands.hpp"
@@ -37,6 +39,18 @@ Figure timeRuns(const PreparedImu& imu, const FilterParams& p, FilterMode mode, 
   return {rates[rates.size() / 2], rates.front(), rates.back()};
 }
 
+/// "CPU MODEL (N threads)" from /proc/cpuinfo, for the report.
+std::string machineName() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line, model = "unknown CPU";
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  return model + " (" + std::to_string(std::thread::hardware_concurrency()) + " threads, one used)";
+}
+
 /// The three filter variants on one recording, appended to `results`.
 void timeVariants(const std::string& workload, const PreparedImu& imu, int repeats, bool json,
                   nlohmann::json& results) {
@@ -70,8 +84,8 @@ int runBenchEstimate(const BenchArgs& a) {
     for (int n = 1; n <= 13; ++n) {
       const auto file =
           std::filesystem::path(a.ese650) / "imu" / ("imuRaw" + std::to_string(n) + ".mat");
-      timeVariants("ese650 imuRaw" + std::to_string(n),
-                   loadImu(file, io::defaultCalibration()), a.repeats, a.json, results);
+      timeVariants("ese650 imuRaw" + std::to_string(n), loadImu(file, io::defaultCalibration()),
+                   a.repeats, a.json, results);
     }
   }
   SimulatorOptions so;
@@ -80,8 +94,10 @@ int runBenchEstimate(const BenchArgs& a) {
   timeVariants("simulated", prepareImu(sim.raw, so.sensor), a.repeats, a.json, results);
   if (a.json) {
     const nlohmann::json out = {{"benchmark", "estimate"},
-                                {"workload", "simulated 100 Hz recording (and the ESE650 sets "
-                                              "with --ese650), one thread"},
+                                {"workload",
+                                 "simulated 100 Hz recording (and the ESE650 sets "
+                                 "with --ese650), one thread"},
+                                {"machine", machineName()},
                                 {"repeats", a.repeats},
                                 {"warmup_runs", 1},
                                 {"results", results}};

@@ -2,6 +2,7 @@
 // Figures, not tests: `build/bench/ukfpano_micro_benchmarks --benchmark_format=json`.
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <random>
 
 #include "ukfpano/filter/models.hpp"
@@ -46,6 +47,23 @@ void ukfPredict(benchmark::State& state) {
 BENCHMARK(ukfPredict<3>)->Name("UkfPredict/3d");
 BENCHMARK(ukfPredict<6>)->Name("UkfPredict/6d_bias");
 
+/// The 2N sigma points of a 3-D error state: Cholesky of N P, then q * Exp(+-column).
+void sigmaPoints(benchmark::State& state) {
+  const Mat3 P = Mat3::Identity() * 1e-3 + Mat3::Constant(1e-5);
+  const Quat q(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()));
+  std::array<Quat, 6> sigma;
+  for (auto _ : state) {
+    const Mat3 S = Eigen::LLT<Mat3>(3.0 * P).matrixL();
+    for (int j = 0; j < 3; ++j) {
+      sigma[j] = boxplus(q, S.col(j));
+      sigma[j + 3] = boxplus(q, -S.col(j));
+    }
+    benchmark::DoNotOptimize(sigma);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(sigmaPoints)->Name("SigmaPoints/3d");
+
 void quaternionMean(benchmark::State& state) {
   const int n = int(state.range(0));
   std::mt19937 rng(3);
@@ -75,8 +93,8 @@ void shaderDispatch(benchmark::State& state) {
   s.supersample = 1;
   for (int k = 0; k < 100; ++k) {
     const float yaw = 0.0628f * float(k);
-    s.R_world_cam.push_back(glm::mat3(std::cos(yaw), std::sin(yaw), 0, -std::sin(yaw),
-                                      std::cos(yaw), 0, 0, 0, 1));
+    s.R_world_cam.push_back(
+        glm::mat3(std::cos(yaw), std::sin(yaw), 0, -std::sin(yaw), std::cos(yaw), 0, 0, 0, 1));
     s.ts.push_back(k);
   }
   const render::FrameStack frames = render::synthesizeCpu(s);
@@ -94,7 +112,8 @@ void shaderDispatch(benchmark::State& state) {
     benchmark::DoNotOptimize(gpu.render(job, job.fullRegion(), &st));
     samples += st.samples;
   }
-  state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
   state.SetLabel(ctx.deviceName());
 }
 BENCHMARK(shaderDispatch)->Name("ShaderDispatch/100frames_1024x512")->Unit(benchmark::kMillisecond);
