@@ -192,7 +192,7 @@ void printRow(const json& r) {
 
 int runBenchRender(const BenchRenderArgs& a) {
   render::VulkanContext ctx({a.device, false});
-  const std::vector<int> sizes = {1024, 2048, 4096, 8192, 16384}, counts = {100, 500, 1000, 2000};
+  const std::vector<int> sizes = {1024, 2048, 4096, 16384}, counts = {100, 1000, 2000};
   const int max_frames = a.matrix ? counts.back() : a.frames;
   std::fprintf(stderr, "bench render: %d frames of 320x240 from the procedural world on %s\n",
                max_frames, ctx.deviceName().c_str());
@@ -254,7 +254,7 @@ void addBenchRenderOptions(CLI::App& c, BenchRenderArgs& a) {
   c.add_option("--cpu-repeats", a.cpu_repeats, "timed CPU reference runs (0: skip)")
       ->check(CLI::Range(0, 100));
   c.add_flag("--matrix", a.matrix,
-             "sizes 1024..16384 x frame counts 100..2000 x both blends (CPU where under 1 min)");
+             "sizes 1024, 2048, 4096, 16384 x 100, 1000, 2000 frames x both blends (CPU where under 1 min)");
   c.add_option("--device", a.device, "Vulkan device index");
 }
 

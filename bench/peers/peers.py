@@ -115,16 +115,16 @@ def run_filterpy(t, gyr, acc, q_noise, r_noise):
 def peers():
     from ahrs.filters import EKF, UKF, Madgwick, Mahony
     return {
-        "imufusion": (lambda t, g, a, p: run_imufusion(t, g, a, p), [0.1, 0.25, 0.5, 1.0, 2.0],
+        "imufusion": (lambda t, g, a, p: run_imufusion(t, g, a, p), [0.25, 0.5, 1.0, 2.0, 5.0, 10.0],
                       "gain"),
         "ahrs Madgwick": (lambda t, g, a, p: run_ahrs(Madgwick, t, g, a, gain=p),
-                          [0.005, 0.01, 0.033, 0.1, 0.3], "beta"),
+                          [0.01, 0.033, 0.1, 0.3, 1.0], "beta"),
         "ahrs Mahony": (lambda t, g, a, p: run_ahrs(Mahony, t, g, a, k_P=p, k_I=0.1 * p),
-                        [0.1, 0.3, 1.0, 3.0], "k_P (k_I = k_P / 10)"),
+                        [0.3, 1.0, 3.0, 10.0], "k_P (k_I = k_P / 10)"),
         "ahrs EKF": (lambda t, g, a, p: run_ahrs_update(EKF, t, g, a, noises=[p, 0.5 ** 2, 0.8 ** 2]),
-                     [1e-4, 1e-3, 1e-2, 1e-1], "gyro noise variance"),
+                     [1e-3, 1e-2, 1e-1, 1.0], "gyro noise variance"),
         "ahrs UKF": (lambda t, g, a, p: run_ahrs_update(UKF, t, g, a, noises=[p, 0.5 ** 2, 0.8 ** 2]),
-                     [1e-3, 1e-2, 1e-1], "gyro noise variance"),
+                     [1e-4, 1e-3, 1e-2], "gyro noise variance"),
         "filterpy UKF": (lambda t, g, a, p: run_filterpy(t, g, a, p, 0.05),
                          [1e-7, 1e-6, 1e-5, 1e-4], "Q (R = 0.05)"),
     }
