@@ -208,7 +208,7 @@ int runBenchRender(const BenchRenderArgs& a) {
           const render::CompositeJob j = bench.job(n, w, b);
           // The CPU reference where it takes under a minute (estimated from its last rate).
           int cpu = 0;
-          if (a.cpu_repeats > 0 && b == render::Blend::kFeather) {
+          if (a.cpu_repeats > 0) {
             const double guess_s =
                 bench.cpuRate() > 0 ? double(n) * w * w / 2 * 0.06 / bench.cpuRate() : 0;
             cpu = guess_s < 60.0 ? 1 : 0;
