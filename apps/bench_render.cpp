@@ -254,7 +254,8 @@ void addBenchRenderOptions(CLI::App& c, BenchRenderArgs& a) {
   c.add_option("--cpu-repeats", a.cpu_repeats, "timed CPU reference runs (0: skip)")
       ->check(CLI::Range(0, 100));
   c.add_flag("--matrix", a.matrix,
-             "sizes 1024, 2048, 4096, 16384 x 100, 1000, 2000 frames x both blends (CPU where under 1 min)");
+             "sizes 1024, 2048, 4096, 16384 x 100, 1000, 2000 frames x both blends (CPU where "
+             "under 1 min)");
   c.add_option("--device", a.device, "Vulkan device index");
 }
 

@@ -122,12 +122,6 @@ namespace {
 
 constexpr int kOneGoWidth = render::kMaxPanoramaSide, kOneGoHeight = render::kMaxPanoramaSide / 2;
 
-std::size_t coveredPixels(const render::Rgba8Image& img) {
-  std::size_t n = 0;
-  for (std::size_t i = 3; i < img.pixels.size(); i += 4) n += img.pixels[i] != 0;
-  return n;
-}
-
 }  // namespace
 
 void Backend::reportProgress(std::size_t done, std::size_t total) {
@@ -153,7 +147,7 @@ double Backend::renderToFile(const render::CompositeJob& job, const std::filesys
   if (!bands.force && W <= kOneGoWidth && H <= kOneGoHeight) {
     const render::Rgba8Image img = render(job, stats);
     media::writeImage(out, img, 92, panoramaXmp(job.pano));
-    return double(coveredPixels(img)) / (double(W) * H);
+    return double(img.coveredPixels()) / (double(W) * H);
   }
   UKFPANO_ENSURE(bands.rows > 0 && bands.region_width > 0);
   started_ = std::chrono::steady_clock::now();
@@ -175,7 +169,7 @@ double Backend::renderToFile(const render::CompositeJob& job, const std::filesys
       for (int y = 0; y < h; ++y)
         std::copy_n(part.at(0, y), std::size_t(r.width) * 4, band.at(x0, y));
     }
-    covered += coveredPixels(band);
+    covered += band.coveredPixels();
     writer.write(band);
   }
   writer.commit();

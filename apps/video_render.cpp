@@ -40,10 +40,7 @@ StreamResult renderVideo(const Backend& backend, const render::CompositeJob& job
   media::writeImage(out, final_image, 92, panoramaXmp(job.pano));
   r.video_frames = file.framesWritten();
   file.close();
-  std::size_t covered = 0;
-  for (std::size_t i = 3; i < final_image.pixels.size(); i += 4)
-    covered += final_image.pixels[i] != 0;
-  r.covered = double(covered) / (double(job.pano.width) * job.pano.height);
+  r.covered = double(final_image.coveredPixels()) / (double(job.pano.width) * job.pano.height);
   return r;
 }
 

@@ -17,6 +17,12 @@ struct Rgba8Image {
   const std::uint8_t* at(int x, int y) const {
     return pixels.data() + (std::size_t(y) * width + x) * 4;
   }
+  /// Pixels with non-zero alpha (covered by some frame).
+  std::size_t coveredPixels() const {
+    std::size_t n = 0;
+    for (std::size_t i = 3; i < pixels.size(); i += 4) n += pixels[i] != 0;
+    return n;
+  }
 };
 
 /// K camera frames of equal size, RGBA (alpha unused, 255), frame-major then row-major: the
