@@ -48,10 +48,7 @@ render::FrameStack synthesizeFrames(const RotationLog& truth, const render::Rgba
   s.camera = render::defaultPinhole();
   s.world = &world;
   s.supersample = 2;
-  const auto count = std::size_t((truth.t.back() - truth.t.front()) * rate_hz) + 1;
-  for (std::size_t k = 0; k < count; ++k) s.ts.push_back(truth.t.front() + double(k) / rate_hz);
-  s.R_world_cam = render::matchFrames(s.ts, truth, 0.0).R_world_cam;
-  s.ts.resize(s.R_world_cam.size());
+  render::addFramesAlong(s, truth, rate_hz, 0.0);
   if (!backend.context()) return render::synthesizeCpu(s);
   return render::GpuSynthesizer(*backend.context()).render(s);
 }

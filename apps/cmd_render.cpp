@@ -136,20 +136,7 @@ int runSynth(const SynthArgs& a) {
   job.camera = a.camera.model(320, 240, a.world);
   job.world = &world;
   job.supersample = a.supersample;
-  std::size_t gaps = 0;
-  // Frame k at t0 + k / rate (not a running sum, which drifts past the last rotation).
-  const auto count = std::size_t((log.t.back() - log.t.front()) * a.rate_hz + 1e-9) + 1;
-  for (std::size_t k = 0; k < count; ++k) {
-    const double t = log.t.front() + double(k) / a.rate_hz;
-    std::vector<double> one{t};
-    const render::MatchedFrames m = render::matchFrames(one, log, 0.0, a.max_gap_s);
-    if (m.frame_index.empty()) {
-      ++gaps;
-      continue;
-    }
-    job.R_world_cam.push_back(m.R_world_cam.front());
-    job.ts.push_back(t + a.offset_s);  // camera file convention: ts = t_capture + offset
-  }
+  const std::size_t gaps = render::addFramesAlong(job, log, a.rate_hz, a.offset_s, a.max_gap_s);
   if (job.ts.empty()) throw io::InputError(a.out, "no frame time has a rotation");
   std::fprintf(stderr,
                "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",

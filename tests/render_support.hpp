@@ -8,6 +8,7 @@
 #include <random>
 
 #include "test_support.hpp"
+#include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/render/composite.hpp"
 #include "ukfpano/render/procedural_world.hpp"
 #include "ukfpano/render/synth.hpp"
@@ -88,6 +89,16 @@ inline render::FrameStack framesOf(const render::CameraModel& cam, const render:
   for (std::size_t i = 0; i < R.size(); ++i) s.ts.push_back(double(i));
   s.supersample = 1;
   return render::synthesizeCpu(s);
+}
+
+/// A camera file's frames as the renderer takes them.
+inline render::FrameStack asFrameStack(io::CameraFrames&& f) {
+  render::FrameStack s;
+  s.width = f.width;
+  s.height = f.height;
+  s.rgba = std::move(f.rgba);
+  s.ts = std::move(f.ts);
+  return s;
 }
 
 /// Every frame of `frames`, in order, with its rotation.

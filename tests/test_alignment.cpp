@@ -24,14 +24,7 @@ FrameStack synthAlong(const RotationLog& log, const Rgba8Image& world, double ra
   s.camera = defaultPinhole();
   s.world = &world;
   s.supersample = 1;
-  const auto n = std::size_t((log.t.back() - log.t.front()) * rate_hz);
-  for (std::size_t k = 0; k <= n; ++k) {
-    const double t = log.t.front() + double(k) / rate_hz;
-    const MatchedFrames m = matchFrames({t}, log, 0.0);
-    if (m.frame_index.empty()) continue;
-    s.R_world_cam.push_back(m.R_world_cam.front());
-    s.ts.push_back(t + offset_s);
-  }
+  addFramesAlong(s, log, rate_hz, offset_s);
   return synthesizeCpu(s);
 }
 
@@ -60,12 +53,7 @@ TEST(TimeAlignment, RecoversKnownOffsetsOnViconSets) {
 TEST(TimeAlignment, FindsTheSharedFixtureOffset) {
   const auto fixture = dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
   UKFPANO_REQUIRE_DATA(fixture);
-  io::CameraFrames f = io::loadCameraFile(fixture);
-  FrameStack frames;
-  frames.width = f.width;
-  frames.height = f.height;
-  frames.rgba = std::move(f.rgba);
-  frames.ts = std::move(f.ts);
+  const FrameStack frames = asFrameStack(io::loadCameraFile(fixture));
   const AlignmentResult r =
       estimateTimeOffset(frames, defaultPinhole(), io::loadVicon(viconFile(8)).rotations);
   ASSERT_TRUE(r.ok) << r.reason;

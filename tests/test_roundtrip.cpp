@@ -18,15 +18,6 @@ constexpr double kMinPsnrDb = 35.0;
 
 std::filesystem::path worldFile() { return dataDir() / "worlds/jordan_pond_4096x2048.jpg"; }
 
-FrameStack asStack(io::CameraFrames&& f) {
-  FrameStack s;
-  s.width = f.width;
-  s.height = f.height;
-  s.rgba = std::move(f.rgba);
-  s.ts = std::move(f.ts);
-  return s;
-}
-
 /// What `ukfpano render` does: default prefilter, feather blend, 2048 x 1024 equirect; PSNR
 /// against the world resized by area averaging, over covered pixels.
 double renderAndScore(FrameStack frames, const RotationLog& log, double offset_s,
@@ -56,12 +47,7 @@ TEST(RoundTrip, SynthThenRenderMatchesTheWorld) {
   SynthJob s;
   s.camera = defaultPinhole();
   s.world = &world;
-  for (double t = log.t.front(); t <= log.t.back(); t += 0.5) {
-    const MatchedFrames m = matchFrames({t}, log, 0.0);
-    if (m.frame_index.empty()) continue;
-    s.R_world_cam.push_back(m.R_world_cam.front());
-    s.ts.push_back(t);
-  }
+  addFramesAlong(s, log, 2.0, 0.0);
   GpuSynthesizer synth(*gpuContext());
   const FrameStack frames = synth.render(s);
   std::size_t used = 0;
@@ -77,7 +63,7 @@ TEST(RoundTrip, SharedFixtureWithItsClockOffsetMatchesTheWorld) {
   UKFPANO_REQUIRE_DATA(fixture);
   UKFPANO_REQUIRE_DATA(worldFile());
   UKFPANO_REQUIRE_GPU();
-  const FrameStack frames = asStack(io::loadCameraFile(fixture));
+  const FrameStack frames = asFrameStack(io::loadCameraFile(fixture));
   const RotationLog log = io::loadVicon(viconFile(8)).rotations;
   std::size_t used = 0;
   const double psnr = renderAndScore(frames, log, 0.120, &used);

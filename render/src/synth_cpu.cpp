@@ -3,6 +3,7 @@
 
 #include "parallel.hpp"
 #include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/render/synth.hpp"
 
 namespace ukfpano::render {
@@ -27,6 +28,20 @@ glm::vec4 sampleWorld(const Rgba8Image& w, glm::vec3 d) {
 }
 
 }  // namespace
+
+std::size_t addFramesAlong(SynthJob& job, const RotationLog& log, double rate_hz, double offset_s,
+                           double max_gap_s) {
+  UKFPANO_ENSURE(rate_hz > 0 && log.size() > 0);
+  const auto count = std::size_t((log.t.back() - log.t.front()) * rate_hz + 1e-9) + 1;
+  std::vector<double> times(count);
+  for (std::size_t k = 0; k < count; ++k) times[k] = log.t.front() + double(k) / rate_hz;
+  const MatchedFrames m = matchFrames(times, log, 0.0, max_gap_s);
+  for (std::size_t i = 0; i < m.frame_index.size(); ++i) {
+    job.R_world_cam.push_back(m.R_world_cam[i]);
+    job.ts.push_back(times[m.frame_index[i]] + offset_s);
+  }
+  return m.skipped();
+}
 
 FrameStack synthesizeCpu(const SynthJob& job, unsigned threads) {
   UKFPANO_ENSURE(job.world && job.world->width > 0 && job.world->height > 0);

@@ -4,6 +4,7 @@
 #include <memory>
 #include <vector>
 
+#include "ukfpano/filter/imu_types.hpp"
 #include "ukfpano/render/geometry.hpp"
 #include "ukfpano/render/image.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
@@ -19,6 +20,13 @@ struct SynthJob {
   /// its footprint, which keeps a world image sharper than the camera from aliasing.
   int supersample = 4;
 };
+
+/// Appends a frame every 1 / rate_hz over the log's time span (frame k at t0 + k / rate_hz, not
+/// a running sum that drifts past the last rotation), stamped ts = t + offset_s (the camera
+/// file convention ts = t_capture + offset). Times in tracking gaps longer than max_gap_s get
+/// no frame; returns how many.
+std::size_t addFramesAlong(SynthJob& job, const RotationLog& log, double rate_hz, double offset_s,
+                           double max_gap_s = 0.1);
 
 /// CPU twin of shaders/synth.comp; threads = 0 uses every core.
 FrameStack synthesizeCpu(const SynthJob& job, unsigned threads = 0);
