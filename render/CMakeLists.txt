@@ -10,7 +10,7 @@ add_library(ukfpano_render
   src/vulkan_error.cpp
   src/vulkan_context.cpp
   src/compute_pipeline.cpp
-  src/composite_kernel.cpp
+  src/composite_stage.cpp
   src/gpu_renderer.cpp
   src/panorama.cpp
   src/synth_cpu.cpp

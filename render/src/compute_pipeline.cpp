@@ -6,14 +6,14 @@ namespace ukfpano::render {
 
 ComputePipeline makeComputeLayout(VkDevice device, std::span<const std::uint32_t> spirv,
                                   std::span<const VkDescriptorType> bindings,
-                                  std::uint32_t push_constant_bytes) {
+                                  std::uint32_t push_constant_bytes, std::uint32_t max_sets) {
   ComputePipeline p;
   p.bindings.assign(bindings.begin(), bindings.end());
   std::vector<VkDescriptorSetLayoutBinding> b(bindings.size());
   std::vector<VkDescriptorPoolSize> sizes;
   for (std::uint32_t i = 0; i < bindings.size(); ++i) {
     b[i] = {i, bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-    sizes.push_back({bindings[i], 1});
+    sizes.push_back({bindings[i], max_sets});
   }
   VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   set_info.bindingCount = std::uint32_t(b.size());
@@ -41,19 +41,25 @@ ComputePipeline makeComputeLayout(VkDevice device, std::span<const std::uint32_t
   p.module = ShaderModuleHandle(device, module);
 
   VkDescriptorPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  pool_info.maxSets = 1;
+  pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+  pool_info.maxSets = max_sets;
   pool_info.poolSizeCount = std::uint32_t(sizes.size());
   pool_info.pPoolSizes = sizes.data();
   VkDescriptorPool pool = VK_NULL_HANDLE;
   check(vkCreateDescriptorPool(device, &pool_info, nullptr, &pool), "vkCreateDescriptorPool");
   p.pool = DescriptorPoolHandle(device, pool);
+  return p;
+}
 
+VkDescriptorSet allocateSet(VkDevice device, const ComputePipeline& p) {
+  const VkDescriptorSetLayout set_layout = p.set_layout.get();
   VkDescriptorSetAllocateInfo alloc{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-  alloc.descriptorPool = pool;
+  alloc.descriptorPool = p.pool.get();
   alloc.descriptorSetCount = 1;
   alloc.pSetLayouts = &set_layout;
-  check(vkAllocateDescriptorSets(device, &alloc, &p.set), "vkAllocateDescriptorSets");
-  return p;
+  VkDescriptorSet set = VK_NULL_HANDLE;
+  check(vkAllocateDescriptorSets(device, &alloc, &set), "vkAllocateDescriptorSets");
+  return set;
 }
 
 PipelineHandle specialize(VkDevice device, const ComputePipeline& p,
@@ -76,11 +82,11 @@ PipelineHandle specialize(VkDevice device, const ComputePipeline& p,
   return PipelineHandle(device, pipeline);
 }
 
-std::vector<VkWriteDescriptorSet> descriptorWrites(const ComputePipeline& p) {
+std::vector<VkWriteDescriptorSet> descriptorWrites(const ComputePipeline& p, VkDescriptorSet set) {
   std::vector<VkWriteDescriptorSet> w(p.bindings.size());
   for (std::uint32_t i = 0; i < w.size(); ++i) {
     w[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-    w[i].dstSet = p.set;
+    w[i].dstSet = set;
     w[i].dstBinding = i;
     w[i].descriptorCount = 1;
     w[i].descriptorType = p.bindings[i];
@@ -110,6 +116,21 @@ void imageBarrier(VkCommandBuffer cmd, VkImage image, std::uint32_t layers, VkIm
   b.image = image;
   b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, layers};
   vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 0, nullptr, 0, nullptr, 1, &b);
+}
+
+void recordReadback(VkCommandBuffer cmd, VkImage image, VkExtent3D extent, VkBuffer readback) {
+  imageBarrier(cmd, image, 1, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+               VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+               VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+  VkBufferImageCopy copy{};
+  copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  copy.imageExtent = extent;
+  vkCmdCopyImageToBuffer(cmd, image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback, 1, &copy);
+  VkMemoryBarrier host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &host,
+                       0, nullptr, 0, nullptr);
 }
 
 }  // namespace ukfpano::render

@@ -9,7 +9,8 @@
 #include <optional>
 #include <tuple>
 
-#include "composite_kernel.hpp"
+#include "compute_pipeline.hpp"
+#include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/render/binning.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
@@ -37,7 +38,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
 struct GpuRenderer::Impl {
   const VulkanContext& ctx;
   GpuRenderOptions options;
-  CompositeKernel kernel;
+  CompositeStage stage;
 
   /// Kept between renders of the same sizes: repeated and streaming renders then touch
   /// memory that is already mapped (on a CPU device the first touch of fresh memory costs as
@@ -75,14 +76,14 @@ struct GpuRenderer::Impl {
     return cache.emplace(std::move(r));
   }
 
-  Impl(const VulkanContext& c, GpuRenderOptions o) : ctx(c), options(o), kernel(c) {}
+  Impl(const VulkanContext& c, GpuRenderOptions o)
+      : ctx(c), options(o), stage({c.physicalDevice(), c.device(), c.queueFamily()}) {}
 
   std::uint32_t batchSize(const CompositeJob& job) const {
     const std::uint64_t by_budget =
         std::max<std::uint64_t>(1, options.frame_budget_bytes / job.frames->frameBytes());
-    const std::uint64_t texels = std::uint64_t(job.frames->width) * job.frames->height;
-    std::uint64_t n =
-        std::min<std::uint64_t>(by_budget, ctx.limits().maxTexelBufferElements / texels);
+    std::uint64_t n = std::min<std::uint64_t>(
+        by_budget, stage.maxFramesPerBatch(job.frames->width, job.frames->height));
     if (options.max_frames_per_batch) n = std::min<std::uint64_t>(n, options.max_frames_per_batch);
     return std::uint32_t(std::max<std::uint64_t>(1, std::min<std::uint64_t>(n, job.size())));
   }
@@ -110,8 +111,7 @@ struct GpuRenderer::Impl {
     Buffer& rotations = res.rotations;
     BufferViewHandle& rotations_view = res.rotations_view;
     Buffer& readback = res.readback;
-    const VkPipeline pipe =
-        kernel.pipeline(job.pano.projection, job.camera.kind, job.blend, options.roofline);
+    const StageParams params{job.pano, job.camera, job.blend, region};
     const auto tiles_y = std::uint32_t(bins.tiles_y);
     // With a progress callback, about ten submissions per batch instead of one.
     const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;
@@ -121,25 +121,25 @@ struct GpuRenderer::Impl {
       const std::uint32_t begin = b * batch;
       const std::uint32_t count = std::min<std::uint32_t>(batch, std::uint32_t(job.size()) - begin);
       auto* dst = static_cast<std::uint8_t*>(res.frames.mapped);
-      auto* rot = static_cast<glm::vec4*>(rotations.mapped);
-      for (std::uint32_t i = 0; i < count; ++i) {
+      for (std::uint32_t i = 0; i < count; ++i)
         std::memcpy(dst + std::size_t(i) * frames.frameBytes(),
                     frames.frame(job.frame_index[begin + i]), frames.frameBytes());
-        // Row r of R_cam_world is column r of R_world_cam (glm indexes columns).
-        for (int r = 0; r < 3; ++r) rot[3 * i + r] = glm::vec4(job.R_world_cam[begin + i][r], 0.0f);
-      }
-      const std::vector<std::uint32_t> lists = batchLists(bins, begin, begin + count);
+      const std::vector<glm::vec4> rot =
+          packRotations(std::span(job.R_world_cam).subspan(begin, count));
+      std::memcpy(rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
+      const std::vector<std::uint32_t> lists = tileLists(bins, begin, begin + count);
       Buffer tiles = ctx.createBuffer(lists.size() * sizeof(std::uint32_t),
                                       VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
       std::memcpy(tiles.mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
       BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
       stats.upload_s += since(t0);
 
-      kernel.bind(res.frames_view.get(), rotations_view.get(), tiles_view.get(), accum, out);
-      CompositePush push = CompositeKernel::push(job.pano, job.camera, region, bins.tiles_x);
-      push.entry_base = begin;
+      const CompositeStage::Bindings bindings =
+          stage.bind({res.frames_view.get(), rotations_view.get(), tiles_view.get(),
+                      accum.view.get(), out.view.get()});
       const bool last = b + 1 == batches;
-      push.flags = (b > 0 ? kLoadAccum : 0u) | (last ? kStoreOutput : kStoreAccum);
+      const std::uint32_t flags =
+          (b > 0 ? kLoadAccumulator : 0u) | (last ? kStoreOutput : kStoreAccumulator);
 
       t0 = Clock::now();
       for (std::uint32_t row0 = 0; row0 < tiles_y; row0 += chunk_rows) {
@@ -153,12 +153,15 @@ struct GpuRenderer::Impl {
                            VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                            VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
           }
-          kernel.dispatch(cmd, pipe, push, 0, std::uint32_t(bins.tiles_x), row0, rows);
+          if (options.roofline)
+            stage.recordRoofline(cmd, bindings, params, {0, 0, row0, rows});
+          else
+            stage.record(cmd, bindings, params, flags, begin, {0, 0, row0, rows});
           if (!last_chunk) return;  // later chunks write other pixels: no dependency
           if (last)
-            CompositeKernel::recordReadback(cmd, out, readback);
+            recordReadback(cmd, out.image.get(), out.extent, readback.buffer.get());
           else
-            CompositeKernel::computeToCompute(cmd);
+            recordComputeToCompute(cmd);
         });
         if (options.progress) options.progress(b * tiles_y + row0 + rows, batches * tiles_y);
       }

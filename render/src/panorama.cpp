@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "composite_kernel.hpp"
+#include "compute_pipeline.hpp"
+#include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/filter/ensure.hpp"
 
 namespace ukfpano::render {
@@ -36,14 +37,14 @@ struct Panorama::Impl {
   const VulkanContext& ctx;
   CompositeJob job;  // pano, camera, blend; one frame at a time
   FrameStack one;
-  CompositeKernel kernel;
+  CompositeStage stage;
   Image out, accum;
   Buffer frames, rotations, readback;
   BufferViewHandle frames_view, rotations_view;
   std::size_t count = 0, touched = 0;
 
   Impl(const VulkanContext& c, const PanoramaSpec& pano, const CameraModel& cam, Blend blend)
-      : ctx(c), kernel(c) {
+      : ctx(c), stage({c.physicalDevice(), c.device(), c.queueFamily()}) {
     UKFPANO_ENSURE(pano.width > 0 && pano.height > 0 && pano.width <= kMaxPanoramaSide &&
                    pano.height <= kMaxPanoramaSide);
     job.pano = pano;
@@ -88,8 +89,8 @@ struct Panorama::Impl {
 
   void addFrame(const std::uint8_t* rgba, const glm::mat3& R) {
     std::memcpy(frames.mapped, rgba, one.frameBytes());
-    auto* rot = static_cast<glm::vec4*>(rotations.mapped);
-    for (int r = 0; r < 3; ++r) rot[r] = glm::vec4(R[r], 0.0f);
+    const std::vector<glm::vec4> rot = packRotations(std::span(&R, 1));
+    std::memcpy(rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
     job.R_world_cam[0] = R;
     const Region full = job.fullRegion();
     const TileBins bins = binFrames(job, full);
@@ -107,25 +108,25 @@ struct Panorama::Impl {
       }
     ++count;
     if (touched == 0) return;
-    const std::vector<std::uint32_t> lists = batchLists(bins, 0, 1);
+    const std::vector<std::uint32_t> lists = tileLists(bins, 0, 1);
     Buffer tiles = ctx.createBuffer(lists.size() * sizeof(std::uint32_t),
                                     VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     std::memcpy(tiles.mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
     BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
-    kernel.bind(frames_view.get(), rotations_view.get(), tiles_view.get(), accum, out);
-    const VkPipeline pipe = kernel.pipeline(job.pano.projection, job.camera.kind, job.blend);
-    CompositePush push = CompositeKernel::push(job.pano, job.camera, full, bins.tiles_x);
-    push.flags = kLoadAccum | kStoreAccum | kStoreOutput | kSkipEmptyTiles;
+    const CompositeStage::Bindings bindings = stage.bind(
+        {frames_view.get(), rotations_view.get(), tiles_view.get(), accum.view.get(), out.view.get()});
+    const StageParams params{job.pano, job.camera, job.blend, full};
+    const std::uint32_t flags = kLoadAccumulator | kStoreAccumulator | kStoreOutput | kSkipEmptyTiles;
     ctx.submitAndWait([&](VkCommandBuffer cmd) {
       for (const auto& [c0, c1] : occupiedColumns(used_cols))
-        kernel.dispatch(cmd, pipe, push, c0, c1 - c0, row_lo, row_hi - row_lo);
-      CompositeKernel::computeToCompute(cmd);
+        stage.record(cmd, bindings, params, flags, 0, {c0, c1 - c0, row_lo, row_hi - row_lo});
+      recordComputeToCompute(cmd);
     });
   }
 
   Rgba8Image snapshot() {
     ctx.submitAndWait([&](VkCommandBuffer cmd) {
-      CompositeKernel::recordReadback(cmd, out, readback);
+      recordReadback(cmd, out.image.get(), out.extent, readback.buffer.get());
       imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                    VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_TRANSFER_BIT,
                    VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,

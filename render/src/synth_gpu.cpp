@@ -29,11 +29,13 @@ constexpr std::array kBindings = {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
 struct GpuSynthesizer::Impl {
   const VulkanContext& ctx;
   ComputePipeline layout;
+  VkDescriptorSet set;  ///< owned by layout.pool
   SamplerHandle sampler;
 
   explicit Impl(const VulkanContext& c)
       : ctx(c),
         layout(makeComputeLayout(c.device(), synth_spv, kBindings, sizeof(SynthPush))),
+        set(allocateSet(c.device(), layout)),
         sampler(makeTexelSampler(c.device())) {}
 
   FrameStack render(const SynthJob& job) {
@@ -73,7 +75,7 @@ struct GpuSynthesizer::Impl {
                                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     VkBufferView rot_view = rotations_view.get();
     VkDescriptorBufferInfo out_info{frames_out.buffer.get(), 0, VK_WHOLE_SIZE};
-    std::vector<VkWriteDescriptorSet> w = descriptorWrites(layout);
+    std::vector<VkWriteDescriptorSet> w = descriptorWrites(layout, set);
     w[0].pImageInfo = &world_info;
     w[1].pTexelBufferView = &rot_view;
     w[2].pBufferInfo = &out_info;
@@ -106,7 +108,7 @@ struct GpuSynthesizer::Impl {
         }
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe.get());
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.layout.get(), 0, 1,
-                                &layout.set, 0, nullptr);
+                                &set, 0, nullptr);
         vkCmdPushConstants(cmd, layout.layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push,
                            &push);
         vkCmdDispatch(cmd, std::uint32_t((cam.width + 7) / 8), std::uint32_t((cam.height + 7) / 8),
