@@ -4,6 +4,7 @@ add_library(ukfpano_filter
   src/faults.cpp
   src/calibration.cpp
   src/estimator.cpp
+  src/orientation_filter.cpp
   src/evaluation.cpp
   src/interpolation.cpp
   src/tuning.cpp

@@ -16,6 +16,7 @@ endfunction()
 
 ukfpano_test(test_quaternion)
 ukfpano_test(test_ukf)
+ukfpano_test(test_orientation_filter)
 ukfpano_test(test_simulator)
 ukfpano_test(test_faults)
 ukfpano_test(test_loaders)

@@ -1,0 +1,121 @@
+#include "test_support.hpp"
+#include "ukfpano/filter/evaluation.hpp"
+#include "ukfpano/filter/orientation_filter.hpp"
+#include "ukfpano/filter/simulator.hpp"
+#include "ukfpano/io/json_io.hpp"
+
+namespace ukfpano {
+namespace {
+
+using test::IsNear;
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// The streaming filter on the simulated recording, sample by sample in calibrated units,
+/// with no static-interval or fault preprocessing: stated bound 5 deg geodesic mean against
+/// the truth (the batch path, with its static-start initialisation, is held to the same bound
+/// in test_simulator).
+TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
+  const SimulatorOptions o{.seed = 7};
+  const SimulatedRecording sim = simulateImu(o);
+  const PreparedImu imu = prepareImu(sim.raw, o.sensor);  // units only; faults unused here
+  OrientationFilter filter(io::defaultFilterParams());
+  RotationLog estimate;
+  for (const ImuSample& s : imu.samples) {
+    const OrientationEstimate e = filter.update(s.t, s.gyro_rad_s, s.accel_g);
+    ASSERT_NE(e.step, StepKind::kSkipped);
+    EXPECT_NEAR(e.q_world_body.norm(), 1.0, 1e-9);
+    estimate.t.push_back(e.t);
+    estimate.q_world_body.push_back(e.q_world_body);
+    estimate.valid.push_back(true);
+  }
+  const Metrics m = *evaluate(estimate, sim.truth);
+  EXPECT_LT(m.geodesic_mean_deg, 5.0);
+  EXPECT_GT(filter.updates(), imu.samples.size() / 2);
+  EXPECT_EQ(filter.resets(), 0u);
+}
+
+TEST(OrientationFilter, FirstSampleGivesRollAndPitchFromGravity) {
+  OrientationFilter filter;
+  EXPECT_FALSE(filter.initialized());
+  const Quat q = fromRollPitchYaw(0.3, -0.2, 0.0);
+  const Vec3 up_in_body = q.conjugate() * Vec3::UnitZ();
+  const OrientationEstimate e = filter.update(10.0, Vec3::Zero(), up_in_body);
+  EXPECT_EQ(e.step, StepKind::kInitialised);
+  EXPECT_TRUE(filter.initialized());
+  EXPECT_TRUE(IsNear(e.q_world_body, q, test::tol::kIterative));
+  EXPECT_DOUBLE_EQ(e.t, 10.0);
+}
+
+TEST(OrientationFilter, CovarianceStaysSymmetricPositiveDefiniteAndGrowsWithoutUpdates) {
+  FilterParams p;
+  OrientationFilter filter(p);
+  filter.initialize(0.0, Quat::Identity());
+  double trace = filter.estimate().attitude_covariance.trace();
+  for (int k = 1; k <= 100; ++k) {
+    // Free fall: no correction, so the uncertainty can only grow.
+    const OrientationEstimate e = filter.update(0.01 * k, Vec3(0.1, 0.0, 0.0), Vec3::Zero());
+    EXPECT_EQ(e.step, StepKind::kPredicted);
+    const Mat3& P = e.attitude_covariance;
+    EXPECT_LT((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_EQ(Eigen::LLT<Mat3>(P).info(), Eigen::Success);
+    EXPECT_GT(P.trace(), trace);
+    trace = P.trace();
+  }
+  EXPECT_EQ(filter.rejected(), 100u);
+  // 1 s at 0.1 rad/s about x. The sigma-point mean differs from the central path only at second
+  // order in the spread (bias sigma 0.01 rad/s), here ~2e-6 rad.
+  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, expMap(Vec3(0.1, 0, 0)), 1e-5));
+}
+
+TEST(OrientationFilter, RefusesNonFiniteInputAndTimeGoingBackwards) {
+  OrientationFilter filter;
+  filter.initialize(1.0, Quat::Identity());
+  filter.update(1.01, Vec3(0.2, 0, 0), Vec3::UnitZ());
+  const OrientationEstimate before = filter.estimate();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    const char* name;
+    double t;
+    Vec3 gyro, accel;
+  };
+  const Case cases[] = {
+      {"nan time", nan, Vec3::Zero(), Vec3::UnitZ()},
+      {"inf gyro", 1.02, Vec3(inf, 0, 0), Vec3::UnitZ()},
+      {"nan accel", 1.02, Vec3::Zero(), Vec3(0, nan, 1)},
+      {"time backwards", 1.00, Vec3::Zero(), Vec3::UnitZ()},
+  };
+  for (const Case& c : cases) {
+    const OrientationEstimate e = filter.update(c.t, c.gyro, c.accel);
+    EXPECT_EQ(e.step, StepKind::kSkipped) << c.name;
+    EXPECT_EQ(e.t, before.t) << c.name;
+    EXPECT_TRUE(IsNear(e.q_world_body, before.q_world_body, 0.0)) << c.name;
+  }
+  EXPECT_EQ(filter.skipped(), std::size(cases));
+  // A repeated time is a valid sample: dt = 0 predicts nothing and still corrects.
+  EXPECT_EQ(filter.update(1.01, Vec3(5, 5, 5), Vec3::UnitZ()).step, StepKind::kUpdated);
+}
+
+TEST(OrientationFilter, StuckGyroAxisIsPropagatedAtZeroRate) {
+  OrientationFilter filter;
+  filter.initialize(0.0, Quat::Identity());
+  const std::uint8_t wz_stuck = 1u << kWz;
+  for (int k = 1; k <= 50; ++k) filter.update(0.01 * k, Vec3(0, 0, 3.0), Vec3::UnitZ(), wz_stuck);
+  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, Quat::Identity(), 1e-6));
+  // The stuck axis' uncertainty grows with fault_rate_noise, far beyond the healthy ones.
+  const Mat3& P = filter.estimate().attitude_covariance;
+  EXPECT_GT(P(2, 2), 100 * P(0, 0));
+}
+
+TEST(OrientationFilter, PredictModeIntegratesTheGyroExactly) {
+  OrientationFilter filter({}, FilterMode::kPredict);
+  filter.initialize(0.0, Quat::Identity());
+  const Vec3 w(0.4, -0.3, 0.2);
+  for (int k = 1; k <= 100; ++k) filter.update(0.01 * k, w, Vec3(1, 0, 0));
+  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, expMap(w * 1.0), 1e-12));
+  EXPECT_EQ(filter.updates(), 0u);
+}
+
+}  // namespace
+}  // namespace ukfpano
