@@ -18,6 +18,9 @@ add_subdirectory(data)
 add_subdirectory(apps)
 add_subdirectory(bench)
 
+add_subdirectory(examples/embed_stage)
+include(UkfpanoInstall)
+
 if(UKFPANO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

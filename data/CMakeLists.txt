@@ -1,9 +1,8 @@
 # Shipped parameters, embedded into the library at build time so the binary works from any
 # working directory and when installed.
-set(UKFPANO_DEFAULT_FILES calibration.json filter_params.json)
+set(UKFPANO_DEFAULT_FILES calibration.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${UKFPANO_DEFAULT_FILES})
 file(READ calibration.json UKFPANO_CALIBRATION_JSON)
-file(READ filter_params.json UKFPANO_FILTER_PARAMS_JSON)
 configure_file(embedded_defaults.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_defaults.cpp @ONLY)
 add_library(ukfpano_defaults STATIC ${CMAKE_CURRENT_BINARY_DIR}/embedded_defaults.cpp)
 set_target_properties(ukfpano_defaults PROPERTIES POSITION_INDEPENDENT_CODE ON)

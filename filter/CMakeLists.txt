@@ -1,3 +1,21 @@
+# tunedFilterParams(): data/filter_params.json compiled in, so the filter needs no JSON parser.
+set(tuned_json ${PROJECT_SOURCE_DIR}/data/filter_params.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${tuned_json})
+file(READ ${tuned_json} tuned)
+foreach(key bias_state gyro_noise bias_walk accel_noise magnitude_tolerance nis_gate min_accel_g
+    fault_rate_noise initial_attitude_sigma initial_bias_sigma)
+  string(JSON value GET "${tuned}" ${key})
+  if(key STREQUAL "bias_state")
+    if(value)
+      set(value true)
+    else()
+      set(value false)
+    endif()
+  endif()
+  set(UKFPANO_TUNED_${key} ${value})
+endforeach()
+configure_file(src/tuned_params.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/tuned_params.cpp @ONLY)
+
 add_library(ukfpano_filter
   src/quaternion.cpp
   src/static_interval.cpp
@@ -9,6 +27,7 @@ add_library(ukfpano_filter
   src/interpolation.cpp
   src/tuning.cpp
   src/simulator.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/tuned_params.cpp
 )
 add_library(ukfpano::filter ALIAS ukfpano_filter)
 target_compile_features(ukfpano_filter PUBLIC cxx_std_20)

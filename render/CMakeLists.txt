@@ -25,7 +25,7 @@ target_include_directories(ukfpano_render PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(ukfpano_render PUBLIC ukfpano::filter Vulkan::Vulkan glm::glm
-  PRIVATE ukfpano_shaders)
+  PRIVATE $<BUILD_INTERFACE:ukfpano_shaders>)
 ukfpano_warnings(ukfpano_render)
 # Vulkan create-info structs are written `VkXCreateInfo info{VK_STRUCTURE_TYPE_X};`: the rest is
 # value-initialised by the language, which -Wextra would flag member by member.

@@ -9,6 +9,7 @@ function(ukfpano_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     UKFPANO_TEST_DATA_DEFAULT="${UKFPANO_TEST_DATA_DEFAULT}"
+    UKFPANO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
   ukfpano_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
@@ -36,3 +37,10 @@ add_dependencies(test_cli_render ukfpano)
 target_link_libraries(test_cli_render PRIVATE ukfpano::render ukfpano::media PkgConfig::MATIO_TESTS)
 ukfpano_test(test_alignment)
 target_link_libraries(test_alignment PRIVATE ukfpano::render ukfpano::media)
+
+# The embedding example, in-tree, with the validation layer required.
+add_test(NAME EmbedStage.InTree COMMAND embed_stage --require-validation)
+# cmake --install, then outside projects built against the installed package.
+add_test(NAME Install.ConsumersBuildAndRun
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.sh ${PROJECT_BINARY_DIR}
+    ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER})

@@ -19,7 +19,7 @@ TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
   const SimulatorOptions o{.seed = 7};
   const SimulatedRecording sim = simulateImu(o);
   const PreparedImu imu = prepareImu(sim.raw, o.sensor);  // units only; faults unused here
-  OrientationFilter filter(io::defaultFilterParams());
+  OrientationFilter filter(tunedFilterParams());
   RotationLog estimate;
   for (const ImuSample& s : imu.samples) {
     const OrientationEstimate e = filter.update(s.t, s.gyro_rad_s, s.accel_g);
@@ -33,6 +33,24 @@ TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
   EXPECT_LT(m.geodesic_mean_deg, 5.0);
   EXPECT_GT(filter.updates(), imu.samples.size() / 2);
   EXPECT_EQ(filter.resets(), 0u);
+}
+
+/// The compiled-in parameters are the shipped JSON file, field by field.
+TEST(OrientationFilter, TunedParametersAreTheShippedJson) {
+  const FilterParams json = io::filterParamsFromJson(
+      io::readJsonFile(std::filesystem::path(UKFPANO_SOURCE_DIR) / "data/filter_params.json"),
+      "data/filter_params.json");
+  const FilterParams tuned = tunedFilterParams();
+  EXPECT_EQ(tuned.bias_state, json.bias_state);
+  EXPECT_EQ(tuned.gyro_noise, json.gyro_noise);
+  EXPECT_EQ(tuned.bias_walk, json.bias_walk);
+  EXPECT_EQ(tuned.accel_noise, json.accel_noise);
+  EXPECT_EQ(tuned.magnitude_tolerance, json.magnitude_tolerance);
+  EXPECT_EQ(tuned.nis_gate, json.nis_gate);
+  EXPECT_EQ(tuned.min_accel_g, json.min_accel_g);
+  EXPECT_EQ(tuned.fault_rate_noise, json.fault_rate_noise);
+  EXPECT_EQ(tuned.initial_attitude_sigma, json.initial_attitude_sigma);
+  EXPECT_EQ(tuned.initial_bias_sigma, json.initial_bias_sigma);
 }
 
 TEST(OrientationFilter, FirstSampleGivesRollAndPitchFromGravity) {

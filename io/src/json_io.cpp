@@ -8,7 +8,6 @@
 namespace ukfpano::io {
 namespace embedded {
 extern const char* const kCalibrationJson;
-extern const char* const kFilterParamsJson;
 }  // namespace embedded
 
 namespace {
@@ -169,9 +168,6 @@ Calibration defaultCalibration() {
                              "embedded data/calibration.json");
 }
 
-FilterParams defaultFilterParams() {
-  return filterParamsFromJson(json::parse(embedded::kFilterParamsJson),
-                              "embedded data/filter_params.json");
-}
+FilterParams defaultFilterParams() { return tunedFilterParams(); }
 
 }  // namespace ukfpano::io

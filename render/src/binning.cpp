@@ -72,7 +72,7 @@ struct TileGeometry {
 }  // namespace
 
 TileBins binFrames(const CompositeJob& job, const Region& region) {
-  ensureValid(job, region);
+  ensureValidGeometry(job.pano, job.camera, region);
   TileBins bins;
   bins.tiles_x = (region.width + kTileWidth - 1) / kTileWidth;
   bins.tiles_y = (region.height + kTileHeight - 1) / kTileHeight;

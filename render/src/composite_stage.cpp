@@ -68,6 +68,7 @@ TileBins planTiles(const StageParams& params, std::span<const glm::mat3> R_world
   job.camera = params.camera;
   job.blend = params.blend;
   job.R_world_cam.assign(R_world_cam.begin(), R_world_cam.end());
+  job.frame_index.resize(R_world_cam.size());  // binning reads only the count
   return binFrames(job, params.region);
 }
 
@@ -187,10 +188,7 @@ void CompositeStage::dispatch(VkCommandBuffer cmd, VkPipeline pipe, const Bindin
                               const StageParams& params, std::uint32_t flags,
                               std::uint32_t first_frame, TileRange tiles) const {
   UKFPANO_ENSURE(bindings.get() != VK_NULL_HANDLE);
-  UKFPANO_ENSURE(params.region.width > 0 && params.region.height > 0 && params.region.x >= 0 &&
-                 params.region.y >= 0 &&
-                 params.region.x + params.region.width <= params.pano.width &&
-                 params.region.y + params.region.height <= params.pano.height);
+  ensureValidGeometry(params.pano, params.camera, params.region);
   CompositePush push = makePush(params);
   const auto tiles_y = std::uint32_t((params.region.height + kTileHeight - 1) / kTileHeight);
   if (tiles.cols == 0) tiles.col0 = 0, tiles.cols = push.tiles_x;

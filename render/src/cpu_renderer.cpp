@@ -35,6 +35,7 @@ glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv) 
 
 Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads,
                      RenderStats* stats) {
+  ensureValid(job, region);
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
   const TileBins bins = binFrames(job, region);

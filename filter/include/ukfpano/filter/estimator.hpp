@@ -32,6 +32,9 @@ struct FilterParams {
   double initial_bias_sigma = 0.01;      ///< rad/s
 };
 
+/// The shipped parameters, tuned on ESE650 sets 1-9 (data/filter_params.json, compiled in).
+FilterParams tunedFilterParams();
+
 struct FilterResult {
   std::vector<double> t;
   std::vector<Quat> q_world_body;

@@ -46,5 +46,7 @@ struct RenderStats {
 /// Contract checks shared by both renderers: sizes in range, one rotation per entry, frames
 /// of the camera's size, the region inside the panorama.
 void ensureValid(const CompositeJob& job, const Region& region);
+/// The geometric part only (binning needs no frames): positive sizes, region inside.
+void ensureValidGeometry(const PanoramaSpec& pano, const CameraModel& camera, const Region& region);
 
 }  // namespace ukfpano::render
