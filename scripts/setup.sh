@@ -3,6 +3,8 @@
 # and builds into ./build. Idempotent: a second run installs nothing and rebuilds incrementally.
 #   scripts/setup.sh            # install + build (Release)
 #   BUILD_DIR=dir scripts/setup.sh
+#   UKFPANO_EXTRA_PACKAGES="clang ..." scripts/setup.sh   # more packages (sanitize/fuzz builds)
+#   scripts/setup.sh --packages-only                      # install, do not build
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
@@ -14,6 +16,7 @@ packages=(
   libpng-dev libjpeg-dev libtiff-dev
   libvulkan-dev glslang-tools libglm-dev mesa-vulkan-drivers vulkan-validationlayers
   libgtest-dev libbenchmark-dev
+  ${UKFPANO_EXTRA_PACKAGES:-}
 )
 
 missing=()
@@ -28,5 +31,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+[ "${1:-}" = "--packages-only" ] && exit 0
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release ${UKFPANO_CMAKE_ARGS:-}
 cmake --build "$build" --parallel "$(nproc)"

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# libFuzzer on the file loaders (.mat, CSV, images, calibration/parameter JSON), built with
+# clang, ASan and UBSan in build-fuzz, each target for SECONDS (default 60) starting from the
+# committed seed corpus tests/fuzz/corpus/<target>. New inputs go to build-fuzz/corpus, crash
+# inputs to build-fuzz/findings; any finding fails the script (add it as a regression test).
+#   scripts/fuzz.sh [SECONDS]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+seconds=${1:-60}
+build=${FUZZ_BUILD_DIR:-$root/build-fuzz}
+UKFPANO_EXTRA_PACKAGES="clang libclang-rt-14-dev" "$root/scripts/setup.sh" --packages-only
+targets=(fuzz_mat fuzz_csv fuzz_image fuzz_json)
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_COMPILER=clang++ -DUKFPANO_FUZZ=ON -DUKFPANO_BUILD_TESTS=OFF \
+  -DUKFPANO_SANITIZE=address,undefined -DUKFPANO_WERROR=ON >/dev/null
+cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
+mkdir -p "$build/findings"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS=suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0
+status=0
+run() {
+  local t=$1
+  mkdir -p "$build/corpus/$t"
+  if "$build/tests/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+      -artifact_prefix="$build/findings/$t-" -print_final_stats=1 \
+      "$build/corpus/$t" "$root/tests/fuzz/corpus/$t" >"$build/$t.log" 2>&1; then
+    echo "fuzz: $t: $(grep -E '^stat::number_of_executed_units' "$build/$t.log" | awk '{print $2}') runs, no findings"
+  else
+    echo "fuzz: $t: FINDING (see $build/$t.log and $build/findings)" >&2
+    tail -40 "$build/$t.log" >&2
+    return 1
+  fi
+}
+# Two at a time (CI has 2 cores).
+for ((i = 0; i < ${#targets[@]}; i += 2)); do
+  pids=()
+  for t in "${targets[@]:i:2}"; do run "$t" & pids+=($!); done
+  for p in "${pids[@]}"; do wait "$p" || status=1; done
+done
+exit $status
