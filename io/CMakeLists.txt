@@ -1,6 +1,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_library(ukfpano_io
   src/errors.cpp
@@ -17,5 +18,5 @@ target_include_directories(ukfpano_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(ukfpano_io PUBLIC ukfpano::filter nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::MATIO ukfpano_defaults)
+  PRIVATE PkgConfig::MATIO ukfpano_defaults ZLIB::ZLIB)
 ukfpano_warnings(ukfpano_io)

@@ -4,6 +4,7 @@ pkg_check_modules(IMAGE_CODECS REQUIRED IMPORTED_TARGET libpng libtiff-4 libjpeg
 
 add_library(ukfpano_media
   src/image_file.cpp
+  src/image_header.cpp
   src/strip_writer.cpp
   src/video_file.cpp
 )

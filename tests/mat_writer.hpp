@@ -17,7 +17,8 @@ struct MatVariable {
   const void* data;
 };
 
-inline void writeMat(const std::filesystem::path& path, const std::vector<MatVariable>& vars) {
+inline void writeMat(const std::filesystem::path& path, const std::vector<MatVariable>& vars,
+                     matio_compression compression = MAT_COMPRESSION_ZLIB) {
   mat_t* mat = Mat_CreateVer(path.string().c_str(), nullptr, MAT_FT_MAT5);
   if (!mat) throw std::runtime_error("cannot create " + path.string());
   for (const MatVariable& v : vars) {
@@ -25,7 +26,7 @@ inline void writeMat(const std::filesystem::path& path, const std::vector<MatVar
     matvar_t* var =
         Mat_VarCreate(v.name.c_str(), v.class_type, v.data_type, static_cast<int>(dims.size()),
                       dims.data(), const_cast<void*>(v.data), 0);
-    Mat_VarWrite(mat, var, MAT_COMPRESSION_ZLIB);
+    Mat_VarWrite(mat, var, compression);
     Mat_VarFree(var);
   }
   Mat_Close(mat);

@@ -1,32 +1,151 @@
 #include "mat_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+#include <zlib.h>
 
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::io {
 namespace {
 
-/// matio reads a cut-off compressed element as zeros without an error, so the top-level
-/// element tags of a MAT 5 file (128-byte header, then 8-byte tags: type, byte count) are
-/// walked first: each element must fit in the file.
-void checkNotTruncated(const std::filesystem::path& path, std::uintmax_t size) {
+/// zlib cannot inflate more than about 1032:1, so a variable whose declared size exceeds
+/// this many times the file cannot be in it (and would make matio allocate it first).
+constexpr std::uintmax_t kMaxInflation = 1100;
+
+enum : std::uint32_t { kMiInt8 = 1, kMiInt32 = 5, kMiUint32 = 6, kMiMatrix = 14, kMiCompressed = 15 };
+
+std::uint32_t le32(const std::uint8_t* p) {
+  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
+         std::uint32_t(p[3]) << 24;
+}
+
+/// The header of a miMATRIX element's contents (array flags, dimensions, name), as far as
+/// `head` holds it, checked against `element_bytes`, the contents' declared size: matio
+/// allocates from these tags before it reads, so a corrupt tag would ask for gigabytes.
+/// Returns a problem, or an empty string.
+std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64_t element_bytes) {
+  std::size_t at = 0;
+  std::uint32_t sizes[3] = {}, types[3] = {};
+  for (int k = 0; k < 3; ++k) {
+    if (at + 8 > head.size()) return k == 0 ? "matrix without array flags" : "";
+    const std::uint32_t t0 = le32(&head[at]);
+    if (t0 >> 16) {  // small data element: type, byte count and up to 4 bytes in 8
+      types[k] = t0 & 0xFFFF;
+      sizes[k] = t0 >> 16;
+      at += 8;
+    } else {
+      types[k] = t0;
+      sizes[k] = le32(&head[at + 4]);
+      if (at + 8 + std::uint64_t(sizes[k]) > element_bytes)
+        return "matrix sub-element of " + std::to_string(sizes[k]) + " bytes in " +
+               std::to_string(element_bytes);
+      if (k == 1) {
+        if (types[k] != kMiInt32 || sizes[k] % 4 != 0 || sizes[k] < 8)
+          return "malformed dimensions";
+        // Each element of a dense array (cell, char, numeric: not struct, object or sparse)
+        // takes at least one stored byte. head[8]: the class byte of the array flags.
+        const std::uint8_t cls = head[8];
+        const bool dense = cls == 1 || (cls >= 4 && cls <= 15 && cls != 5);
+        std::uint64_t count = 1;
+        for (std::uint32_t i = 0; i < sizes[k] / 4 && at + 12 + 4 * i <= head.size(); ++i) {
+          count *= std::max<std::uint64_t>(1, le32(&head[at + 8 + 4 * i]));
+          if (dense && count > kMaxInflation * element_bytes + 4096)
+            return "dimensions of " + std::to_string(count) + "+ elements in " +
+                   std::to_string(element_bytes) + " bytes";
+        }
+      }
+      at += 8 + sizes[k] + (8 - sizes[k] % 8) % 8;
+    }
+  }
+  if (types[0] != kMiUint32 || sizes[0] != 8) return "malformed array flags";
+  if (types[2] != kMiInt8) return "malformed variable name";
+  return "";
+}
+
+/// The first bytes of a compressed element's inflated contents (at most `want`).
+std::optional<std::vector<std::uint8_t>> inflatePrefix(const std::vector<std::uint8_t>& in,
+                                                       std::size_t want) {
+  std::vector<std::uint8_t> out(want);
+  z_stream z{};
+  if (inflateInit(&z) != Z_OK) return std::nullopt;
+  z.next_in = const_cast<Bytef*>(in.data());
+  z.avail_in = uInt(in.size());
+  z.next_out = out.data();
+  z.avail_out = uInt(out.size());
+  const int r = inflate(&z, Z_SYNC_FLUSH);
+  out.resize(out.size() - z.avail_out);
+  inflateEnd(&z);
+  if (r != Z_OK && r != Z_STREAM_END && r != Z_BUF_ERROR) return std::nullopt;
+  return out;
+}
+
+/// The structure of a MAT 5 file (128-byte header, then elements with 8-byte tags: type,
+/// byte count) is walked before matio sees it: matio reads a cut-off compressed element as
+/// zeros without an error, and allocates whatever a corrupt tag asks for. Every element must
+/// fit in the file, and every variable's header must fit in its element.
+void checkStructure(const std::filesystem::path& path, std::uintmax_t size) {
   std::ifstream in(path, std::ios::binary);
-  char header[128];
-  if (!in.read(header, sizeof header))
+  std::uint8_t header[128];
+  if (!in.read(reinterpret_cast<char*>(header), sizeof header))
     throw InputError(path.string(), "truncated file (no MAT header)");
-  if (header[126] != 'I' || header[127] != 'M') return;  // big-endian or v4: left to matio
+  if (header[126] == 'M' && header[127] == 'I')
+    throw InputError(path.string(), "big-endian MAT files are not supported");
+  if (header[126] != 'I' || header[127] != 'M')
+    throw InputError(path.string(), "not a readable MATLAB 5/7 .mat file (MATLAB v4 is not supported)");
+  if (header[124] != 0x00 || header[125] != 0x01)
+    throw InputError(path.string(), "MATLAB v7.3 (HDF5) files are not supported: save with -v7");
   std::uintmax_t offset = 128;
   while (offset < size) {
-    std::uint32_t tag[2];
+    std::uint8_t tag[8];
     in.seekg(static_cast<std::streamoff>(offset));
-    if (!in.read(reinterpret_cast<char*>(tag), sizeof tag) || offset + 8 + tag[1] > size)
+    if (!in.read(reinterpret_cast<char*>(tag), sizeof tag) || offset + 8 + le32(tag + 4) > size)
       throw InputError(path.string(), "truncated file (element at byte " + std::to_string(offset) +
                                           " runs past the end)");
-    offset += 8 + tag[1] + (tag[0] == 14 ? (8 - tag[1] % 8) % 8 : 0);  // matrices pad to 8
+    const std::uint32_t type = le32(tag), bytes = le32(tag + 4);
+    std::string problem;
+    if (type == kMiMatrix || type == kMiCompressed) {
+      std::vector<std::uint8_t> head(std::min<std::uint32_t>(bytes, 1 << 16));
+      in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+      if (type == kMiMatrix) {
+        problem = checkMatrixHeader(head, bytes);
+      } else {
+        const auto inner = inflatePrefix(head, 4096);
+        if (!inner || inner->size() < 8) {
+          problem = "corrupt compressed element";
+        } else if (le32(inner->data()) == kMiMatrix) {
+          const std::uint64_t inner_bytes = le32(inner->data() + 4);
+          if (inner_bytes > kMaxInflation * std::uint64_t(bytes) + 4096)
+            problem = "compressed element declares " + std::to_string(inner_bytes) + " bytes";
+          else
+            problem = checkMatrixHeader({inner->begin() + 8, inner->end()}, inner_bytes);
+        }
+      }
+    }
+    if (!problem.empty())
+      throw InputError(path.string(), "corrupt variable at byte " + std::to_string(offset) + ": " +
+                                          problem);
+    offset += 8 + bytes + (type == kMiMatrix ? (8 - bytes % 8) % 8 : 0);  // matrices pad to 8
   }
+}
+
+/// The declared element count and byte size of v, or nullopt when the product overflows.
+std::optional<std::uintmax_t> declaredBytes(const matvar_t* v) {
+  std::uintmax_t n = 1;
+  for (int i = 0; i < v->rank; ++i) {
+    const std::uintmax_t d = v->dims[i];
+    if (d != 0 && n > std::numeric_limits<std::uintmax_t>::max() / d) return std::nullopt;
+    n *= d;
+  }
+  const std::uintmax_t elem = std::max<std::uintmax_t>(1, Mat_SizeOfClass(v->class_type));
+  if (n > std::numeric_limits<std::uintmax_t>::max() / elem) return std::nullopt;
+  return n * elem;
 }
 
 }  // namespace
@@ -37,13 +156,26 @@ MatFile openMat(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "is a directory");
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec || size == 0) throw InputError(path.string(), "empty file");
-  checkNotTruncated(path, size);
+  checkStructure(path, size);
   MatFile f(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
   if (!f) throw InputError(path.string(), "not a readable MATLAB .mat file");
   return f;
 }
 
 MatVar readVariable(mat_t* file, const std::filesystem::path& path, const char* name) {
+  {
+    // Header first: a corrupt or hostile file can declare dimensions far beyond its size.
+    const MatVar info(Mat_VarReadInfo(file, name));
+    if (info) {
+      std::error_code ec;
+      const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+      const std::optional<std::uintmax_t> bytes = declaredBytes(info.get());
+      if (!bytes || ec || *bytes > kMaxInflation * file_bytes + 4096)
+        throw InputError(path.string(), std::string("variable '") + name + "' declares " +
+                                            shapeOf(info.get()) +
+                                            " elements, more than the file can hold");
+    }
+  }
   MatVar v(Mat_VarRead(file, name));
   if (!v)
     throw InputError(path.string(),

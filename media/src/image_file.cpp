@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "image_header.hpp"
 #include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -29,8 +30,14 @@ cv::Mat wrap(const render::Rgba8Image& img) {
 render::Rgba8Image readImage(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw io::InputError(path.string(), "no such file");
-  cv::Mat img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  if (img.empty()) throw io::InputError(path.string(), "not an image OpenCV can read");
+  readImageHeader(path);  // refuses what is not PNG/JPEG/TIFF or too large, before decoding
+  cv::Mat img;
+  try {
+    img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw io::InputError(path.string(), std::string("cannot decode: ") + e.what());
+  }
+  if (img.empty()) throw io::InputError(path.string(), "corrupt image data");
   if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257.0 : 255.0);
   render::Rgba8Image out(img.cols, img.rows);
   cv::Mat rgba = wrap(out);

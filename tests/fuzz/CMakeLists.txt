@@ -15,3 +15,11 @@ ukfpano_fuzz_target(fuzz_mat ukfpano::io)
 ukfpano_fuzz_target(fuzz_csv ukfpano::io)
 ukfpano_fuzz_target(fuzz_image ukfpano::media ukfpano::io)
 ukfpano_fuzz_target(fuzz_json ukfpano::io)
+
+# Regenerates the committed seed corpus (see make_seeds.cpp); not run by scripts/fuzz.sh.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO_SEEDS REQUIRED IMPORTED_TARGET matio)
+add_executable(fuzz_make_seeds make_seeds.cpp)
+target_include_directories(fuzz_make_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(fuzz_make_seeds PRIVATE ukfpano::io ukfpano::media PkgConfig::MATIO_SEEDS)
+ukfpano_warnings(fuzz_make_seeds)

@@ -1,0 +1,65 @@
+// Writes the seed corpus of the fuzz targets (tests/fuzz/corpus/<target>/): small valid
+// inputs of every format, so that fuzzing starts past the format checks. Run once after a
+// format change: build-fuzz/tests/fuzz/fuzz_make_seeds tests/fuzz/corpus
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "mat_writer.hpp"
+#include "ukfpano/filter/calibration.hpp"
+#include "ukfpano/filter/estimator.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/io/csv.hpp"
+#include "ukfpano/io/json_io.hpp"
+#include "ukfpano/media/image_file.hpp"
+
+namespace fs = std::filesystem;
+using namespace ukfpano;
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: fuzz_make_seeds CORPUS_DIR\n");
+    return 1;
+  }
+  const fs::path out = argv[1];
+  for (const char* t : {"fuzz_mat", "fuzz_csv", "fuzz_image", "fuzz_json"})
+    fs::create_directories(out / t);
+
+  // Uncompressed, so that mutations reach the loaders rather than zlib; plus one compressed.
+  test::writeImuMat(out / "fuzz_mat/imu_zlib.mat", 20);
+  std::vector<std::uint16_t> vals(6 * 4, 500);
+  std::vector<double> rots(9 * 4, 0.0), ts = {1.0, 1.01, 1.02, 1.03};
+  for (int k = 0; k < 4; ++k) rots[9 * k] = rots[9 * k + 4] = rots[9 * k + 8] = 1.0;
+  test::writeMat(out / "fuzz_mat/imu.mat",
+                 {{"vals", MAT_C_UINT16, MAT_T_UINT16, {6, 4}, vals.data()},
+                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 4}, ts.data()}},
+                 MAT_COMPRESSION_NONE);
+  test::writeMat(out / "fuzz_mat/vicon.mat",
+                 {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {3, 3, 4}, rots.data()},
+                  {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 4}, ts.data()}},
+                 MAT_COMPRESSION_NONE);
+  io::CameraFrames cam;
+  cam.width = 4;
+  cam.height = 3;
+  cam.rgba.assign(2 * 4 * 3 * 4, 128);
+  cam.ts = {5.0, 5.1};
+  io::writeCameraFile(out / "fuzz_mat/cam.mat", cam);
+
+  ImuLog imu(3);
+  for (int k = 0; k < 3; ++k) imu[std::size_t(k)].t = 0.01 * k;
+  io::writeImuCsv(out / "fuzz_csv/imu.csv", imu);
+  io::writeRotationCsv(out / "fuzz_csv/rot.csv",
+                       {{0.0, 0.01}, {Quat::Identity(), Quat::Identity()}, {true, true}});
+
+  render::Rgba8Image img(4, 3);
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = std::uint8_t(i * 7);
+  for (const char* name : {"a.png", "a.jpg", "a.tif"})
+    media::writeImage(out / "fuzz_image" / name, img, 90, "");
+
+  std::ofstream(out / "fuzz_json/calibration.json")
+      << io::toJson(Calibration::datasheet()).dump(2);
+  std::ofstream(out / "fuzz_json/filter_params.json")
+      << io::toJson(tunedFilterParams()).dump(2);
+  std::printf("seeds written to %s\n", out.c_str());
+  return 0;
+}
