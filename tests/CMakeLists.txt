@@ -45,3 +45,6 @@ add_test(NAME EmbedStage.InTree COMMAND embed_stage --require-validation)
 add_test(NAME Install.ConsumersBuildAndRun
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.sh ${PROJECT_BINARY_DIR}
     ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER})
+ukfpano_test(test_bad_inputs)
+add_dependencies(test_bad_inputs ukfpano)
+target_link_libraries(test_bad_inputs PRIVATE ukfpano::media PkgConfig::MATIO_TESTS)

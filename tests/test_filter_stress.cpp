@@ -25,10 +25,10 @@ struct Motion {
   Quat q = Quat::Identity();
   Vec3 rate = Vec3::Zero();
   double t = 0.0;
-  double max_rate = 8.0;     ///< rad/s per axis
-  double gyro_sigma = 0.01;  ///< rad/s
-  double accel_sigma = 0.01; ///< g
-  double linear_g = 0.05;    ///< 1-sigma random linear acceleration
+  double max_rate = 8.0;      ///< rad/s per axis
+  double gyro_sigma = 0.01;   ///< rad/s
+  double accel_sigma = 0.01;  ///< g
+  double linear_g = 0.05;     ///< 1-sigma random linear acceleration
   double gyro_clip = 1e9, accel_clip = 1e9;
 
   struct Reading {

@@ -127,8 +127,7 @@ struct Gpu {
     const VkMemoryPropertyFlags want =
         VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     for (std::uint32_t i = 0; i < memory.memoryTypeCount; ++i) {
-      if (!(req.memoryTypeBits & (1u << i)) ||
-          (memory.memoryTypes[i].propertyFlags & want) != want)
+      if (!(req.memoryTypeBits & (1u << i)) || (memory.memoryTypes[i].propertyFlags & want) != want)
         continue;
       VkMemoryAllocateInfo info{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
       info.allocationSize = req.size;
@@ -469,7 +468,8 @@ bool run(bool validation) {
       if (expected.pixels[i + 3] == 0) continue;
       ++covered;
       int d = 0;
-      for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(got[i + k]) - expected.pixels[i + k]));
+      for (int k = 0; k < 3; ++k)
+        d = std::max(d, std::abs(int(got[i + k]) - expected.pixels[i + k]));
       worst = std::max(worst, d);
       close += d <= 2;
     }

@@ -36,11 +36,16 @@ double measurementScale(const Vec3& accel_g, const Vec3& innovation, const Mat3&
 
 const char* stepName(StepKind kind) {
   switch (kind) {
-    case StepKind::kInitialised: return "initialised";
-    case StepKind::kUpdated: return "updated";
-    case StepKind::kPredicted: return "predicted";
-    case StepKind::kReset: return "reset";
-    case StepKind::kSkipped: return "skipped";
+    case StepKind::kInitialised:
+      return "initialised";
+    case StepKind::kUpdated:
+      return "updated";
+    case StepKind::kPredicted:
+      return "predicted";
+    case StepKind::kReset:
+      return "reset";
+    case StepKind::kSkipped:
+      return "skipped";
   }
   return "?";
 }
@@ -168,8 +173,8 @@ void OrientationFilter::initialize(double t, const Quat& q_world_body) {
   impl_->initialize(t, q_world_body);
 }
 
-OrientationEstimate OrientationFilter::update(double t, const Vec3& gyro_rad_s,
-                                              const Vec3& accel_g, std::uint8_t faults) {
+OrientationEstimate OrientationFilter::update(double t, const Vec3& gyro_rad_s, const Vec3& accel_g,
+                                              std::uint8_t faults) {
   return impl_->update(t, gyro_rad_s, accel_g, faults);
 }
 

@@ -154,10 +154,13 @@ json toJson(const std::vector<FaultInterval>& faults) {
 json readJsonFile(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path.string(), "no such file");
-  std::ifstream in(path);
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "is a directory");
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "cannot open for reading");
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw InputError(path.string(), "read error");
   try {
-    return json::parse(in);
+    return json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(path.string(), std::string("invalid JSON: ") + e.what());
   }

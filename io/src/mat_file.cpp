@@ -1,5 +1,7 @@
 #include "mat_file.hpp"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -8,7 +10,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-#include <zlib.h>
 
 #include "ukfpano/io/errors.hpp"
 
@@ -19,7 +20,13 @@ namespace {
 /// this many times the file cannot be in it (and would make matio allocate it first).
 constexpr std::uintmax_t kMaxInflation = 1100;
 
-enum : std::uint32_t { kMiInt8 = 1, kMiInt32 = 5, kMiUint32 = 6, kMiMatrix = 14, kMiCompressed = 15 };
+enum : std::uint32_t {
+  kMiInt8 = 1,
+  kMiInt32 = 5,
+  kMiUint32 = 6,
+  kMiMatrix = 14,
+  kMiCompressed = 15
+};
 
 std::uint32_t le32(const std::uint8_t* p) {
   return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
@@ -98,7 +105,8 @@ void checkStructure(const std::filesystem::path& path, std::uintmax_t size) {
   if (header[126] == 'M' && header[127] == 'I')
     throw InputError(path.string(), "big-endian MAT files are not supported");
   if (header[126] != 'I' || header[127] != 'M')
-    throw InputError(path.string(), "not a readable MATLAB 5/7 .mat file (MATLAB v4 is not supported)");
+    throw InputError(path.string(),
+                     "not a readable MATLAB 5/7 .mat file (MATLAB v4 is not supported)");
   if (header[124] != 0x00 || header[125] != 0x01)
     throw InputError(path.string(), "MATLAB v7.3 (HDF5) files are not supported: save with -v7");
   std::uintmax_t offset = 128;
@@ -129,8 +137,8 @@ void checkStructure(const std::filesystem::path& path, std::uintmax_t size) {
       }
     }
     if (!problem.empty())
-      throw InputError(path.string(), "corrupt variable at byte " + std::to_string(offset) + ": " +
-                                          problem);
+      throw InputError(path.string(),
+                       "corrupt variable at byte " + std::to_string(offset) + ": " + problem);
     offset += 8 + bytes + (type == kMiMatrix ? (8 - bytes % 8) % 8 : 0);  // matrices pad to 8
   }
 }

@@ -29,7 +29,10 @@ ImageHeader pngHeader(const std::vector<std::uint8_t>& d, const std::string& nam
 ImageHeader jpegHeader(const std::vector<std::uint8_t>& d, const std::string& name) {
   std::size_t i = 2;  // after SOI
   while (i + 4 <= d.size()) {
-    if (d[i] != 0xFF) throw io::InputError(name, "JPEG marker expected at byte " + std::to_string(i));
+    if (d[i] != 0xFF) {  // stray bytes before a marker: libjpeg skips them, and so do we
+      ++i;
+      continue;
+    }
     const std::uint8_t m = d[i + 1];
     if (m == 0xFF) {  // fill byte
       ++i;

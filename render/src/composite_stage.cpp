@@ -72,8 +72,7 @@ TileBins planTiles(const StageParams& params, std::span<const glm::mat3> R_world
   return binFrames(job, params.region);
 }
 
-std::vector<std::uint32_t> tileLists(const TileBins& bins, std::uint32_t begin,
-                                     std::uint32_t end) {
+std::vector<std::uint32_t> tileLists(const TileBins& bins, std::uint32_t begin, std::uint32_t end) {
   const std::size_t tiles = bins.tileCount();
   std::vector<std::uint32_t> out(tiles + 1);
   for (std::size_t t = 0; t < tiles; ++t) {
@@ -135,7 +134,8 @@ CompositeStage::CompositeStage(const StageDevice& device, std::uint32_t max_bind
   requireFormat(pd, VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT,
                 VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT, "R8G8B8A8_UNORM frames and output");
   requireFormat(pd, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT,
-                VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT, "R32G32B32A32_SFLOAT rotations and accumulator");
+                VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT,
+                "R32G32B32A32_SFLOAT rotations and accumulator");
   requireFormat(pd, VK_FORMAT_R32_UINT, VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT, 0,
                 "R32_UINT tile lists");
   layout_ = std::make_unique<Layout>(Layout{makeComputeLayout(
@@ -164,9 +164,12 @@ VkPipeline CompositeStage::pipeline(const StageParams& s, bool roofline) {
   const auto key = std::tuple{s.pano.projection, s.camera.kind, s.blend, roofline};
   auto it = pipelines_.find(key);
   if (it == pipelines_.end()) {
-    const std::array<std::uint32_t, 6> constants = {
-        std::uint32_t(s.pano.projection), std::uint32_t(s.camera.kind), std::uint32_t(s.blend),
-        kTileWidth / 8, kTileHeight / 4, roofline ? 1u : 0u};
+    const std::array<std::uint32_t, 6> constants = {std::uint32_t(s.pano.projection),
+                                                    std::uint32_t(s.camera.kind),
+                                                    std::uint32_t(s.blend),
+                                                    kTileWidth / 8,
+                                                    kTileHeight / 4,
+                                                    roofline ? 1u : 0u};
     it = pipelines_.emplace(key, specialize(device_.device, layout_->pipeline, constants)).first;
   }
   return it->second.get();

@@ -10,9 +10,9 @@
 #include <tuple>
 
 #include "compute_pipeline.hpp"
-#include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/filter/ensure.hpp"
 #include "ukfpano/render/binning.hpp"
+#include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {

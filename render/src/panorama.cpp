@@ -4,8 +4,8 @@
 #include <cstring>
 
 #include "compute_pipeline.hpp"
-#include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/render/composite_stage.hpp"
 
 namespace ukfpano::render {
 namespace {
@@ -113,10 +113,12 @@ struct Panorama::Impl {
                                     VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     std::memcpy(tiles.mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
     BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
-    const CompositeStage::Bindings bindings = stage.bind(
-        {frames_view.get(), rotations_view.get(), tiles_view.get(), accum.view.get(), out.view.get()});
+    const CompositeStage::Bindings bindings =
+        stage.bind({frames_view.get(), rotations_view.get(), tiles_view.get(), accum.view.get(),
+                    out.view.get()});
     const StageParams params{job.pano, job.camera, job.blend, full};
-    const std::uint32_t flags = kLoadAccumulator | kStoreAccumulator | kStoreOutput | kSkipEmptyTiles;
+    const std::uint32_t flags =
+        kLoadAccumulator | kStoreAccumulator | kStoreOutput | kSkipEmptyTiles;
     ctx.submitAndWait([&](VkCommandBuffer cmd) {
       for (const auto& [c0, c1] : occupiedColumns(used_cols))
         stage.record(cmd, bindings, params, flags, 0, {c0, c1 - c0, row_lo, row_hi - row_lo});

@@ -13,8 +13,9 @@ namespace ukfpano::fuzz {
 
 inline std::filesystem::path writeInput(const std::uint8_t* data, std::size_t size,
                                         const char* extension) {
-  static const std::filesystem::path path = std::filesystem::temp_directory_path() /
-                                            ("ukfpano-fuzz-" + std::to_string(getpid()) + extension);
+  static const std::filesystem::path path =
+      std::filesystem::temp_directory_path() /
+      ("ukfpano-fuzz-" + std::to_string(getpid()) + extension);
   std::ofstream(path, std::ios::binary | std::ios::trunc)
       .write(reinterpret_cast<const char*>(data), std::streamsize(size));
   return path;

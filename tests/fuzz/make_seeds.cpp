@@ -56,10 +56,8 @@ int main(int argc, char** argv) {
   for (const char* name : {"a.png", "a.jpg", "a.tif"})
     media::writeImage(out / "fuzz_image" / name, img, 90, "");
 
-  std::ofstream(out / "fuzz_json/calibration.json")
-      << io::toJson(Calibration::datasheet()).dump(2);
-  std::ofstream(out / "fuzz_json/filter_params.json")
-      << io::toJson(tunedFilterParams()).dump(2);
+  std::ofstream(out / "fuzz_json/calibration.json") << io::toJson(Calibration::datasheet()).dump(2);
+  std::ofstream(out / "fuzz_json/filter_params.json") << io::toJson(tunedFilterParams()).dump(2);
   std::printf("seeds written to %s\n", out.c_str());
   return 0;
 }

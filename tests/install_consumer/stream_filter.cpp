@@ -12,8 +12,8 @@ int main() {
   ukfpano::OrientationFilter filter(ukfpano::tunedFilterParams());
   ukfpano::RotationLog log;
   for (std::size_t k = 0; k < sim.raw.size(); ++k) {
-    const ukfpano::ImuSample s = ukfpano::calibrateSample(sim.raw.t[k], sim.raw.counts[k], calib,
-                                                          {373.5, 375.5, 369.6});
+    const ukfpano::ImuSample s =
+        ukfpano::calibrateSample(sim.raw.t[k], sim.raw.counts[k], calib, {373.5, 375.5, 369.6});
     const ukfpano::OrientationEstimate e = filter.update(s.t, s.gyro_rad_s, s.accel_g);
     log.t.push_back(e.t);
     log.q_world_body.push_back(e.q_world_body);

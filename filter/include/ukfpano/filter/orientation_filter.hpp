@@ -29,7 +29,7 @@ const char* stepName(StepKind kind);
 struct OrientationEstimate {
   double t = 0.0;  ///< s, the time of the last accepted sample
   Quat q_world_body = Quat::Identity();
-  Vec3 gyro_bias_rad_s = Vec3::Zero();  ///< zero unless FilterParams::bias_state
+  Vec3 gyro_bias_rad_s = Vec3::Zero();      ///< zero unless FilterParams::bias_state
   Mat3 attitude_covariance = Mat3::Zero();  ///< rad^2, body-frame rotation vector
   StepKind step = StepKind::kSkipped;
 };

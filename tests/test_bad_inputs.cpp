@@ -1,0 +1,453 @@
+/// Every input path of every command, table-driven: for each kind of input file a list of bad
+/// variants (missing, a directory, empty, garbage, truncated, wrong variables, wrong shapes
+/// and types, NaN/Inf, non-increasing and duplicate timestamps, huge declared sizes), run
+/// through each loader and through each command option that reads that kind of file. Every
+/// case must give one error line naming the file, exit code 2, and no output file.
+#include <fstream>
+#include <functional>
+#include <random>
+
+#include "cli_support.hpp"
+#include "mat_writer.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/io/csv.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
+#include "ukfpano/media/image_file.hpp"
+
+namespace ukfpano {
+namespace {
+
+enum class Kind {
+  kImuMat,
+  kViconMat,
+  kCamMat,
+  kRotationCsv,
+  kImuCsv,
+  kCalibJson,
+  kParamsJson,
+  kImage
+};
+
+const char* kindName(Kind k) {
+  switch (k) {
+    case Kind::kImuMat:
+      return "imu.mat";
+    case Kind::kViconMat:
+      return "vicon.mat";
+    case Kind::kCamMat:
+      return "cam.mat";
+    case Kind::kRotationCsv:
+      return "rot.csv";
+    case Kind::kImuCsv:
+      return "imu.csv";
+    case Kind::kCalibJson:
+      return "calib.json";
+    case Kind::kParamsJson:
+      return "params.json";
+    case Kind::kImage:
+      return "world.png";
+  }
+  return "?";
+}
+
+constexpr std::size_t kSamples = 300;  // 3 s at 100 Hz from t = 1000 s
+std::vector<double> times(std::size_t n = kSamples) {
+  std::vector<double> t(n);
+  for (std::size_t i = 0; i < n; ++i) t[i] = 1000.0 + 0.01 * double(i);
+  return t;
+}
+
+void writeText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+void writeViconMat(const fs::path& p, std::vector<double> ts, std::size_t rows = 3) {
+  std::vector<double> rots(rows * 3 * ts.size(), 0.0);
+  for (std::size_t k = 0; k < ts.size(); ++k)
+    for (std::size_t i = 0; i < std::min<std::size_t>(rows, 3); ++i)
+      rots[k * rows * 3 + i * rows + i] = 1.0;
+  test::writeMat(p, {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {rows, 3, ts.size()}, rots.data()},
+                     {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, ts.size()}, ts.data()}});
+}
+
+void writeCamMat(const fs::path& p, std::vector<double> ts) {
+  io::CameraFrames cam;
+  cam.width = 320;
+  cam.height = 240;
+  cam.ts = std::move(ts);
+  cam.rgba.assign(cam.ts.size() * 320 * 240 * 4, 100);
+  io::writeCameraFile(p, cam);
+}
+
+/// A valid file of each kind, consistent with the others (same clock).
+void writeGood(Kind k, const fs::path& p) {
+  switch (k) {
+    case Kind::kImuMat:
+      return test::writeImuMat(p, kSamples, times(), 500);
+    case Kind::kViconMat:
+      return writeViconMat(p, times());
+    case Kind::kCamMat:
+      return writeCamMat(p, {1000.5, 1001.5});
+    case Kind::kRotationCsv: {
+      RotationLog r{times(), std::vector<Quat>(kSamples, Quat::Identity()),
+                    std::vector<bool>(kSamples, true)};
+      return io::writeRotationCsv(p, r);
+    }
+    case Kind::kImuCsv: {
+      ImuLog imu(kSamples);
+      for (std::size_t i = 0; i < kSamples; ++i) imu[i] = {times()[i], Vec3::Zero(), Vec3::UnitZ()};
+      return io::writeImuCsv(p, imu);
+    }
+    case Kind::kCalibJson:
+      writeText(p, io::toJson(Calibration::datasheet()).dump());
+      return;
+    case Kind::kParamsJson:
+      writeText(p, io::toJson(tunedFilterParams()).dump());
+      return;
+    case Kind::kImage: {
+      render::Rgba8Image img(64, 32);
+      for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = std::uint8_t(i * 13);
+      return media::writeImage(p, img);
+    }
+  }
+}
+
+std::string readAll(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+struct Variant {
+  std::string name;
+  std::function<void(const fs::path&)> write;  ///< empty: the file does not exist
+  std::string problem;                         ///< a phrase the message must contain
+};
+
+std::vector<Variant> variants(Kind k, const fs::path& scratch) {
+  std::vector<Variant> v = {
+      {"missing", nullptr, "no such file"},
+      {"directory", [](const fs::path& p) { fs::create_directory(p); }, ""},
+      {"empty", [](const fs::path& p) { writeText(p, ""); }, ""},
+      {"garbage",
+       [](const fs::path& p) {
+         std::mt19937 rng(3);
+         std::string s(777, '\0');
+         for (char& c : s) c = char(rng());
+         writeText(p, s);
+       },
+       ""},
+      {"truncated",
+       [k, scratch](const fs::path& p) {
+         writeGood(k, scratch);
+         const std::string full = readAll(scratch);
+         std::string half = full.substr(0, full.size() / 2);
+         // A CSV cut right after a number reads as complete (docs/robustness.md); cut inside a
+         // row, after a comma, as an interrupted write usually leaves it.
+         if (k == Kind::kRotationCsv || k == Kind::kImuCsv) half.resize(half.rfind(',') + 1);
+         writeText(p, half);
+       },
+       ""},
+  };
+  const auto mat = [&](std::string name, std::function<void(const fs::path&)> w, std::string what) {
+    v.push_back({std::move(name), std::move(w), std::move(what)});
+  };
+  std::vector<double> dup = times(), back = times(), nan = times(), inf = times();
+  dup[10] = dup[9];
+  back[10] = back[9] - 0.5;
+  nan[5] = std::numeric_limits<double>::quiet_NaN();
+  inf[5] = std::numeric_limits<double>::infinity();
+  const fs::path regressions = fs::path(UKFPANO_SOURCE_DIR) / "tests/fuzz/regressions";
+  const auto copyOf = [](fs::path from) {
+    return
+        [from](const fs::path& p) { fs::copy_file(from, p, fs::copy_options::overwrite_existing); };
+  };
+  switch (k) {
+    case Kind::kImuMat:
+      mat(
+          "wrong variable names",
+          [](const fs::path& p) {
+            std::vector<double> x(6, 1.0);
+            test::writeMat(p, {{"x", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 6}, x.data()}});
+          },
+          "missing variable");
+      mat(
+          "wrong shape",
+          [](const fs::path& p) {
+            std::vector<std::uint16_t> vals(5 * kSamples, 500);
+            std::vector<double> t = times();
+            test::writeMat(p, {{"vals", MAT_C_UINT16, MAT_T_UINT16, {5, kSamples}, vals.data()},
+                               {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, kSamples}, t.data()}});
+          },
+          "vals");
+      mat(
+          "ts not double",
+          [](const fs::path& p) {
+            std::vector<std::uint16_t> vals(6 * kSamples, 500);
+            std::vector<std::int32_t> t(kSamples);
+            for (std::size_t i = 0; i < kSamples; ++i) t[i] = std::int32_t(i);
+            test::writeMat(p, {{"vals", MAT_C_UINT16, MAT_T_UINT16, {6, kSamples}, vals.data()},
+                               {"ts", MAT_C_INT32, MAT_T_INT32, {1, kSamples}, t.data()}});
+          },
+          "'ts' must be double");
+      mat(
+          "duplicate time", [dup](const fs::path& p) { test::writeImuMat(p, kSamples, dup); },
+          "duplicate");
+      mat(
+          "time backwards", [back](const fs::path& p) { test::writeImuMat(p, kSamples, back); },
+          "not strictly increasing");
+      mat(
+          "NaN time", [nan](const fs::path& p) { test::writeImuMat(p, kSamples, nan); },
+          "non-finite");
+      mat(
+          "Inf time", [inf](const fs::path& p) { test::writeImuMat(p, kSamples, inf); },
+          "non-finite");
+      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat"), "");
+      mat("dimensions past the file size", copyOf(regressions / "mat_dims_past_file_size.mat"), "");
+      break;
+    case Kind::kViconMat:
+      mat(
+          "wrong shape", [](const fs::path& p) { writeViconMat(p, times(), 2); }, "rots");
+      mat(
+          "duplicate time", [dup](const fs::path& p) { writeViconMat(p, dup); }, "duplicate");
+      mat(
+          "NaN time", [nan](const fs::path& p) { writeViconMat(p, nan); }, "non-finite");
+      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat"), "");
+      break;
+    case Kind::kCamMat:
+      mat(
+          "wrong variable names", [](const fs::path& p) { test::writeImuMat(p, 10); },
+          "missing variable");
+      mat(
+          "duplicate time",
+          [](const fs::path& p) {
+            writeCamMat(p, {1000.5, 1000.5});
+          },
+          "duplicate");
+      mat(
+          "NaN time",
+          [](const fs::path& p) {
+            writeCamMat(p, {1000.5, std::nan("")});
+          },
+          "non-finite");
+      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat"), "");
+      break;
+    case Kind::kRotationCsv:
+    case Kind::kImuCsv: {
+      const bool imu = k == Kind::kImuCsv;
+      const std::string header = imu ? "t,gx,gy,gz,ax,ay,az\n" : "t,qw,qx,qy,qz\n";
+      const std::string row0 = imu ? "1000,0,0,0,0,0,9.8\n" : "1000,1,0,0,0\n";
+      const std::string row1 = imu ? "1000.01,0,0,0,0,0,9.8\n" : "1000.01,1,0,0,0\n";
+      const std::string nan_row = imu ? "1000.01,nan,0,0,0,0,9.8\n" : "1000.01,nan,0,0,0\n";
+      const std::string short_row = imu ? "1000.01,0,0,0,0\n" : "1000.01,1,0\n";
+      const std::string back_row = imu ? "999,0,0,0,0,0,9.8\n" : "999,1,0,0,0\n";
+      const auto text = [](std::string s) { return [s](const fs::path& p) { writeText(p, s); }; };
+      mat("wrong header", text("a,b,c\n" + row0 + row1), "header");
+      mat("NaN value", text(header + row0 + nan_row), "");
+      mat("missing columns", text(header + row0 + short_row), "");
+      mat("duplicate time", text(header + row0 + row0), "");
+      mat("time backwards", text(header + row0 + back_row), "");
+      mat("header only", text(header), "");
+      break;
+    }
+    case Kind::kCalibJson:
+    case Kind::kParamsJson:
+      mat(
+          "not JSON", [](const fs::path& p) { writeText(p, "{\"a\": [1, 2"); }, "invalid JSON");
+      mat(
+          "wrong type", [](const fs::path& p) { writeText(p, "[1, 2, 3]"); }, "");
+      mat(
+          "missing keys", [](const fs::path& p) { writeText(p, "{}"); }, "");
+      mat(
+          "huge number", [](const fs::path& p) { writeText(p, "{\"gyro_noise\": 1e999}"); }, "");
+      break;
+    case Kind::kImage:
+      mat("huge declared size", copyOf(regressions / "jpeg_header_789_mpixels.jpg"),
+          "over the limit");
+      mat(
+          "text", [](const fs::path& p) { writeText(p, "P3\n"); }, "not a PNG, JPEG or TIFF");
+      break;
+  }
+  return v;
+}
+
+/// Each loader, by the kind of file it reads.
+void load(Kind k, const fs::path& p) {
+  switch (k) {
+    case Kind::kImuMat:
+      io::loadEse650Imu(p);
+      return;
+    case Kind::kViconMat:
+      io::loadVicon(p);
+      return;
+    case Kind::kCamMat:
+      io::loadCameraFile(p);
+      return;
+    case Kind::kRotationCsv:
+      io::loadRotationCsv(p);
+      return;
+    case Kind::kImuCsv:
+      io::loadImuCsv(p);
+      return;
+    case Kind::kCalibJson:
+      io::calibrationFromJson(io::readJsonFile(p), p.string());
+      return;
+    case Kind::kParamsJson:
+      io::filterParamsFromJson(io::readJsonFile(p), p.string());
+      return;
+    case Kind::kImage:
+      media::readImage(p);
+      return;
+  }
+}
+
+constexpr Kind kAllKinds[] = {Kind::kImuMat,      Kind::kViconMat, Kind::kCamMat,
+                              Kind::kRotationCsv, Kind::kImuCsv,   Kind::kCalibJson,
+                              Kind::kParamsJson,  Kind::kImage};
+
+class BadInputs : public Cli {
+ protected:
+  fs::path bad(Kind k, const Variant& v) {
+    const fs::path p = dir_ / ("bad_" + std::to_string(counter_++) + "_" + kindName(k));
+    if (v.write) v.write(p);
+    return p;
+  }
+  void writeGoodInputs() {
+    for (Kind k : kAllKinds) writeGood(k, dir_ / kindName(k));
+  }
+  int counter_ = 0;
+};
+
+TEST_F(BadInputs, EveryLoaderRefusesEveryBadVariantWithAnInputError) {
+  writeGoodInputs();
+  for (Kind k : kAllKinds) {
+    ASSERT_NO_THROW(load(k, dir_ / kindName(k))) << kindName(k) << " (the good file)";
+    for (const Variant& v : variants(k, dir_ / (std::string("scratch_") + kindName(k)))) {
+      const fs::path p = bad(k, v);
+      try {
+        load(k, p);
+        ADD_FAILURE() << kindName(k) << ", " << v.name << ": accepted";
+      } catch (const io::InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find(p.string()), std::string::npos)
+            << kindName(k) << ", " << v.name << ": " << what;
+        EXPECT_NE(what.find(v.problem), std::string::npos)
+            << kindName(k) << ", " << v.name << ": " << what;
+        EXPECT_EQ(what.find('\n'), std::string::npos) << "one line: " << what;
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << kindName(k) << ", " << v.name << ": not an InputError: " << e.what();
+      }
+    }
+  }
+}
+
+/// The commands and the file options they read; `{X}` is replaced by the good file of kind X,
+/// `{OUT}` by the output path, and the option under test by the bad file.
+struct CommandInput {
+  std::string command;  ///< with every required argument, good files as placeholders
+  std::string option;   ///< the option whose file is made bad
+  Kind kind;
+  std::string out = "out";  ///< output file name (must not appear)
+};
+
+void PrintTo(const CommandInput& c, std::ostream* os) { *os << c.option << " of: " << c.command; }
+
+std::vector<CommandInput> commandInputs() {
+  const std::string imu = " --imu {imu.mat}", vicon = " --vicon {vicon.mat}";
+  return {
+      {"estimate --out {OUT}" + imu, "--imu", Kind::kImuMat, "rot.csv"},
+      {"estimate --out {OUT}" + imu, "--imu", Kind::kImuCsv, "rot.csv"},
+      {"estimate --out {OUT}" + imu + vicon, "--vicon", Kind::kViconMat, "rot.csv"},
+      {"estimate --out {OUT} --calib {calib.json}" + imu, "--calib", Kind::kCalibJson, "rot.csv"},
+      {"estimate --out {OUT} --params {params.json}" + imu, "--params", Kind::kParamsJson,
+       "rot.csv"},
+      {"calibrate --out {OUT}" + imu + vicon, "--imu", Kind::kImuMat, "c.json"},
+      {"calibrate --out {OUT}" + imu + vicon, "--vicon", Kind::kViconMat, "c.json"},
+      {"tune --passes 1 --out {OUT}" + imu + imu + vicon + vicon, "--imu", Kind::kImuMat, "p.json"},
+      {"tune --passes 1 --out {OUT}" + imu + imu + vicon + vicon, "--vicon", Kind::kViconMat,
+       "p.json"},
+      {"tune --passes 1 --out {OUT} --calib {calib.json}" + imu + imu + vicon + vicon, "--calib",
+       Kind::kCalibJson, "p.json"},
+      {"tune --passes 1 --out {OUT} --start {params.json}" + imu + imu + vicon + vicon, "--start",
+       Kind::kParamsJson, "p.json"},
+      {"evaluate --rotations {rot.csv}" + vicon, "--rotations", Kind::kRotationCsv, ""},
+      {"evaluate --rotations {rot.csv}" + vicon, "--vicon", Kind::kViconMat, ""},
+      {"evaluate --rotations {rot.csv}" + vicon + imu, "--imu", Kind::kImuMat, ""},
+      {"export-imu --out {OUT}" + imu, "--imu", Kind::kImuMat, "imu_out.csv"},
+      {"export-imu --out {OUT} --calib {calib.json}" + imu, "--calib", Kind::kCalibJson,
+       "imu_out.csv"},
+      {"run --cpu --out {OUT} --cam {cam.mat} --time-offset 0" + imu, "--imu", Kind::kImuMat,
+       "p.png"},
+      {"run --cpu --out {OUT} --cam {cam.mat} --time-offset 0" + imu, "--cam", Kind::kCamMat,
+       "p.png"},
+      {"run --cpu --out {OUT} --cam {cam.mat} --time-offset 0" + imu + vicon, "--vicon",
+       Kind::kViconMat, "p.png"},
+      {"render --cpu --out {OUT} --cam {cam.mat} --rotations {rot.csv}", "--cam", Kind::kCamMat,
+       "p.png"},
+      {"render --cpu --out {OUT} --cam {cam.mat} --rotations {rot.csv}", "--rotations",
+       Kind::kRotationCsv, "p.png"},
+      {"render --cpu --out {OUT} --cam {cam.mat}" + vicon, "--vicon", Kind::kViconMat, "p.png"},
+      {"render --cpu --out {OUT} --cam {cam.mat}" + imu, "--imu", Kind::kImuMat, "p.png"},
+      {"synth --cpu --out {OUT} --world {world.png} --rotations {rot.csv}", "--world", Kind::kImage,
+       "c.mat"},
+      {"synth --cpu --out {OUT} --world {world.png} --rotations {rot.csv}", "--rotations",
+       Kind::kRotationCsv, "c.mat"},
+      {"synth --cpu --out {OUT} --world {world.png}" + vicon, "--vicon", Kind::kViconMat, "c.mat"},
+      {"align --cam {cam.mat} --rotations {rot.csv}", "--cam", Kind::kCamMat, ""},
+      {"align --cam {cam.mat} --rotations {rot.csv}", "--rotations", Kind::kRotationCsv, ""},
+  };
+}
+
+class BadCommandInputs : public BadInputs, public ::testing::WithParamInterface<CommandInput> {};
+
+TEST_P(BadCommandInputs, GiveOneErrorLineExitTwoAndNoOutput) {
+  writeGoodInputs();
+  const CommandInput& c = GetParam();
+  {
+    for (const Variant& v : variants(c.kind, dir_ / (std::string("scratch_") + kindName(c.kind)))) {
+      const fs::path bad_file = bad(c.kind, v);
+      const fs::path out = dir_ / ("out_" + (c.out.empty() ? std::string("unused") : c.out));
+      std::string args = c.command;
+      // The option under test gets the bad file; every other placeholder its good one.
+      const std::string opt = " " + c.option + " {";
+      const std::size_t at = (" " + args).find(opt);
+      ASSERT_NE(at, std::string::npos) << c.command;
+      const std::size_t close = args.find('}', at);
+      args = args.substr(0, at) + c.option + " " + bad_file.string() + args.substr(close + 1);
+      for (Kind k : kAllKinds) {
+        const std::string ph = std::string("{") + kindName(k) + "}";
+        for (std::size_t i; (i = args.find(ph)) != std::string::npos;)
+          args.replace(i, ph.size(), (dir_ / kindName(k)).string());
+      }
+      for (std::size_t i; (i = args.find("{OUT}")) != std::string::npos;)
+        args.replace(i, 5, out.string());
+      const CliRun r = runCli(args);
+      const std::string what = c.command.substr(0, c.command.find(' ')) + " " + c.option + " (" +
+                               kindName(c.kind) + ", " + v.name + ")";
+      EXPECT_EQ(r.exit_code, 2) << what << "\n" << r.output;
+      EXPECT_NE(r.output.find("ukfpano: error: " + bad_file.string() + ": "), std::string::npos)
+          << what << "\n"
+          << r.output;
+      std::size_t error_lines = 0;
+      for (std::size_t i = 0; (i = r.output.find("ukfpano: error:", i)) != std::string::npos; ++i)
+        ++error_lines;
+      EXPECT_EQ(error_lines, 1u) << what << "\n" << r.output;
+      EXPECT_FALSE(fs::exists(out)) << what;
+      fs::remove(out);  // so that one accepted case does not fail the next ones
+    }
+  }
+  expectNoTemporaries();
+}
+
+std::string caseName(const ::testing::TestParamInfo<CommandInput>& info) {
+  std::string name = info.param.command.substr(0, info.param.command.find(' ')) +
+                     info.param.option + "_" + kindName(info.param.kind);
+  for (char& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return name + "_" + std::to_string(info.index);
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryCommand, BadCommandInputs, ::testing::ValuesIn(commandInputs()),
+                         caseName);
+
+}  // namespace
+}  // namespace ukfpano
