@@ -1,6 +1,7 @@
 // ukfpano: orientation from raw IMU data with a quaternion UKF (see README.md).
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <vector>
 
 #include "alignment.hpp"
@@ -58,6 +59,11 @@ int main(int argc, char** argv) {
   } catch (const ukfpano::io::InputError& e) {
     std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
     return kExitInputError;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "ukfpano: error: out of memory (inputs or outputs too large for this "
+                 "machine; large panoramas can be written in bands, see --band-rows)\n");
+    return kExitNumerical;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ukfpano: error: %s\n", e.what());
     return kExitNumerical;

@@ -11,8 +11,10 @@ function(ukfpano_warnings target)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
   if(UKFPANO_SANITIZE)
+    # -g1: line tables for the reports' stack traces, at a fraction of full debug info's
+    # compile time (Eigen-heavy files).
     target_compile_options(${target} PRIVATE -fsanitize=${UKFPANO_SANITIZE}
-      -fno-sanitize-recover=all -fno-omit-frame-pointer)
+      -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
     target_link_options(${target} PUBLIC -fsanitize=${UKFPANO_SANITIZE})
   endif()
   if(UKFPANO_FUZZ)

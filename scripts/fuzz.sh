@@ -10,7 +10,7 @@ seconds=${1:-60}
 build=${FUZZ_BUILD_DIR:-$root/build-fuzz}
 UKFPANO_EXTRA_PACKAGES="clang libclang-rt-14-dev" "$root/scripts/setup.sh" --packages-only
 targets=(fuzz_mat fuzz_csv fuzz_image fuzz_json)
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_COMPILER=clang++ -DUKFPANO_FUZZ=ON -DUKFPANO_BUILD_TESTS=OFF \
   -DUKFPANO_SANITIZE=address,undefined -DUKFPANO_WERROR=ON >/dev/null
 cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"

@@ -7,7 +7,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 export BUILD_DIR=${SANITIZE_BUILD_DIR:-$root/build-asan}
-export UKFPANO_CMAKE_ARGS="-DUKFPANO_WERROR=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+export UKFPANO_CMAKE_ARGS="-DUKFPANO_WERROR=ON -DCMAKE_BUILD_TYPE=Release \
 -DUKFPANO_SANITIZE=address,undefined"
 "$root/scripts/setup.sh"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1

@@ -48,3 +48,5 @@ add_test(NAME Install.ConsumersBuildAndRun
 ukfpano_test(test_bad_inputs)
 add_dependencies(test_bad_inputs ukfpano)
 target_link_libraries(test_bad_inputs PRIVATE ukfpano::media PkgConfig::MATIO_TESTS)
+ukfpano_test(test_render_stress)
+target_link_libraries(test_render_stress PRIVATE ukfpano::render)

@@ -40,14 +40,26 @@ inline render::VulkanContext* gpuContext() {
     }                                                                     \
   } while (false)
 
+/// Validation messages already reported (or taken) by a test.
+inline std::size_t& validationMessagesSeen() {
+  static std::size_t seen = 0;
+  return seen;
+}
+
+/// Messages since the last call to either function, marked seen. For the few tests that
+/// provoke a message on purpose.
+inline std::vector<std::string> takeValidationMessages() {
+  if (!gpuContext()) return {};
+  const auto messages = gpuContext()->validationMessages();
+  std::vector<std::string> fresh(messages.begin() + std::ptrdiff_t(validationMessagesSeen()),
+                                 messages.end());
+  validationMessagesSeen() = messages.size();
+  return fresh;
+}
+
 /// Any validation message fails the test that caused it.
 inline void expectNoValidationMessages() {
-  if (!gpuContext()) return;
-  static std::size_t seen = 0;
-  const auto messages = gpuContext()->validationMessages();
-  for (std::size_t i = seen; i < messages.size(); ++i)
-    ADD_FAILURE() << "validation: " << messages[i];
-  seen = messages.size();
+  for (const std::string& m : takeValidationMessages()) ADD_FAILURE() << "validation: " << m;
 }
 
 inline glm::mat3 rotationFromYawPitchRoll(float yaw, float pitch, float roll) {

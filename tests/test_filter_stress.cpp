@@ -5,6 +5,7 @@
 #include <random>
 
 #include "test_support.hpp"
+#include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/orientation_filter.hpp"
 
 namespace ukfpano {
@@ -184,6 +185,33 @@ TEST(FilterStress, PitchAtPlusMinus90Degrees) {
     std::printf("pitch %+.0f deg: worst tilt %.3f deg\n", pitch / kDeg, worst / kDeg);
     EXPECT_LT(worst, 1 * kDeg) << "pitch " << pitch / kDeg;
   }
+}
+
+/// Vicon with NaN frames (tracking lost; the loader marks them invalid) and a run of frames
+/// that are all NaN: the metrics skip them and stay finite.
+TEST(FilterStress, ViconWithNanFramesGivesFiniteMetrics) {
+  RotationLog estimate, vicon;
+  std::size_t lost_frames = 0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int k = 0; k < 1000; ++k) {
+    const double t = 0.01 * k;
+    const Quat q(Eigen::AngleAxisd(0.5 * t, Vec3(1, 2, 3).normalized()));
+    estimate.t.push_back(t);
+    estimate.q_world_body.push_back(q);
+    estimate.valid.push_back(true);
+    const bool lost = k % 7 == 0 || (k > 400 && k < 600);
+    lost_frames += lost;
+    vicon.t.push_back(t);
+    vicon.q_world_body.push_back(lost ? Quat(nan, nan, nan, nan) : q);
+    vicon.valid.push_back(!lost);
+  }
+  const std::optional<Metrics> m = evaluate(estimate, vicon);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_TRUE(std::isfinite(m->geodesic_mean_deg) && std::isfinite(m->geodesic_max_deg) &&
+              std::isfinite(m->roll_rms_deg) && std::isfinite(m->yaw_rms_deg));
+  EXPECT_LT(m->geodesic_max_deg, 1e-3);
+  EXPECT_GE(m->frames_skipped, lost_frames);
+  EXPECT_EQ(m->frames_evaluated + m->frames_skipped, 1000u);
 }
 
 }  // namespace
