@@ -3,6 +3,8 @@
 /// and types, NaN/Inf, non-increasing and duplicate timestamps, huge declared sizes), run
 /// through each loader and through each command option that reads that kind of file. Every
 /// case must give one error line naming the file, exit code 2, and no output file.
+#include <unistd.h>
+
 #include <fstream>
 #include <functional>
 #include <random>
@@ -148,6 +150,13 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
        },
        ""},
   };
+  if (geteuid() != 0)  // root reads any file: this case runs for everyone but root (CI)
+    v.push_back({"unreadable",
+                 [k](const fs::path& p) {
+                   writeGood(k, p);
+                   fs::permissions(p, fs::perms::none);
+                 },
+                 ""});
   const auto mat = [&](std::string name, std::function<void(const fs::path&)> w, std::string what) {
     v.push_back({std::move(name), std::move(w), std::move(what)});
   };

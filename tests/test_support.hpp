@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -57,8 +58,10 @@ class TempDirTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string suite = info->test_suite_name();  // "Prefix/Suite" for parametrized tests
+    std::replace(suite.begin(), suite.end(), '/', '_');
     dir_ = std::filesystem::temp_directory_path() /
-           ("ukfpano_" + std::string(info->test_suite_name()) + "_" + std::to_string(::getpid()));
+           ("ukfpano_" + suite + "_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
