@@ -87,7 +87,8 @@ std::optional<std::vector<std::uint8_t>> inflatePrefix(const std::vector<std::ui
   z.next_out = out.data();
   z.avail_out = uInt(out.size());
   const int r = inflate(&z, Z_SYNC_FLUSH);
-  out.resize(out.size() - z.avail_out);
+  const std::size_t produced = out.size() - std::min<std::size_t>(z.avail_out, out.size());
+  out.erase(out.begin() + std::ptrdiff_t(produced), out.end());  // shrinks only
   inflateEnd(&z);
   if (r != Z_OK && r != Z_STREAM_END && r != Z_BUF_ERROR) return std::nullopt;
   return out;
