@@ -210,8 +210,9 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
       mat(
           "Inf time", [inf](const fs::path& p) { test::writeImuMat(p, kSamples, inf); },
           "non-finite");
-      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat"), "");
-      mat("dimensions past the file size", copyOf(regressions / "mat_dims_past_file_size.mat"), "");
+      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat5"), "");
+      mat("dimensions past the file size", copyOf(regressions / "mat_dims_past_file_size.mat5"),
+          "");
       break;
     case Kind::kViconMat:
       mat(
@@ -220,7 +221,7 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
           "duplicate time", [dup](const fs::path& p) { writeViconMat(p, dup); }, "duplicate");
       mat(
           "NaN time", [nan](const fs::path& p) { writeViconMat(p, nan); }, "non-finite");
-      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat"), "");
+      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat5"), "");
       break;
     case Kind::kCamMat:
       mat(
@@ -238,7 +239,7 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
             writeCamMat(p, {1000.5, std::nan("")});
           },
           "non-finite");
-      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat"), "");
+      mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat5"), "");
       break;
     case Kind::kRotationCsv:
     case Kind::kImuCsv: {

@@ -30,7 +30,8 @@ summary=$("$build/apps/ukfpano" bench render --cpu-repeats 1 --json 2>/dev/null 
 import json, sys
 d = json.load(sys.stdin)
 r = d["results"][0]
-print("1000 frames into 4096x2048 feather in %.2f s (%.0f M samples/s), %.1fx the CPU reference, on %s." % (
-    r["gpu"]["median_s"], r["gpu"]["samples_per_s"] / 1e6, r["cpu_reference"]["gpu_speedup"], d["device"]))')
+print("1000 frames into 4096x2048 feather in %.2f s (%.0f M samples/s), %.1fx the CPU reference, roofline %.2f s, on %s." % (
+    r["gpu"]["median_s"], r["gpu"]["samples_per_s"] / 1e6, r["cpu_reference"]["gpu_speedup"],
+    r["roofline"]["median_s"], d["device"]))')
 "$venv/bin/python" "$root/bench/peers/peers.py" --ukfpano "$build/apps/ukfpano" --data "$data" \
   --work "$work" --out "$root/docs/benchmarks.md" --render-summary "$summary" "$@"

@@ -1,5 +1,7 @@
 // Writes the seed corpus of the fuzz targets (tests/fuzz/corpus/<target>/): small valid
-// inputs of every format, so that fuzzing starts past the format checks. Run once after a
+// inputs of every format, so that fuzzing starts past the format checks. MAT files are named
+// .mat5 in the repository (the loaders do not look at the extension; *.mat stays reserved for
+// the dataset, which is never committed). Run once after a
 // format change: build-fuzz/tests/fuzz/fuzz_make_seeds tests/fuzz/corpus
 #include <cstdio>
 #include <filesystem>
@@ -26,15 +28,15 @@ int main(int argc, char** argv) {
     fs::create_directories(out / t);
 
   // Uncompressed, so that mutations reach the loaders rather than zlib; plus one compressed.
-  test::writeImuMat(out / "fuzz_mat/imu_zlib.mat", 20);
+  test::writeImuMat(out / "fuzz_mat/imu_zlib.mat5", 20);
   std::vector<std::uint16_t> vals(6 * 4, 500);
   std::vector<double> rots(9 * 4, 0.0), ts = {1.0, 1.01, 1.02, 1.03};
   for (int k = 0; k < 4; ++k) rots[9 * k] = rots[9 * k + 4] = rots[9 * k + 8] = 1.0;
-  test::writeMat(out / "fuzz_mat/imu.mat",
+  test::writeMat(out / "fuzz_mat/imu.mat5",
                  {{"vals", MAT_C_UINT16, MAT_T_UINT16, {6, 4}, vals.data()},
                   {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 4}, ts.data()}},
                  MAT_COMPRESSION_NONE);
-  test::writeMat(out / "fuzz_mat/vicon.mat",
+  test::writeMat(out / "fuzz_mat/vicon.mat5",
                  {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {3, 3, 4}, rots.data()},
                   {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 4}, ts.data()}},
                  MAT_COMPRESSION_NONE);
@@ -43,7 +45,7 @@ int main(int argc, char** argv) {
   cam.height = 3;
   cam.rgba.assign(2 * 4 * 3 * 4, 128);
   cam.ts = {5.0, 5.1};
-  io::writeCameraFile(out / "fuzz_mat/cam.mat", cam);
+  io::writeCameraFile(out / "fuzz_mat/cam.mat5", cam);
 
   ImuLog imu(3);
   for (int k = 0; k < 3; ++k) imu[std::size_t(k)].t = 0.01 * k;
