@@ -22,7 +22,9 @@ status=0
 run() {
   local t=$1
   mkdir -p "$build/corpus/$t"
-  if "$build/tests/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=3072 \
+  # A fixed seed: the same inputs in every CI run (a finding reproduces, not flickers).
+  if "$build/tests/fuzz/$t" -seed="${UKFPANO_FUZZ_SEED:-1}" -max_total_time="$seconds" \
+      -timeout=10 -rss_limit_mb=3072 \
       -artifact_prefix="$build/findings/$t-" -print_final_stats=1 \
       "$build/corpus/$t" "$root/tests/fuzz/corpus/$t" >"$build/$t.log" 2>&1; then
     echo "fuzz: $t: $(grep -E '^stat::number_of_executed_units' "$build/$t.log" | awk '{print $2}') runs, no findings"

@@ -213,6 +213,7 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
       mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat5"), "");
       mat("dimensions past the file size", copyOf(regressions / "mat_dims_past_file_size.mat5"),
           "");
+      mat("data tag past its variable", copyOf(regressions / "mat_data_tag_4_gb.mat5"), "");
       break;
     case Kind::kViconMat:
       mat(

@@ -73,6 +73,20 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
   }
   if (types[0] != kMiUint32 || sizes[0] != 8) return "malformed array flags";
   if (types[2] != kMiInt8) return "malformed variable name";
+  // The rest (real and imaginary data, field names, nested arrays): every sub-element as far as
+  // `head` holds, since matio allocates each one's declared size before reading it.
+  while (at + 8 <= head.size() && at < element_bytes) {
+    const std::uint32_t t0 = le32(&head[at]);
+    if (t0 >> 16) {
+      at += 8;
+      continue;
+    }
+    const std::uint64_t size = le32(&head[at + 4]);
+    if (at + 8 + size > element_bytes)
+      return "data sub-element of " + std::to_string(size) + " bytes in " +
+             std::to_string(element_bytes);
+    at += 8 + size + (8 - size % 8) % 8;
+  }
   return "";
 }
 
