@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # libFuzzer on the file loaders (.mat, CSV, images, calibration/parameter JSON), built with
-# clang, ASan and UBSan in build-fuzz, each target for SECONDS (default 60) starting from the
-# committed seed corpus tests/fuzz/corpus/<target>. New inputs go to build-fuzz/corpus, crash
-# inputs to build-fuzz/findings; any finding fails the script (add it as a regression test).
+# clang, ASan and UBSan in build-fuzz, starting from the committed seed corpus
+# tests/fuzz/corpus/<target>. Each target runs a fixed number of inputs, about SECONDS (default
+# 60) worth on 2 vCPUs, with a fixed seed (UKFPANO_FUZZ_SEED, default 1): the same inputs on
+# every machine, so a finding reproduces instead of flickering; 3 x SECONDS caps the time.
+# New inputs go to build-fuzz/corpus, crash inputs to build-fuzz/findings; any finding fails
+# the script (add it as a regression test).
 #   scripts/fuzz.sh [SECONDS]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -10,6 +13,8 @@ seconds=${1:-60}
 build=${FUZZ_BUILD_DIR:-$root/build-fuzz}
 UKFPANO_EXTRA_PACKAGES="clang libclang-rt-14-dev" "$root/scripts/setup.sh" --packages-only
 targets=(fuzz_mat fuzz_csv fuzz_image fuzz_json)
+# Inputs per second measured on the 2-vCPU CI machine, two targets at a time, rounded down.
+declare -A rate=([fuzz_mat]=800 [fuzz_csv]=1000 [fuzz_image]=400 [fuzz_json]=1000)
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_COMPILER=clang++ -DUKFPANO_FUZZ=ON -DUKFPANO_BUILD_TESTS=OFF \
   -DUKFPANO_SANITIZE=address,undefined -DUKFPANO_WERROR=ON >/dev/null
@@ -22,12 +27,15 @@ status=0
 run() {
   local t=$1
   mkdir -p "$build/corpus/$t"
-  # A fixed seed: the same inputs in every CI run (a finding reproduces, not flickers).
-  if "$build/tests/fuzz/$t" -seed="${UKFPANO_FUZZ_SEED:-1}" -max_total_time="$seconds" \
+  if "$build/tests/fuzz/$t" -seed="${UKFPANO_FUZZ_SEED:-1}" -runs=$((rate[$t] * seconds)) \
+      -max_total_time=$((3 * seconds)) \
       -timeout=10 -rss_limit_mb=3072 \
       -artifact_prefix="$build/findings/$t-" -print_final_stats=1 \
       "$build/corpus/$t" "$root/tests/fuzz/corpus/$t" >"$build/$t.log" 2>&1; then
-    echo "fuzz: $t: $(grep -E '^stat::number_of_executed_units' "$build/$t.log" | awk '{print $2}') runs, no findings"
+    local executed
+    executed=$(grep -E '^stat::number_of_executed_units' "$build/$t.log" | awk '{print $2}')
+    echo "fuzz: $t: $executed of $((rate[$t] * seconds)) inputs, no findings$(
+      [ "$executed" -lt $((rate[$t] * seconds)) ] && echo " (stopped at the $((3 * seconds)) s cap)")"
   else
     echo "fuzz: $t: FINDING (see $build/$t.log and $build/findings)" >&2
     tail -40 "$build/$t.log" >&2

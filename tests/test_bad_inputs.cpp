@@ -214,6 +214,8 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
       mat("dimensions past the file size", copyOf(regressions / "mat_dims_past_file_size.mat5"),
           "");
       mat("data tag past its variable", copyOf(regressions / "mat_data_tag_4_gb.mat5"), "");
+      mat("array flags of 72 bytes", copyOf(regressions / "mat_flags_72_bytes.mat5"),
+          "malformed array flags");
       break;
     case Kind::kViconMat:
       mat(
@@ -330,9 +332,11 @@ class BadInputs : public Cli {
 
 TEST_F(BadInputs, EveryLoaderRefusesEveryBadVariantWithAnInputError) {
   writeGoodInputs();
+  int cases = 0;
   for (Kind k : kAllKinds) {
     ASSERT_NO_THROW(load(k, dir_ / kindName(k))) << kindName(k) << " (the good file)";
     for (const Variant& v : variants(k, dir_ / (std::string("scratch_") + kindName(k)))) {
+      ++cases;
       const fs::path p = bad(k, v);
       try {
         load(k, p);
@@ -349,6 +353,7 @@ TEST_F(BadInputs, EveryLoaderRefusesEveryBadVariantWithAnInputError) {
       }
     }
   }
+  RecordProperty("cases", cases);  // the figure docs/robustness.md states
 }
 
 /// The commands and the file options they read; `{X}` is replaced by the good file of kind X,
@@ -414,7 +419,10 @@ TEST_P(BadCommandInputs, GiveOneErrorLineExitTwoAndNoOutput) {
   writeGoodInputs();
   const CommandInput& c = GetParam();
   {
-    for (const Variant& v : variants(c.kind, dir_ / (std::string("scratch_") + kindName(c.kind)))) {
+    const std::vector<Variant> all =
+        variants(c.kind, dir_ / (std::string("scratch_") + kindName(c.kind)));
+    RecordProperty("runs", int(all.size()));  // summed, the figure docs/robustness.md states
+    for (const Variant& v : all) {
       const fs::path bad_file = bad(c.kind, v);
       const fs::path out = dir_ / ("out_" + (c.out.empty() ? std::string("unused") : c.out));
       std::string args = c.command;

@@ -39,40 +39,39 @@ std::uint32_t le32(const std::uint8_t* p) {
 /// Returns a problem, or an empty string.
 std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64_t element_bytes) {
   std::size_t at = 0;
-  std::uint32_t sizes[3] = {}, types[3] = {};
   for (int k = 0; k < 3; ++k) {
-    if (at + 8 > head.size()) return k == 0 ? "matrix without array flags" : "";
-    const std::uint32_t t0 = le32(&head[at]);
-    if (t0 >> 16) {  // small data element: type, byte count and up to 4 bytes in 8
-      types[k] = t0 & 0xFFFF;
-      sizes[k] = t0 >> 16;
-      at += 8;
-    } else {
-      types[k] = t0;
-      sizes[k] = le32(&head[at + 4]);
-      if (at + 8 + std::uint64_t(sizes[k]) > element_bytes)
-        return "matrix sub-element of " + std::to_string(sizes[k]) + " bytes in " +
-               std::to_string(element_bytes);
-      if (k == 1) {
-        if (types[k] != kMiInt32 || sizes[k] % 4 != 0 || sizes[k] < 8)
-          return "malformed dimensions";
-        // Each element of a dense array (cell, char, numeric: not struct, object or sparse)
-        // takes at least one stored byte. head[8]: the class byte of the array flags.
-        const std::uint8_t cls = head[8];
-        const bool dense = cls == 1 || (cls >= 4 && cls <= 15 && cls != 5);
-        std::uint64_t count = 1;
-        for (std::uint32_t i = 0; i < sizes[k] / 4 && at + 12 + 4 * i <= head.size(); ++i) {
-          count *= std::max<std::uint64_t>(1, le32(&head[at + 8 + 4 * i]));
-          if (dense && count > kMaxInflation * element_bytes + 4096)
-            return "dimensions of " + std::to_string(count) + "+ elements in " +
-                   std::to_string(element_bytes) + " bytes";
-        }
-      }
-      at += 8 + sizes[k] + (8 - sizes[k] % 8) % 8;
+    if (at + 8 > head.size()) {
+      // Cut off by the 64 KiB window is fine; a whole element that ends here is not.
+      if (k == 0 || head.size() >= element_bytes) return "incomplete matrix header";
+      return "";
     }
+    const std::uint32_t t0 = le32(&head[at]);
+    const bool small = (t0 >> 16) != 0;  // small data element: type, byte count, 4 bytes in 8
+    const std::uint32_t type = small ? t0 & 0xFFFF : t0;
+    const std::uint32_t size = small ? t0 >> 16 : le32(&head[at + 4]);
+    if (!small && at + 8 + std::uint64_t(size) > element_bytes)
+      return "matrix sub-element of " + std::to_string(size) + " bytes in " +
+             std::to_string(element_bytes);
+    // matio reads the flags and the dimensions tag from fixed offsets, so anything but two
+    // uint32 flags words followed by an int32 list of at least two dimensions misleads it.
+    if (k == 0 && (small || type != kMiUint32 || size != 8)) return "malformed array flags";
+    if (k == 1) {
+      if (small || type != kMiInt32 || size % 4 != 0 || size < 8) return "malformed dimensions";
+      // Each element of a dense array (cell, char, numeric: not struct, object or sparse)
+      // takes at least one stored byte. head[8]: the class byte of the array flags.
+      const std::uint8_t cls = head[8];
+      const bool dense = cls == 1 || (cls >= 4 && cls <= 15 && cls != 5);
+      std::uint64_t count = 1;
+      for (std::uint32_t i = 0; i < size / 4 && at + 12 + 4 * i <= head.size(); ++i) {
+        count *= std::max<std::uint64_t>(1, le32(&head[at + 8 + 4 * i]));
+        if (dense && count > kMaxInflation * element_bytes + 4096)
+          return "dimensions of " + std::to_string(count) + "+ elements in " +
+                 std::to_string(element_bytes) + " bytes";
+      }
+    }
+    if (k == 2 && type != kMiInt8) return "malformed variable name";
+    at += small ? 8 : 8 + size + (8 - size % 8) % 8;
   }
-  if (types[0] != kMiUint32 || sizes[0] != 8) return "malformed array flags";
-  if (types[2] != kMiInt8) return "malformed variable name";
   // The rest (real and imaginary data, field names, nested arrays): every sub-element as far as
   // `head` holds, since matio allocates each one's declared size before reading it.
   while (at + 8 <= head.size() && at < element_bytes) {
