@@ -216,6 +216,19 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
       mat("data tag past its variable", copyOf(regressions / "mat_data_tag_4_gb.mat5"), "");
       mat("array flags of 72 bytes", copyOf(regressions / "mat_flags_72_bytes.mat5"),
           "malformed array flags");
+      mat("function-handle class of 1e14 elements",
+          copyOf(regressions / "mat_function_class_1e14_elements.mat5"), "unsupported array class");
+      mat("sparse of 2^32 - 1 non-zeros", copyOf(regressions / "mat_sparse_without_columns.mat5"),
+          "non-zeros");
+      mat(
+          "sparse without columns",
+          [copy = copyOf(regressions / "mat_sparse_without_columns.mat5")](const fs::path& p) {
+            copy(p);
+            std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
+            f.seekp(500);  // the second variable's nzmax: 4, as its row indices say
+            f.write("\x04\0\0\0", 4);
+          },
+          "data missing");
       break;
     case Kind::kViconMat:
       mat(

@@ -20,6 +20,14 @@ namespace {
 /// this many times the file cannot be in it (and would make matio allocate it first).
 constexpr std::uintmax_t kMaxInflation = 1100;
 
+/// How much of an uncompressed variable the structure walk reads: all of it in any file of
+/// the ESE650 kind (their largest variable is a few MB), sub-element tags beyond it unchecked.
+constexpr std::uint32_t kHeadWindow = 64u << 20;
+
+/// How much of a compressed variable the walk reads and inflates: its header and, for all but
+/// large variables, every sub-element tag.
+constexpr std::uint32_t kInflateWindow = 64u << 10;
+
 enum : std::uint32_t {
   kMiInt8 = 1,
   kMiInt32 = 5,
@@ -41,7 +49,7 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
   std::size_t at = 0;
   for (int k = 0; k < 3; ++k) {
     if (at + 8 > head.size()) {
-      // Cut off by the 64 KiB window is fine; a whole element that ends here is not.
+      // Cut off by the window is fine; a whole element that ends here is not.
       if (k == 0 || head.size() >= element_bytes) return "incomplete matrix header";
       return "";
     }
@@ -55,18 +63,25 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
     // matio reads the flags and the dimensions tag from fixed offsets, so anything but two
     // uint32 flags words followed by an int32 list of at least two dimensions misleads it.
     if (k == 0 && (small || type != kMiUint32 || size != 8)) return "malformed array flags";
+    if (k == 0 && head.size() < 16) return "incomplete matrix header";
+    if (k == 0 && (head[8] < 1 || head[8] > 15))  // head[8]: the class byte of the flags
+      return "unsupported array class " + std::to_string(head[8]);
     if (k == 1) {
       if (small || type != kMiInt32 || size % 4 != 0 || size < 8) return "malformed dimensions";
-      // Each element of a dense array (cell, char, numeric: not struct, object or sparse)
-      // takes at least one stored byte. head[8]: the class byte of the array flags.
-      const std::uint8_t cls = head[8];
-      const bool dense = cls == 1 || (cls >= 4 && cls <= 15 && cls != 5);
+      // Each element of any array but a sparse one (class 5) takes at least one stored byte
+      // (a struct's or cell's elements are nested matrices).
+      const std::uint64_t limit = kMaxInflation * element_bytes + 4096;
+      if (head[8] == 5 && le32(&head[12]) > limit)  // a sparse array's nzmax
+        return "sparse array of " + std::to_string(le32(&head[12])) + " non-zeros in " +
+               std::to_string(element_bytes) + " bytes";
       std::uint64_t count = 1;
-      for (std::uint32_t i = 0; i < size / 4 && at + 12 + 4 * i <= head.size(); ++i) {
-        count *= std::max<std::uint64_t>(1, le32(&head[at + 8 + 4 * i]));
-        if (dense && count > kMaxInflation * element_bytes + 4096)
-          return "dimensions of " + std::to_string(count) + "+ elements in " +
+      for (std::uint32_t i = 0; head[8] != 5 && i < size / 4 && at + 12 + 4 * i <= head.size();
+           ++i) {
+        const std::uint64_t d = std::max<std::uint64_t>(1, le32(&head[at + 8 + 4 * i]));
+        if (count > limit / d)  // tested before multiplying: no wrap-around
+          return "dimensions of over " + std::to_string(limit) + " elements in " +
                  std::to_string(element_bytes) + " bytes";
+        count *= d;
       }
     }
     if (k == 2 && type != kMiInt8) return "malformed variable name";
@@ -74,7 +89,9 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
   }
   // The rest (real and imaginary data, field names, nested arrays): every sub-element as far as
   // `head` holds, since matio allocates each one's declared size before reading it.
+  int found = 0;
   while (at + 8 <= head.size() && at < element_bytes) {
+    ++found;
     const std::uint32_t t0 = le32(&head[at]);
     if (t0 >> 16) {
       at += 8;
@@ -86,6 +103,13 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
              std::to_string(element_bytes);
     at += 8 + size + (8 - size % 8) % 8;
   }
+  // A char, numeric or sparse array (row indices, column starts, values) whose data is not in
+  // its element would have matio read the next tags past it, from the following variable or
+  // beyond the file. Cells, structs and objects hold nested matrices instead.
+  const std::uint8_t cls = head[8];
+  const int required = (cls == 5 ? 3 : 1) + ((head[9] & 0x08) ? 1 : 0);  // 0x08: complex
+  if (cls >= 4 && head.size() >= element_bytes && found < required)
+    return "data missing from the variable";
   return "";
 }
 
@@ -133,12 +157,13 @@ void checkStructure(const std::filesystem::path& path, std::uintmax_t size) {
     const std::uint32_t type = le32(tag), bytes = le32(tag + 4);
     std::string problem;
     if (type == kMiMatrix || type == kMiCompressed) {
-      std::vector<std::uint8_t> head(std::min<std::uint32_t>(bytes, 1 << 16));
+      std::vector<std::uint8_t> head(
+          std::min<std::uint32_t>(bytes, type == kMiMatrix ? kHeadWindow : kInflateWindow));
       in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
       if (type == kMiMatrix) {
         problem = checkMatrixHeader(head, bytes);
       } else {
-        const auto inner = inflatePrefix(head, 4096);
+        const auto inner = inflatePrefix(head, kInflateWindow);
         if (!inner || inner->size() < 8) {
           problem = "corrupt compressed element";
         } else if (le32(inner->data()) == kMiMatrix) {
