@@ -25,17 +25,16 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0
 status=0
 run() {
-  local t=$1
+  local t=$1 runs=$((rate[$1] * seconds)) executed
   mkdir -p "$build/corpus/$t"
-  if "$build/tests/fuzz/$t" -seed="${UKFPANO_FUZZ_SEED:-1}" -runs=$((rate[$t] * seconds)) \
+  if "$build/tests/fuzz/$t" -seed="${UKFPANO_FUZZ_SEED:-1}" -runs="$runs" \
       -max_total_time=$((3 * seconds)) \
       -timeout=10 -rss_limit_mb=3072 \
       -artifact_prefix="$build/findings/$t-" -print_final_stats=1 \
       "$build/corpus/$t" "$root/tests/fuzz/corpus/$t" >"$build/$t.log" 2>&1; then
-    local executed
     executed=$(grep -E '^stat::number_of_executed_units' "$build/$t.log" | awk '{print $2}')
-    echo "fuzz: $t: $executed of $((rate[$t] * seconds)) inputs, no findings$(
-      [ "$executed" -lt $((rate[$t] * seconds)) ] && echo " (stopped at the $((3 * seconds)) s cap)")"
+    echo "fuzz: $t: $executed of $runs inputs, no findings$(
+      [ "$executed" -lt "$runs" ] && echo " (stopped at the $((3 * seconds)) s cap)")"
   else
     echo "fuzz: $t: FINDING (see $build/$t.log and $build/findings)" >&2
     tail -40 "$build/$t.log" >&2

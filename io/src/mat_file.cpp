@@ -28,6 +28,10 @@ constexpr std::uint32_t kHeadWindow = 64u << 20;
 /// large variables, every sub-element tag.
 constexpr std::uint32_t kInflateWindow = 64u << 10;
 
+/// Array classes (the low byte of the first array-flags word) and the complex flag (its second
+/// byte): 1 cell, 2 struct, 3 object, 4 char, 5 sparse, 6-15 numeric; above 15 matio cannot read.
+enum : std::uint8_t { kMxChar = 4, kMxSparse = 5, kMxLastNumeric = 15, kComplexFlag = 0x08 };
+
 enum : std::uint32_t {
   kMiInt8 = 1,
   kMiInt32 = 5,
@@ -64,19 +68,19 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
     // uint32 flags words followed by an int32 list of at least two dimensions misleads it.
     if (k == 0 && (small || type != kMiUint32 || size != 8)) return "malformed array flags";
     if (k == 0 && head.size() < 16) return "incomplete matrix header";
-    if (k == 0 && (head[8] < 1 || head[8] > 15))  // head[8]: the class byte of the flags
+    if (k == 0 && (head[8] < 1 || head[8] > kMxLastNumeric))  // head[8]: the class byte
       return "unsupported array class " + std::to_string(head[8]);
     if (k == 1) {
       if (small || type != kMiInt32 || size % 4 != 0 || size < 8) return "malformed dimensions";
-      // Each element of any array but a sparse one (class 5) takes at least one stored byte
-      // (a struct's or cell's elements are nested matrices).
+      // Each element of any array but a sparse one takes at least one stored byte (a struct's
+      // or cell's elements are nested matrices); a sparse one stores each non-zero.
       const std::uint64_t limit = kMaxInflation * element_bytes + 4096;
-      if (head[8] == 5 && le32(&head[12]) > limit)  // a sparse array's nzmax
+      const bool sparse = head[8] == kMxSparse;
+      if (sparse && le32(&head[12]) > limit)  // the second flags word: nzmax
         return "sparse array of " + std::to_string(le32(&head[12])) + " non-zeros in " +
                std::to_string(element_bytes) + " bytes";
       std::uint64_t count = 1;
-      for (std::uint32_t i = 0; head[8] != 5 && i < size / 4 && at + 12 + 4 * i <= head.size();
-           ++i) {
+      for (std::uint32_t i = 0; !sparse && i < size / 4 && at + 12 + 4 * i <= head.size(); ++i) {
         const std::uint64_t d = std::max<std::uint64_t>(1, le32(&head[at + 8 + 4 * i]));
         if (count > limit / d)  // tested before multiplying: no wrap-around
           return "dimensions of over " + std::to_string(limit) + " elements in " +
@@ -107,8 +111,8 @@ std::string checkMatrixHeader(const std::vector<std::uint8_t>& head, std::uint64
   // its element would have matio read the next tags past it, from the following variable or
   // beyond the file. Cells, structs and objects hold nested matrices instead.
   const std::uint8_t cls = head[8];
-  const int required = (cls == 5 ? 3 : 1) + ((head[9] & 0x08) ? 1 : 0);  // 0x08: complex
-  if (cls >= 4 && head.size() >= element_bytes && found < required)
+  const int required = (cls == kMxSparse ? 3 : 1) + ((head[9] & kComplexFlag) ? 1 : 0);
+  if (cls >= kMxChar && head.size() >= element_bytes && found < required)
     return "data missing from the variable";
   return "";
 }
