@@ -9,6 +9,8 @@
 #include <fstream>
 #include <string>
 
+#include "ukfpano/io/errors.hpp"
+
 namespace ukfpano::fuzz {
 
 inline std::filesystem::path writeInput(const std::uint8_t* data, std::size_t size,
@@ -19,6 +21,16 @@ inline std::filesystem::path writeInput(const std::uint8_t* data, std::size_t si
   std::ofstream(path, std::ios::binary | std::ios::trunc)
       .write(reinterpret_cast<const char*>(data), std::streamsize(size));
   return path;
+}
+
+/// Runs `load`, tolerating only an io::InputError: any other exception, a crash or a
+/// sanitizer report escapes to libFuzzer as a finding.
+template <class Load>
+void loadOrInputError(Load&& load) {
+  try {
+    load();
+  } catch (const io::InputError&) {
+  }
 }
 
 }  // namespace ukfpano::fuzz
