@@ -9,14 +9,16 @@ include(UkfpanoWarnings)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
+add_subdirectory(core)
 add_subdirectory(filter)
 add_subdirectory(io)
 add_subdirectory(shaders)
 add_subdirectory(render)
+add_subdirectory(align)
 add_subdirectory(media)
-add_subdirectory(data)
-add_subdirectory(apps)
+add_subdirectory(sim)
 add_subdirectory(bench)
+add_subdirectory(apps)
 
 add_subdirectory(examples/embed_stage)
 include(UkfpanoInstall)

@@ -12,13 +12,12 @@ add_executable(ukfpano
   rpy_plot.cpp
   render_setup.cpp
   cmd_render.cpp
-  bench_render.cpp
   video_render.cpp
   cmd_align.cpp
   cmd_run.cpp
   cmd_evaluate.cpp
 )
-target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::media
-  ukfpano::opencv CLI11::CLI11)
+target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::align
+  ukfpano::media ukfpano::sim ukfpano_bench ukfpano::opencv CLI11::CLI11)
 ukfpano_warnings(ukfpano)
 install(TARGETS ukfpano RUNTIME DESTINATION bin)

@@ -3,8 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "render_setup.hpp"
-#include "ukfpano/render/time_alignment.hpp"
+#include "ukfpano/align/time_offset.hpp"
 
 namespace ukfpano::app {
 
@@ -14,16 +13,8 @@ class AlignmentRefused : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-struct AlignmentOutcome {
-  render::AlignmentResult result;
-  double seconds;  ///< run time
-};
-
-AlignmentOutcome alignFrames(const render::FrameStack& frames, const render::CameraModel& camera,
-                             const RotationLog& log, double search_s = 1.0);
-
 /// The offset, printed with its uncertainty on stderr; throws AlignmentRefused.
-double autoTimeOffset(const render::FrameStack& frames, const render::CameraModel& camera,
+double autoTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
                       const RotationLog& log, double search_s = 1.0);
 
 /// CLI check for --time-offset: seconds in [-3600, 3600] or "auto"; "" when valid.

@@ -1,4 +1,3 @@
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -6,30 +5,21 @@
 #include "alignment.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "render_setup.hpp"
+#include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/io/cam_file.hpp"
 
 namespace ukfpano::app {
 
-AlignmentOutcome alignFrames(const render::FrameStack& frames, const render::CameraModel& camera,
-                             const RotationLog& log, double search_s) {
-  render::AlignmentOptions o;
-  o.search_s = search_s;
-  const auto t0 = std::chrono::steady_clock::now();
-  AlignmentOutcome out{render::estimateTimeOffset(frames, camera, log, o), 0.0};
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return out;
-}
-
-double autoTimeOffset(const render::FrameStack& frames, const render::CameraModel& camera,
+double autoTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
                       const RotationLog& log, double search_s) {
-  const AlignmentOutcome a = alignFrames(frames, camera, log, search_s);
-  if (!a.result.ok)
-    throw AlignmentRefused("cannot estimate the camera time offset: " + a.result.reason);
+  const Stopwatch elapsed;
+  const auto r = align::estimateTimeOffset(frames, camera, log, {.search_s = search_s});
+  if (!r) throw AlignmentRefused("cannot estimate the camera time offset: " + r.reason());
   std::fprintf(stderr,
                "time offset: %+.4f s +- %.1f ms (confidence %.2f, %zu frame pairs, %.1f s)\n",
-               a.result.offset_s, 1e3 * a.result.uncertainty_s, a.result.confidence, a.result.pairs,
-               a.seconds);
-  return a.result.offset_s;
+               r->offset_s, 1e3 * r->uncertainty_s, r->confidence, r->pairs, elapsed.seconds());
+  return r->offset_s;
 }
 
 std::string timeOffsetValidator(const std::string& value) {
@@ -54,32 +44,35 @@ struct AlignArgs {
 };
 
 int runAlign(const AlignArgs& a) {
-  render::FrameStack frames = toFrameStack(io::loadCameraFile(a.cam));
+  const FrameStack frames = io::loadCameraFile(a.cam);
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
   const RotationLog log = a.source.load();
-  const AlignmentOutcome o = alignFrames(frames, camera, log, a.search_s);
-  const render::AlignmentResult& r = o.result;
+  const Stopwatch elapsed;
+  const auto r = align::estimateTimeOffset(frames, camera, log, {.search_s = a.search_s});
+  const double seconds = elapsed.seconds();
   if (a.json) {
-    nlohmann::json j = {{"offset_s", r.offset_s},
-                        {"uncertainty_s", r.uncertainty_s},
-                        {"confidence", r.confidence},
-                        {"pairs", r.pairs},
-                        {"evaluations", r.evaluations},
-                        {"time_s", o.seconds},
-                        {"ok", r.ok}};
-    if (!r.ok) j["reason"] = r.reason;
+    nlohmann::json j = {{"ok", r.ok()}, {"time_s", seconds}};
+    if (r) {
+      j.update({{"offset_s", r->offset_s},
+                {"uncertainty_s", r->uncertainty_s},
+                {"confidence", r->confidence},
+                {"pairs", r->pairs},
+                {"evaluations", r->evaluations}});
+    } else {
+      j["reason"] = r.reason();
+    }
     std::printf("%s\n", j.dump(2).c_str());
   }
-  if (!r.ok) {
+  if (!r) {
     std::fprintf(stderr, "ukfpano: error: cannot estimate the camera time offset: %s\n",
-                 r.reason.c_str());
+                 r.reason().c_str());
     return kExitNumerical;
   }
   if (!a.json)
     std::printf(
         "offset %+.4f s +- %.1f ms (confidence %.2f; %zu frame pairs, %zu evaluations, "
         "%.1f s): frame ts was captured at ts - offset\n",
-        r.offset_s, 1e3 * r.uncertainty_s, r.confidence, r.pairs, r.evaluations, o.seconds);
+        r->offset_s, 1e3 * r->uncertainty_s, r->confidence, r->pairs, r->evaluations, seconds);
   return kExitOk;
 }
 

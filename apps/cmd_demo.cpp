@@ -6,16 +6,16 @@
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
 #include "ukfpano/filter/evaluation.hpp"
-#include "ukfpano/filter/simulator.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/media/image_file.hpp"
-#include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/render/prefilter.hpp"
-#include "ukfpano/render/procedural_world.hpp"
-#include "ukfpano/render/synth.hpp"
+#include "ukfpano/render/stitch.hpp"
+#include "ukfpano/sim/procedural_world.hpp"
+#include "ukfpano/sim/synth.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::app {
@@ -29,59 +29,60 @@ struct DemoArgs {
   BackendOptions backend;
 };
 
-/// The GPU backend, or the CPU reference with a warning when this machine has no Vulkan
+/// The GPU renderer, or the CPU reference with a warning when this machine has no Vulkan
 /// device: the demo must run anywhere.
-std::unique_ptr<Backend> openBackend(BackendOptions o) {
+std::unique_ptr<render::Renderer> openDemoRenderer(BackendOptions o) {
   try {
-    return std::make_unique<Backend>(o);
+    return openRenderer(o);
   } catch (const render::NoVulkanDevice& e) {
     std::fprintf(stderr, "demo: %s\ndemo: falling back to the CPU reference renderer\n", e.what());
     o.cpu = true;
-    return std::make_unique<Backend>(o);
+    return openRenderer(o);
   }
 }
 
-/// Camera frames of the built-in world along the true motion, stamped on the IMU clock.
-render::FrameStack synthesizeFrames(const RotationLog& truth, const render::Rgba8Image& world,
-                                    double rate_hz, Backend& backend) {
-  render::SynthJob s;
+/// Camera frames of the built-in world along the true motion, stamped on the IMU clock, on
+/// the renderer's device when it has one.
+FrameStack synthesizeFrames(const RotationLog& truth, const Rgba8Image& world, double rate_hz,
+                            const render::Renderer& renderer) {
+  sim::SynthJob s;
   s.camera = render::defaultPinhole();
   s.world = &world;
   s.supersample = 2;
-  render::addFramesAlong(s, truth, rate_hz, 0.0);
-  if (!backend.context()) return render::synthesizeCpu(s);
-  return render::GpuSynthesizer(*backend.context()).render(s);
+  sim::addFramesAlong(s, truth, rate_hz, 0.0);
+  if (!renderer.context()) return sim::synthesizeCpu(s);
+  return sim::GpuSynthesizer(*renderer.context()).render(s);
 }
 
 int runDemo(const DemoArgs& a) {
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) throw io::InputError(a.out_dir, "cannot create output folder: " + ec.message());
-  SimulatorOptions so;
+  sim::SimulatorOptions so;
   so.seed = a.seed;
   std::fprintf(stderr, "demo: simulating %.0f s of raw ESE650-format IMU data (seed %u)\n",
                so.duration_s, a.seed);
-  const SimulatedRecording sim = simulateImu(so);
-  const PreparedImu imu = prepareImu(sim.raw, so.sensor);
-  const FilterParams params = io::defaultFilterParams();
+  const sim::SimulatedRecording recording = sim::simulateImu(so);
+  const PreparedImu imu = prepareImu(recording.raw, so.sensor);
+  const FilterParams params;  // shipped
   const FilterResult ukf = runFilter(imu, params, FilterMode::kUkf);
   const FilterResult pred = runFilter(imu, params, FilterMode::kPredict);
   const RotationLog ukf_log = ukf.asRotationLog();
   const RotationLog pred_log = pred.asRotationLog();
-  const auto m_ukf = evaluate(ukf_log, sim.truth);
-  const auto m_pred = evaluate(pred_log, sim.truth);
+  const auto m_ukf = evaluate(ukf_log, recording.truth);
+  const auto m_pred = evaluate(pred_log, recording.truth);
   if (!m_ukf || !m_pred) throw std::runtime_error("demo: evaluation failed");
   const std::filesystem::path dir(a.out_dir);
   io::writeRotationCsv(dir / "rot.csv", ukf_log);
   writeRpyPlot(dir / "rpy.png", "demo: simulated motion",
-               {{"truth", &sim.truth},
+               {{"truth", &recording.truth},
                 {"gyro only", &pred_log, 0, headingRad(m_pred)},
                 {"UKF", &ukf_log, 0, headingRad(m_ukf)}},
-               sim.raw.t.front());
+               recording.raw.t.front());
 
-  std::unique_ptr<Backend> backend = openBackend(a.backend);
-  const render::Rgba8Image world = render::proceduralWorld(2048);
-  render::FrameStack frames = synthesizeFrames(sim.truth, world, a.frame_rate_hz, *backend);
+  const std::unique_ptr<render::Renderer> renderer = openDemoRenderer(a.backend);
+  const Rgba8Image world = sim::proceduralWorld(2048);
+  FrameStack frames = synthesizeFrames(recording.truth, world, a.frame_rate_hz, *renderer);
   std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n", frames.count(),
                a.frame_rate_hz);
   render::sharpenFrames(frames, render::kDefaultSharpen);
@@ -89,18 +90,13 @@ int runDemo(const DemoArgs& a) {
   // to the world image's by the offset the evaluation found, so the panorama can be scored.
   RotationLog ukf_aligned = ukf_log;
   for (Quat& q : ukf_aligned.q_world_body) q = rotateHeading(q, headingRad(m_ukf));
-  const render::MatchedFrames matched = render::matchFrames(frames.ts, ukf_aligned, 0.0);
-  render::CompositeJob job;
-  job.pano = {a.width, a.width / 2};
-  job.camera = render::defaultPinhole();
-  job.blend = render::Blend::kFeather;
-  job.frames = &frames;
-  job.frame_index = matched.frame_index;
-  job.R_world_cam = matched.R_world_cam;
-  render::RenderStats stats;
-  const render::Rgba8Image pano = backend->render(job, &stats);
+  const render::CompositeJob job =
+      render::planStitch(frames, render::defaultPinhole(), ukf_aligned,
+                         {.pano = {a.width, a.width / 2}, .blend = render::Blend::kFeather})
+          .job;
+  const Rgba8Image pano = render::stitch(*renderer, job);
   media::writeImage(dir / "panorama.png", pano);
-  const render::Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
+  const Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
   const double psnr = media::psnrWhereCovered(pano, world_small, pano);
 
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
@@ -110,7 +106,7 @@ int runDemo(const DemoArgs& a) {
                       {"panorama",
                        {{"frames", job.size()},
                         {"size", {a.width, a.width / 2}},
-                        {"renderer", backend->deviceName()},
+                        {"renderer", renderer->description()},
                         {"psnr_vs_world_db", psnr}}}};
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
   std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",

@@ -26,7 +26,7 @@ int runEvaluate(const EvaluateArgs& a) {
   const RotationLog vicon = loadViconChecked(a.vicon, faults);
   double lag = a.lag_s.value_or(0.0);
   if (!a.lag_s && !a.imu.empty())
-    lag = estimateViconLag(loadImu(a.imu, io::defaultCalibration()).samples, vicon, 1.0);
+    lag = estimateViconLag(loadImu(a.imu, Calibration::shipped()).samples, vicon, 1.0);
   const auto m = evaluate(estimate, vicon, {.vicon_lag_s = lag});
   if (!m) throw io::InputError(a.vicon, "no valid Vicon frame overlaps the estimate");
   nlohmann::json j = io::toJson(*m);

@@ -1,4 +1,3 @@
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -6,11 +5,13 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
+#include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/image_file.hpp"
-#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/media/panorama_file.hpp"
 #include "ukfpano/render/prefilter.hpp"
-#include "ukfpano/render/synth.hpp"
+#include "ukfpano/render/stitch.hpp"
+#include "ukfpano/sim/synth.hpp"
 #include "video_render.hpp"
 
 namespace ukfpano::app {
@@ -31,7 +32,7 @@ struct RenderArgs {
   std::string time_offset = "0";
   double max_gap_s = 0.1;
   float sharpen = render::kDefaultSharpen;
-  Backend::Bands bands;
+  render::BandOptions bands;
   VideoOptions video;
 };
 
@@ -41,7 +42,7 @@ render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
   p.lat_max_rad = float(a.lat_max_deg * M_PI / 180.0);
   p.width = a.width;
   p.height = a.height.value_or(render::naturalHeight(p.projection, a.width, p.lat_max_rad));
-  if (p.height < 8 || p.height > kMaxCliWidth)
+  if (p.height < 8 || p.height > kMaxCliWidth)  // a natural height of extreme --lat-max
     throw CLI::ValidationError("--height", "must be in [8, " + std::to_string(kMaxCliWidth) +
                                                "], got " + std::to_string(p.height));
   if (p.projection == render::Projection::kCylindrical)
@@ -53,15 +54,18 @@ render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
 }
 
 int runRender(const RenderArgs& a) {
-  if (!media::isSupportedImagePath(a.out))
-    throw io::InputError(a.out, "unsupported output type (use .png, .jpg or .tif)");
   const render::PanoramaSpec pano = panoramaSpec(a);
-  render::FrameStack frames = toFrameStack(io::loadCameraFile(a.cam));
+  media::PanoramaFile out(a.out, pano);
+  FrameStack frames = io::loadCameraFile(a.cam);
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
   const RotationLog log = a.source.load();
   const double time_offset_s =
       a.time_offset == "auto" ? autoTimeOffset(frames, camera, log) : std::stod(a.time_offset);
-  const render::MatchedFrames m = render::matchFrames(frames.ts, log, time_offset_s, a.max_gap_s);
+  const render::StitchPlan plan = render::planStitch(
+      frames, camera, log,
+      {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = time_offset_s,
+       .max_gap_s = a.max_gap_s});
+  const render::MatchedFrames& m = plan.matched;
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
                m.frame_index.size());
   if (m.skipped())
@@ -75,21 +79,15 @@ int runRender(const RenderArgs& a) {
                                     std::to_string(frames.ts.front()) + ", " +
                                     std::to_string(frames.ts.back()) +
                                     "] s minus the time offset miss the rotation log");
-  render::CompositeJob job;
-  job.pano = pano;
-  job.camera = camera;
-  job.blend = *render::parseBlend(a.blend);
-  const auto t_sharpen = std::chrono::steady_clock::now();
+  const Stopwatch sharpen_time;
   render::sharpenFrames(frames, a.sharpen);
-  const double sharpen_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sharpen).count();
-  job.frames = &frames;
-  job.frame_index = m.frame_index;
-  job.R_world_cam = m.R_world_cam;
+  const double sharpen_s = sharpen_time.seconds();
 
-  Backend backend(a.backend);
+  ProgressLine progress;
+  const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
+  const render::CompositeJob& job = plan.job;
   if (!a.video.path.empty()) {
-    const StreamResult r = renderVideo(backend, job, a.out, a.video);
+    const StreamResult r = renderVideo(*renderer, job, a.out, a.video);
     std::printf(
         "wrote %s (%d video frames) and %s: %zu frames streamed at %.0f frames/s, %.1f %% "
         "covered\n",
@@ -98,10 +96,9 @@ int runRender(const RenderArgs& a) {
     return kExitOk;
   }
   render::RenderStats stats;
-  const auto t0 = std::chrono::steady_clock::now();
-  const double covered = backend.renderToFile(job, a.out, a.bands, &stats);
-  const double render_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const Stopwatch render_time;
+  const double covered = stitchToFile(*renderer, job, out, a.bands, progress, &stats);
+  const double render_s = render_time.seconds();
   std::printf(
       "wrote %s: %d x %d %s, %s blend, %zu frames, %.1f %% covered; prefilter %.2f s, "
       "render and write %.2f s (%.0f M pixel-frame samples/s rendering)\n",
@@ -123,7 +120,7 @@ struct SynthArgs {
 };
 
 int runSynth(const SynthArgs& a) {
-  const render::Rgba8Image world = media::readImage(a.world);
+  const Rgba8Image world = media::readImage(a.world);
   if (world.width != 2 * world.height)
     throw io::InputError(a.world, "an equirectangular world must be 2:1, found " +
                                       std::to_string(world.width) + " x " +
@@ -132,25 +129,25 @@ int runSynth(const SynthArgs& a) {
     throw io::InputError(a.world,
                          "wider than " + std::to_string(render::kMaxPanoramaSide) + " pixels");
   const RotationLog log = a.source.load();
-  render::SynthJob job;
+  sim::SynthJob job;
   job.camera = a.camera.model(320, 240, a.world);
   job.world = &world;
   job.supersample = a.supersample;
-  const std::size_t gaps = render::addFramesAlong(job, log, a.rate_hz, a.offset_s, a.max_gap_s);
+  const std::size_t gaps = sim::addFramesAlong(job, log, a.rate_hz, a.offset_s, a.max_gap_s);
   if (job.ts.empty()) throw io::InputError(a.out, "no frame time has a rotation");
   std::fprintf(stderr,
                "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",
                job.ts.size(), a.rate_hz, gaps, a.offset_s);
-  render::FrameStack frames;
+  FrameStack frames;
   if (a.backend.cpu) {
-    frames = render::synthesizeCpu(job);
+    frames = sim::synthesizeCpu(job);
   } else {
     render::VulkanContext ctx({a.backend.device, a.backend.validation});
     std::fprintf(stderr, "synth: Vulkan on %s\n", ctx.deviceName().c_str());
-    render::GpuSynthesizer gpu(ctx);
+    sim::GpuSynthesizer gpu(ctx);
     frames = gpu.render(job);
   }
-  io::writeCameraFile(a.out, toCameraFrames(frames));
+  io::writeCameraFile(a.out, frames);
   std::printf("wrote %s: %zu frames of %d x %d\n", a.out.c_str(), frames.count(), frames.width,
               frames.height);
   return kExitOk;
@@ -168,7 +165,8 @@ Action addRenderCommand(CLI::App& app) {
       ->required();
   c->add_option("--width", a->width, "panorama width in pixels")
       ->check(CLI::Range(16, kMaxCliWidth));
-  c->add_option("--height", a->height, "panorama height (default: W/2, or square pixels)");
+  c->add_option("--height", a->height, "panorama height (default: W/2, or square pixels)")
+      ->check(CLI::Range(8, kMaxCliWidth));
   c->add_option("--projection", a->projection, "equirect (default) or cylindrical")
       ->check(CLI::IsMember({"equirect", "cylindrical"}));
   c->add_option("--lat-max", a->lat_max_deg, "cylindrical: latitude clamp in degrees")

@@ -1,4 +1,3 @@
-#include <chrono>
 #include <cstdio>
 
 #include "alignment.hpp"
@@ -6,12 +5,14 @@
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
+#include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/evaluation.hpp"
+#include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
-#include "ukfpano/media/image_file.hpp"
-#include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/media/panorama_file.hpp"
 #include "ukfpano/render/prefilter.hpp"
+#include "ukfpano/render/stitch.hpp"
 #include "video_render.hpp"
 
 namespace ukfpano::app {
@@ -27,78 +28,67 @@ struct RunArgs {
   VideoOptions video;
 };
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 int runRun(const RunArgs& a) {
-  if (!media::isSupportedImagePath(a.out))
-    throw io::InputError(a.out, "unsupported output type (use .png, .jpg or .tif)");
+  const render::PanoramaSpec pano{a.width, a.width / 2};
+  media::PanoramaFile out(a.out, pano);
   struct Stage {
     const char* name;
     double s;
   };
   std::vector<Stage> stages;
-  auto t = Clock::now();
-  const PreparedImu imu = loadImu(a.imu, io::defaultCalibration());
+  Stopwatch t;
+  const PreparedImu imu = loadImu(a.imu, Calibration::shipped());
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
   if (!a.vicon.empty()) vicon = loadViconChecked(a.vicon, faults);
-  render::FrameStack frames = toFrameStack(io::loadCameraFile(a.cam));
+  FrameStack frames = io::loadCameraFile(a.cam);
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
-  stages.push_back({"load", since(t)});
+  stages.push_back({"load", t.seconds()});
 
-  t = Clock::now();
-  const FilterResult filtered = runFilter(imu, io::defaultFilterParams(), FilterMode::kUkf);
+  t.restart();
+  const FilterResult filtered = runFilter(imu, FilterParams{}, FilterMode::kUkf);
   const RotationLog rotations = filtered.asRotationLog();
-  stages.push_back({"filter", since(t)});
+  stages.push_back({"filter", t.seconds()});
 
-  t = Clock::now();
+  t.restart();
   const double offset = a.time_offset == "auto" ? autoTimeOffset(frames, camera, rotations)
                                                 : std::stod(a.time_offset);
-  stages.push_back({"align", since(t)});
+  stages.push_back({"align", t.seconds()});
 
-  t = Clock::now();
-  const render::MatchedFrames m = render::matchFrames(frames.ts, rotations, offset);
+  t.restart();
+  const render::StitchPlan plan = render::planStitch(
+      frames, camera, rotations,
+      {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset});
+  const render::MatchedFrames& m = plan.matched;
+  const render::CompositeJob& job = plan.job;
   if (m.frame_index.empty())
     throw io::InputError(
         a.cam, "no frame falls within the IMU recording (offset " + std::to_string(offset) + " s)");
   render::sharpenFrames(frames, render::kDefaultSharpen);
-  render::CompositeJob job;
-  job.pano = {a.width, a.width / 2};
-  job.camera = camera;
-  job.blend = *render::parseBlend(a.blend);
-  job.frames = &frames;
-  job.frame_index = m.frame_index;
-  job.R_world_cam = m.R_world_cam;
-  Backend backend(a.backend);
-  double covered;
-  if (!a.video.path.empty()) {
-    VideoOptions v = a.video;
-    covered = renderVideo(backend, job, a.out, v).covered;
-  } else {
-    covered = backend.renderToFile(job, a.out, {}, nullptr);
-  }
-  stages.push_back({"render", since(t)});
+  ProgressLine progress;
+  const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
+  const double covered = a.video.path.empty()
+                             ? stitchToFile(*renderer, job, out, {}, progress)
+                             : renderVideo(*renderer, job, a.out, a.video).covered;
+  stages.push_back({"render", t.seconds()});
 
   std::optional<Metrics> metrics;
   if (!a.vicon.empty()) {
-    t = Clock::now();
+    t.restart();
     const double lag = estimateViconLag(imu.samples, vicon, 1.0);
     metrics = evaluate(rotations, vicon, {.vicon_lag_s = lag});
     const std::string plot =
         a.plot.empty() ? (std::filesystem::path(a.out).replace_extension("").string() + "_rpy.png")
                        : a.plot;
     const RotationLog predicted =
-        runFilter(imu, io::defaultFilterParams(), FilterMode::kPredict).asRotationLog();
+        runFilter(imu, FilterParams{}, FilterMode::kPredict).asRotationLog();
     writeRpyPlot(plot, std::filesystem::path(a.imu).filename().string(),
                  {{"Vicon", &vicon, -lag, 0.0},
                   {"gyro only", &predicted, 0.0, headingRad(metrics)},
                   {"UKF", &rotations, 0.0, headingRad(metrics)}},
                  imu.samples.front().t);
     std::printf("wrote %s\n", plot.c_str());
-    stages.push_back({"evaluate", since(t)});
+    stages.push_back({"evaluate", t.seconds()});
   }
 
   std::printf("wrote %s: %d x %d, %.1f %% covered%s%s\n", a.out.c_str(), job.pano.width,

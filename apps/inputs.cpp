@@ -32,12 +32,12 @@ TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesys
 }
 
 Calibration calibrationOrDefault(const std::string& path) {
-  return path.empty() ? io::defaultCalibration()
+  return path.empty() ? Calibration::shipped()
                       : io::calibrationFromJson(io::readJsonFile(path), path);
 }
 
 FilterParams filterParamsOrDefault(const std::string& path) {
-  return path.empty() ? io::defaultFilterParams()
+  return path.empty() ? FilterParams{}
                       : io::filterParamsFromJson(io::readJsonFile(path), path);
 }
 

@@ -3,7 +3,9 @@
 /// and writes the growing panorama as a video, then the final panorama as an image.
 #include <filesystem>
 
-#include "render_setup.hpp"
+#include <string>
+
+#include "ukfpano/render/renderer.hpp"
 
 namespace ukfpano::app {
 
@@ -20,8 +22,8 @@ struct StreamResult {
   int video_frames = 0;
 };
 
-/// Needs the Vulkan backend and a panorama of at most 16384 x 8192 (InputError otherwise).
-StreamResult renderVideo(const Backend& backend, const render::CompositeJob& job,
+/// Needs a Vulkan renderer (its device streams the frames) and a panorama of at most 16384 x 8192 (InputError otherwise).
+StreamResult renderVideo(const render::Renderer& renderer, const render::CompositeJob& job,
                          const std::filesystem::path& out, const VideoOptions& video);
 
 }  // namespace ukfpano::app

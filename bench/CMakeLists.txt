@@ -1,5 +1,15 @@
-# Micro-benchmarks (Google Benchmark, Debian libbenchmark-dev). Built when the library is
-# found; they report figures and are never run as tests.
+# The benchmark harnesses behind `ukfpano bench` (figures, never tests; not installed), and
+# the Google Benchmark micro-benchmarks when libbenchmark-dev is present.
+find_package(nlohmann_json 3.10 REQUIRED)
+add_library(ukfpano_bench STATIC
+  src/estimate_bench.cpp
+  src/render_bench.cpp
+)
+target_include_directories(ukfpano_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ukfpano_bench PUBLIC ukfpano::render nlohmann_json::nlohmann_json
+  PRIVATE ukfpano::io ukfpano::sim)
+ukfpano_warnings(ukfpano_bench)
+
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "Google Benchmark not found: micro-benchmarks not built")
@@ -7,5 +17,5 @@ if(NOT benchmark_FOUND)
 endif()
 add_executable(ukfpano_micro_benchmarks micro_benchmarks.cpp)
 target_link_libraries(ukfpano_micro_benchmarks PRIVATE ukfpano::filter ukfpano::render
-  benchmark::benchmark)
+  ukfpano::sim benchmark::benchmark)
 ukfpano_warnings(ukfpano_micro_benchmarks)

@@ -9,8 +9,8 @@
 #include "ukfpano/filter/quaternion.hpp"
 #include "ukfpano/filter/ukf.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
-#include "ukfpano/render/procedural_world.hpp"
-#include "ukfpano/render/synth.hpp"
+#include "ukfpano/sim/procedural_world.hpp"
+#include "ukfpano/sim/synth.hpp"
 
 namespace {
 
@@ -86,8 +86,8 @@ BENCHMARK(expLog)->Name("ExpLogRoundTrip");
 /// One GpuRenderer::render of 100 frames into 1024x512 (upload, dispatch, readback).
 void shaderDispatch(benchmark::State& state) {
   static render::VulkanContext ctx;
-  const render::Rgba8Image world = render::proceduralWorld(1024);
-  render::SynthJob s;
+  const Rgba8Image world = sim::proceduralWorld(1024);
+  sim::SynthJob s;
   s.camera = render::defaultPinhole();
   s.world = &world;
   s.supersample = 1;
@@ -97,7 +97,7 @@ void shaderDispatch(benchmark::State& state) {
         glm::mat3(std::cos(yaw), std::sin(yaw), 0, -std::sin(yaw), std::cos(yaw), 0, 0, 0, 1));
     s.ts.push_back(k);
   }
-  const render::FrameStack frames = render::synthesizeCpu(s);
+  const FrameStack frames = sim::synthesizeCpu(s);
   render::CompositeJob job;
   job.pano = {1024, 512};
   job.camera = s.camera;

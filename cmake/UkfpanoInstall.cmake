@@ -1,17 +1,19 @@
-# `cmake --install`: the CLI, ukfpano::filter and ukfpano::render (headers, static libraries),
-# the SPIR-V modules, the shipped parameters and a CMake package:
+# `cmake --install`: the CLI, ukfpano::core (header-only), ukfpano::filter and ukfpano::render
+# (headers, static libraries), the SPIR-V modules, the shipped parameters and a CMake package:
 #   find_package(ukfpano CONFIG REQUIRED)
 #   target_link_libraries(app PRIVATE ukfpano::filter ukfpano::render)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
+set_target_properties(ukfpano_core PROPERTIES EXPORT_NAME core)
 set_target_properties(ukfpano_filter PROPERTIES EXPORT_NAME filter)
 set_target_properties(ukfpano_render PROPERTIES EXPORT_NAME render)
-install(TARGETS ukfpano_filter ukfpano_render EXPORT ukfpanoTargets
+install(TARGETS ukfpano_core ukfpano_filter ukfpano_render EXPORT ukfpanoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY filter/include/ukfpano render/include/ukfpano
+install(DIRECTORY core/include/ukfpano filter/include/ukfpano render/include/ukfpano
+  ${PROJECT_BINARY_DIR}/filter/include/ukfpano  # the shipped parameters, generated
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 set(UKFPANO_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/ukfpano)

@@ -17,6 +17,6 @@ target_compile_features(ukfpano_io PUBLIC cxx_std_20)
 target_include_directories(ukfpano_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(ukfpano_io PUBLIC ukfpano::filter nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::MATIO ukfpano_defaults ZLIB::ZLIB)
+target_link_libraries(ukfpano_io PUBLIC ukfpano::core ukfpano::filter nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::MATIO ZLIB::ZLIB)
 ukfpano_warnings(ukfpano_io)

@@ -6,6 +6,7 @@ add_library(ukfpano_media
   src/image_file.cpp
   src/image_header.cpp
   src/strip_writer.cpp
+  src/panorama_file.cpp
   src/video_file.cpp
 )
 add_library(ukfpano::media ALIAS ukfpano_media)
@@ -13,5 +14,5 @@ target_compile_features(ukfpano_media PUBLIC cxx_std_20)
 target_include_directories(ukfpano_media PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(ukfpano_media PUBLIC ukfpano::render ukfpano::io PRIVATE ukfpano::opencv PkgConfig::IMAGE_CODECS)
+target_link_libraries(ukfpano_media PUBLIC ukfpano::core ukfpano::render ukfpano::io PRIVATE ukfpano::opencv PkgConfig::IMAGE_CODECS)
 ukfpano_warnings(ukfpano_media)

@@ -12,19 +12,17 @@ add_library(ukfpano_render
   src/compute_pipeline.cpp
   src/composite_stage.cpp
   src/gpu_renderer.cpp
+  src/renderer.cpp
+  src/stitch.cpp
   src/panorama.cpp
-  src/synth_cpu.cpp
-  src/synth_gpu.cpp
-  src/procedural_world.cpp
   src/prefilter.cpp
-  src/time_alignment.cpp
 )
 add_library(ukfpano::render ALIAS ukfpano_render)
 target_compile_features(ukfpano_render PUBLIC cxx_std_20)
 target_include_directories(ukfpano_render PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(ukfpano_render PUBLIC ukfpano::filter Vulkan::Vulkan glm::glm
+target_link_libraries(ukfpano_render PUBLIC ukfpano::core ukfpano::filter Vulkan::Vulkan glm::glm
   PRIVATE $<BUILD_INTERFACE:ukfpano_shaders>)
 ukfpano_warnings(ukfpano_render)
 # Vulkan create-info structs are written `VkXCreateInfo info{VK_STRUCTURE_TYPE_X};`: the rest is

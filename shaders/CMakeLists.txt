@@ -14,8 +14,10 @@ foreach(name ${UKFPANO_SHADERS})
     COMMENT "glslang: ${name}.comp -> SPIR-V"
     VERBATIM)
   list(APPEND generated ${header})
-  list(APPEND UKFPANO_SPIRV_MODULES ${CMAKE_CURRENT_BINARY_DIR}/${name}.spv)
 endforeach()
+# Installed for callers that build their own pipeline (docs/shader-interface.md); synth.comp
+# belongs to sim/, which is not installed.
+set(UKFPANO_SPIRV_MODULES ${CMAKE_CURRENT_BINARY_DIR}/composite.spv)
 add_custom_target(ukfpano_shader_headers DEPENDS ${generated})
 add_library(ukfpano_shaders INTERFACE)
 add_dependencies(ukfpano_shaders ukfpano_shader_headers)

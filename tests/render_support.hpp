@@ -8,10 +8,9 @@
 #include <random>
 
 #include "test_support.hpp"
-#include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/render/composite.hpp"
-#include "ukfpano/render/procedural_world.hpp"
-#include "ukfpano/render/synth.hpp"
+#include "ukfpano/sim/procedural_world.hpp"
+#include "ukfpano/sim/synth.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
@@ -92,30 +91,20 @@ inline std::vector<glm::mat3> hardOrientations(int random_count, unsigned seed =
 }
 
 /// Frames of the procedural world seen from the given orientations (CPU synth).
-inline render::FrameStack framesOf(const render::CameraModel& cam, const render::Rgba8Image& world,
+inline FrameStack framesOf(const render::CameraModel& cam, const Rgba8Image& world,
                                    const std::vector<glm::mat3>& R) {
-  render::SynthJob s;
+  sim::SynthJob s;
   s.camera = cam;
   s.world = &world;
   s.R_world_cam = R;
   for (std::size_t i = 0; i < R.size(); ++i) s.ts.push_back(double(i));
   s.supersample = 1;
-  return render::synthesizeCpu(s);
-}
-
-/// A camera file's frames as the renderer takes them.
-inline render::FrameStack asFrameStack(io::CameraFrames&& f) {
-  render::FrameStack s;
-  s.width = f.width;
-  s.height = f.height;
-  s.rgba = std::move(f.rgba);
-  s.ts = std::move(f.ts);
-  return s;
+  return sim::synthesizeCpu(s);
 }
 
 /// Every frame of `frames`, in order, with its rotation.
 inline render::CompositeJob jobOf(const render::PanoramaSpec& pano, const render::CameraModel& cam,
-                                  render::Blend blend, const render::FrameStack& frames,
+                                  render::Blend blend, const FrameStack& frames,
                                   const std::vector<glm::mat3>& R) {
   render::CompositeJob job;
   job.pano = pano;
@@ -134,7 +123,7 @@ struct ImageAgreement {
   double fraction() const { return covered ? double(within_one) / double(covered) : 1.0; }
 };
 
-inline ImageAgreement compareImages(const render::Rgba8Image& a, const render::Rgba8Image& b) {
+inline ImageAgreement compareImages(const Rgba8Image& a, const Rgba8Image& b) {
   ImageAgreement r;
   for (std::size_t i = 0; i < a.pixels.size(); i += 4) {
     const bool ca = a.pixels[i + 3] != 0, cb = b.pixels[i + 3] != 0;

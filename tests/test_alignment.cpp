@@ -7,12 +7,14 @@
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
-#include "ukfpano/render/time_alignment.hpp"
+#include "ukfpano/align/time_offset.hpp"
 
 namespace ukfpano::test {
 namespace {
 
 using namespace ukfpano::render;
+using namespace ukfpano::sim;
+using align::estimateTimeOffset;
 
 /// The accuracy target for the offset.
 constexpr double kOffsetTolerance = 0.010;
@@ -42,22 +44,22 @@ TEST(TimeAlignment, RecoversKnownOffsetsOnViconSets) {
     UKFPANO_REQUIRE_DATA(viconFile(c.set));
     const RotationLog log = io::loadVicon(viconFile(c.set)).rotations;
     const FrameStack frames = synthAlong(log, world, c.rate_hz, c.offset_s);
-    const AlignmentResult r = estimateTimeOffset(frames, defaultPinhole(), log);
-    ASSERT_TRUE(r.ok) << "set " << c.set << ": " << r.reason;
-    EXPECT_NEAR(r.offset_s, c.offset_s, kOffsetTolerance) << "set " << c.set;
-    EXPECT_LT(r.uncertainty_s, kOffsetTolerance);
-    EXPECT_GT(r.confidence, 0.3);
+    const auto r = estimateTimeOffset(frames, defaultPinhole(), log);
+    ASSERT_TRUE(r.ok()) << "set " << c.set << ": " << r.reason();
+    EXPECT_NEAR(r->offset_s, c.offset_s, kOffsetTolerance) << "set " << c.set;
+    EXPECT_LT(r->uncertainty_s, kOffsetTolerance);
+    EXPECT_GT(r->confidence, 0.3);
   }
 }
 
 TEST(TimeAlignment, FindsTheSharedFixtureOffset) {
   const auto fixture = dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
   UKFPANO_REQUIRE_DATA(fixture);
-  const FrameStack frames = asFrameStack(io::loadCameraFile(fixture));
-  const AlignmentResult r =
+  const FrameStack frames = io::loadCameraFile(fixture);
+  const auto r =
       estimateTimeOffset(frames, defaultPinhole(), io::loadVicon(viconFile(8)).rotations);
-  ASSERT_TRUE(r.ok) << r.reason;
-  EXPECT_NEAR(r.offset_s, 0.120, kOffsetTolerance);
+  ASSERT_TRUE(r.ok()) << r.reason();
+  EXPECT_NEAR(r->offset_s, 0.120, kOffsetTolerance);
 }
 
 TEST(TimeAlignment, RefusesWhenTheCameraDoesNotMove) {
@@ -69,9 +71,9 @@ TEST(TimeAlignment, RefusesWhenTheCameraDoesNotMove) {
     still.valid.push_back(true);
   }
   const FrameStack frames = synthAlong(still, world, 10, 0.2);
-  const AlignmentResult r = estimateTimeOffset(frames, defaultPinhole(), still);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.reason.find("does not constrain"), std::string::npos) << r.reason;
+  const auto r = estimateTimeOffset(frames, defaultPinhole(), still);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.reason().find("does not constrain"), std::string::npos) << r.reason();
 }
 
 TEST(TimeAlignment, RefusesWithTooFewFrames) {
@@ -83,9 +85,9 @@ TEST(TimeAlignment, RefusesWithTooFewFrames) {
     log.valid.push_back(true);
   }
   const FrameStack frames = synthAlong(log, world, 2, 0.0);  // 3 frames in 1 s
-  const AlignmentResult r = estimateTimeOffset(frames, defaultPinhole(), log);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.reason.find("frame pairs"), std::string::npos) << r.reason;
+  const auto r = estimateTimeOffset(frames, defaultPinhole(), log);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.reason().find("frame pairs"), std::string::npos) << r.reason();
 }
 
 }  // namespace

@@ -73,7 +73,7 @@ void writeViconMat(const fs::path& p, std::vector<double> ts, std::size_t rows =
 }
 
 void writeCamMat(const fs::path& p, std::vector<double> ts) {
-  io::CameraFrames cam;
+  FrameStack cam;
   cam.width = 320;
   cam.height = 240;
   cam.ts = std::move(ts);
@@ -104,10 +104,10 @@ void writeGood(Kind k, const fs::path& p) {
       writeText(p, io::toJson(Calibration::datasheet()).dump());
       return;
     case Kind::kParamsJson:
-      writeText(p, io::toJson(tunedFilterParams()).dump());
+      writeText(p, io::toJson(FilterParams{}).dump());
       return;
     case Kind::kImage: {
-      render::Rgba8Image img(64, 32);
+      Rgba8Image img(64, 32);
       for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = std::uint8_t(i * 13);
       return media::writeImage(p, img);
     }

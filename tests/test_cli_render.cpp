@@ -8,7 +8,7 @@
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/media/image_file.hpp"
-#include "ukfpano/render/procedural_world.hpp"
+#include "ukfpano/sim/procedural_world.hpp"
 #include "xmp_check.hpp"
 
 namespace ukfpano {
@@ -18,7 +18,7 @@ class CliRender : public Cli {
  protected:
   void SetUp() override {
     Cli::SetUp();
-    media::writeImage(path("world.png"), render::proceduralWorld(512));
+    media::writeImage(path("world.png"), sim::proceduralWorld(512));
     // Two seconds of a slow turn about z (0.5 rad/s), at 100 Hz from t = 100 s.
     RotationLog log;
     for (int i = 0; i <= 200; ++i) {
@@ -41,13 +41,13 @@ class CliRender : public Cli {
 TEST_F(CliRender, SynthThenRenderWritesAPanoramaWithAlpha) {
   const CliRun s = synth("--offset 0.05");
   ASSERT_EQ(s.exit_code, 0) << s.output;
-  const io::CameraFrames frames = io::loadCameraFile(path("cam.mat"));
+  const FrameStack frames = io::loadCameraFile(path("cam.mat"));
   EXPECT_EQ(frames.ts.size(), 11u);
   EXPECT_DOUBLE_EQ(frames.ts.front(), 100.05);
   const CliRun r = render(path("cam.mat"), path("pano.png"), "--time-offset 0.05");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("renderer:"), std::string::npos) << r.output;  // says which device
-  const render::Rgba8Image pano = media::readImage(path("pano.png"));
+  const Rgba8Image pano = media::readImage(path("pano.png"));
   EXPECT_EQ(pano.width, 256);
   EXPECT_EQ(pano.height, 128);
   // A slow turn about z at the horizon: covered pixels opaque, the sky and ground transparent.
@@ -249,14 +249,14 @@ TEST_F(CliRender, AlignRefusesWhenTheCameraDoesNotTurn) {
 TEST_F(CliRender, BandedOutputIsTheSameImage) {
   ASSERT_EQ(synth().exit_code, 0);
   ASSERT_EQ(render(path("cam.mat"), path("whole.png")).exit_code, 0);
-  const render::Rgba8Image whole = media::readImage(path("whole.png"));
+  const Rgba8Image whole = media::readImage(path("whole.png"));
   for (const char* ext : {".png", ".tif"}) {
     const std::string out = path(std::string("banded") + ext);
     // Bands of 24 rows, regions 100 wide: 6 bands of 3 regions for a 256 x 128 panorama.
     const CliRun r = render(path("cam.mat"), out, "--banded --band-rows 24 --region-width 100");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find("band 6/6"), std::string::npos) << r.output;
-    const render::Rgba8Image banded = media::readImage(out);
+    const Rgba8Image banded = media::readImage(out);
     EXPECT_EQ(banded.pixels, whole.pixels) << ext;
   }
   const CliRun bad = render(path("cam.mat"), path("no/such/dir/p.png"), "--banded");

@@ -2,7 +2,7 @@
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/faults.hpp"
-#include "ukfpano/filter/simulator.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 
@@ -19,9 +19,9 @@ void injectGyroFault(RawImuLog& raw, std::size_t first, std::size_t end) {
 }
 
 TEST(Faults, DetectsInjectedGyroFlatLine) {
-  SimulatedRecording sim = simulateImu({.seed = 4});
-  injectGyroFault(sim.raw, 2000, 2250);
-  const PreparedImu p = prepareImu(sim.raw, Calibration::datasheet());
+  sim::SimulatedRecording recording = sim::simulateImu({.seed = 4});
+  injectGyroFault(recording.raw, 2000, 2250);
+  const PreparedImu p = prepareImu(recording.raw, Calibration::datasheet());
   int gyro_intervals = 0;
   for (const FaultInterval& f : p.faults) {
     EXPECT_EQ(f.kind, "flat_line");
@@ -38,22 +38,22 @@ TEST(Faults, DetectsInjectedGyroFlatLine) {
 
 TEST(Faults, NoFalseAlarmsOnCleanSimulatedMotionOrRest) {
   for (std::uint32_t seed : {1u, 2u, 3u}) {
-    const SimulatedRecording sim = simulateImu({.seed = seed});
-    EXPECT_TRUE(prepareImu(sim.raw, Calibration::datasheet()).faults.empty()) << seed;
+    const sim::SimulatedRecording recording = sim::simulateImu({.seed = seed});
+    EXPECT_TRUE(prepareImu(recording.raw, Calibration::datasheet()).faults.empty()) << seed;
   }
 }
 
 TEST(Faults, FilterSurvivesGyroFaultBetterThanIntegratingIt) {
-  SimulatedRecording sim = simulateImu({.seed = 5});
-  injectGyroFault(sim.raw, 2000, 2300);
-  PreparedImu handled = prepareImu(sim.raw, Calibration::datasheet());
+  sim::SimulatedRecording recording = sim::simulateImu({.seed = 5});
+  injectGyroFault(recording.raw, 2000, 2300);
+  PreparedImu handled = prepareImu(recording.raw, Calibration::datasheet());
   PreparedImu ignored = handled;
   std::fill(ignored.fault_mask.begin(), ignored.fault_mask.end(), 0);
-  const FilterParams p = io::defaultFilterParams();
+  const FilterParams p;  // shipped
   const Metrics with =
-      *evaluate(runFilter(handled, p, FilterMode::kUkf).asRotationLog(), sim.truth);
+      *evaluate(runFilter(handled, p, FilterMode::kUkf).asRotationLog(), recording.truth);
   const Metrics without =
-      *evaluate(runFilter(ignored, p, FilterMode::kUkf).asRotationLog(), sim.truth);
+      *evaluate(runFilter(ignored, p, FilterMode::kUkf).asRotationLog(), recording.truth);
   // Heading through a 3 s gap of fast motion is lost either way; tilt must stay sane.
   EXPECT_LT(with.roll_rms_deg + with.pitch_rms_deg, without.roll_rms_deg + without.pitch_rms_deg);
   EXPECT_LT(with.roll_rms_deg, 3.0);

@@ -67,7 +67,7 @@ struct Motion {
 /// at random, 0.05 g linear acceleration: the covariance stays symmetric positive definite,
 /// the quaternion unit, and tilt within 3 deg at every step after the first second.
 void stressRandomMotion(bool bias_state) {
-  FilterParams p = tunedFilterParams();
+  FilterParams p;  // shipped
   p.bias_state = bias_state;
   OrientationFilter filter(p);
   Motion m;
@@ -97,7 +97,7 @@ TEST(FilterStress, MillionStepsOfFastRandomMotion6D) { stressRandomMotion(true);
 /// gap is applied over the whole gap). Stated bound: healthy throughout, and tilt back under
 /// 5 deg within 2 s of data after each gap.
 TEST(FilterStress, ZeroDtAndGapsOfSeconds) {
-  OrientationFilter filter(tunedFilterParams());
+  OrientationFilter filter(FilterParams{});
   Motion m;
   m.max_rate = 2.0;
   filter.initialize(0.0, m.q);
@@ -124,7 +124,7 @@ TEST(FilterStress, ZeroDtAndGapsOfSeconds) {
 /// 4 rad/s while the motion reaches 8): no update is made in free fall, nothing goes
 /// non-finite, and tilt recovers under 5 deg within 3 s of clean data afterwards.
 TEST(FilterStress, FreeFallAndSaturation) {
-  OrientationFilter filter(tunedFilterParams());
+  OrientationFilter filter(FilterParams{});
   Motion m;
   m.max_rate = 3.0;
   filter.initialize(0.0, m.q);
@@ -168,7 +168,7 @@ TEST(FilterStress, FreeFallAndSaturation) {
 TEST(FilterStress, PitchAtPlusMinus90Degrees) {
   for (double pitch : {90 * kDeg, -90 * kDeg}) {
     const Quat q0 = fromRollPitchYaw(0.0, pitch, 0.3);
-    OrientationFilter filter(tunedFilterParams());
+    OrientationFilter filter(FilterParams{});
     const Vec3 up = q0.conjugate() * Vec3::UnitZ();
     filter.update(0.0, Vec3::Zero(), up);
     EXPECT_LT(tiltError(filter.estimate().q_world_body, q0), 1e-6);

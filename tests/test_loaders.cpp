@@ -154,7 +154,7 @@ TEST_F(Loaders, RotationCsvRoundTrip) {
 }
 
 TEST_F(Loaders, CalibrationJsonRoundTripAndErrors) {
-  const Calibration c = io::defaultCalibration();
+  const Calibration c = Calibration::shipped();
   const Calibration back = io::calibrationFromJson(io::toJson(c), "x");
   EXPECT_LT((back.gyro_matrix - c.gyro_matrix).norm(), 1e-15);
   nlohmann::json j = io::toJson(c);
@@ -166,7 +166,19 @@ TEST_F(Loaders, CalibrationJsonRoundTripAndErrors) {
   writeText(file("bad.json"), "{ not json");
   expectInputError([](const fs::path& p) { io::readJsonFile(p); }, file("bad.json"),
                    "invalid JSON");
-  EXPECT_NO_THROW(io::defaultFilterParams());
+}
+
+/// The compiled-in calibration is data/calibration.json, exactly.
+TEST_F(Loaders, ShippedCalibrationIsTheJsonFile) {
+  const auto path = std::filesystem::path(UKFPANO_SOURCE_DIR) / "data/calibration.json";
+  const Calibration file = io::calibrationFromJson(io::readJsonFile(path), path.string());
+  const Calibration shipped = Calibration::shipped();
+  EXPECT_EQ(shipped.accel_matrix, file.accel_matrix);
+  EXPECT_EQ(shipped.accel_offset_g, file.accel_offset_g);
+  EXPECT_EQ(shipped.gyro_matrix, file.gyro_matrix);
+  EXPECT_EQ(shipped.gyro_bias_counts, file.gyro_bias_counts);
+  EXPECT_EQ(shipped.vicon_lag_s, file.vicon_lag_s);
+  EXPECT_EQ(shipped.method, file.method);
 }
 
 TEST_F(Loaders, FilterParamsJsonRoundTripAndErrors) {

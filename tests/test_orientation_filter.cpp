@@ -1,7 +1,7 @@
 #include "test_support.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/orientation_filter.hpp"
-#include "ukfpano/filter/simulator.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/json_io.hpp"
 
 namespace ukfpano {
@@ -16,10 +16,10 @@ constexpr double kDeg = M_PI / 180.0;
 /// the truth (the batch path, with its static-start initialisation, is held to the same bound
 /// in test_simulator).
 TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
-  const SimulatorOptions o{.seed = 7};
-  const SimulatedRecording sim = simulateImu(o);
-  const PreparedImu imu = prepareImu(sim.raw, o.sensor);  // units only; faults unused here
-  OrientationFilter filter(tunedFilterParams());
+  const sim::SimulatorOptions o{.seed = 7};
+  const sim::SimulatedRecording recording = sim::simulateImu(o);
+  const PreparedImu imu = prepareImu(recording.raw, o.sensor);  // units only; faults unused here
+  OrientationFilter filter(FilterParams{});
   RotationLog estimate;
   for (const ImuSample& s : imu.samples) {
     const OrientationEstimate e = filter.update(s.t, s.gyro_rad_s, s.accel_g);
@@ -29,28 +29,28 @@ TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
     estimate.q_world_body.push_back(e.q_world_body);
     estimate.valid.push_back(true);
   }
-  const Metrics m = *evaluate(estimate, sim.truth);
+  const Metrics m = *evaluate(estimate, recording.truth);
   EXPECT_LT(m.geodesic_mean_deg, 5.0);
   EXPECT_GT(filter.updates(), imu.samples.size() / 2);
   EXPECT_EQ(filter.resets(), 0u);
 }
 
-/// The compiled-in parameters are the shipped JSON file, field by field.
-TEST(OrientationFilter, TunedParametersAreTheShippedJson) {
-  const FilterParams json = io::filterParamsFromJson(
-      io::readJsonFile(std::filesystem::path(UKFPANO_SOURCE_DIR) / "data/filter_params.json"),
-      "data/filter_params.json");
-  const FilterParams tuned = tunedFilterParams();
-  EXPECT_EQ(tuned.bias_state, json.bias_state);
-  EXPECT_EQ(tuned.gyro_noise, json.gyro_noise);
-  EXPECT_EQ(tuned.bias_walk, json.bias_walk);
-  EXPECT_EQ(tuned.accel_noise, json.accel_noise);
-  EXPECT_EQ(tuned.magnitude_tolerance, json.magnitude_tolerance);
-  EXPECT_EQ(tuned.nis_gate, json.nis_gate);
-  EXPECT_EQ(tuned.min_accel_g, json.min_accel_g);
-  EXPECT_EQ(tuned.fault_rate_noise, json.fault_rate_noise);
-  EXPECT_EQ(tuned.initial_attitude_sigma, json.initial_attitude_sigma);
-  EXPECT_EQ(tuned.initial_bias_sigma, json.initial_bias_sigma);
+/// FilterParams{} is the shipped JSON file, field by field, and the file holds exactly the
+/// fields of kFilterParamFields (nothing the generator would embed unread).
+TEST(OrientationFilter, DefaultParametersAreTheShippedJson) {
+  const nlohmann::json file =
+      io::readJsonFile(std::filesystem::path(UKFPANO_SOURCE_DIR) / "data/filter_params.json");
+  const FilterParams json = io::filterParamsFromJson(file, "data/filter_params.json");
+  const FilterParams defaults;
+  EXPECT_EQ(file.size(), kFilterParamFields.size());
+  for (const FilterParamField& f : kFilterParamFields) {
+    SCOPED_TRACE(f.key);
+    EXPECT_TRUE(file.contains(f.key));
+    if (f.flag)
+      EXPECT_EQ(defaults.*f.flag, json.*f.flag);
+    else
+      EXPECT_EQ(defaults.*f.number, json.*f.number);
+  }
 }
 
 TEST(OrientationFilter, FirstSampleGivesRollAndPitchFromGravity) {

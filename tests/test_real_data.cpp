@@ -28,7 +28,7 @@ std::vector<TrainingSet> loadTrainingSets() {
 TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
   REQUIRE_ALL_SETS();
   const std::vector<TrainingSet> sets = loadTrainingSets();
-  const auto loo = leaveOneOut(sets, io::defaultFilterParams());
+  const auto loo = leaveOneOut(sets, FilterParams{});
   double sum = 0, predict_sum = 0;
   for (const LeaveOneOutEntry& e : loo) {
     SCOPED_TRACE(e.name);
@@ -48,8 +48,8 @@ TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
 /// Shipped defaults (learned on all of 1-9) on the training sets themselves.
 TEST(RealData, ShippedDefaultsTrackEverySet) {
   REQUIRE_ALL_SETS();
-  const Calibration cal = io::defaultCalibration();
-  const FilterParams params = io::defaultFilterParams();
+  const Calibration cal = Calibration::shipped();
+  const FilterParams params;  // shipped
   for (const TrainingSet& s : loadTrainingSets()) {
     const EvaluationSet e = prepareEvaluationSet(s, cal);
     const Metrics m = evaluateSet(e, params, FilterMode::kUkf);

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "render_support.hpp"
-#include "ukfpano/render/binning.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
 #include "ukfpano/render/panorama.hpp"
@@ -12,6 +12,7 @@ namespace ukfpano::test {
 namespace {
 
 using namespace ukfpano::render;
+using namespace ukfpano::sim;
 
 /// Float geometry: a round trip loses no more than this (pixels).
 constexpr float kPixelRoundTrip = 2e-3f;

@@ -9,6 +9,7 @@
 #include "ukfpano/render/gpu_renderer.hpp"
 
 namespace ukfpano::render {
+using sim::proceduralWorld;
 namespace {
 
 using test::compareImages;

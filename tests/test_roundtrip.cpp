@@ -12,6 +12,7 @@ namespace ukfpano::test {
 namespace {
 
 using namespace ukfpano::render;
+using namespace ukfpano::sim;
 
 /// The acceptance level for a stitched panorama against the world photo.
 constexpr double kMinPsnrDb = 35.0;
@@ -63,7 +64,7 @@ TEST(RoundTrip, SharedFixtureWithItsClockOffsetMatchesTheWorld) {
   UKFPANO_REQUIRE_DATA(fixture);
   UKFPANO_REQUIRE_DATA(worldFile());
   UKFPANO_REQUIRE_GPU();
-  const FrameStack frames = asFrameStack(io::loadCameraFile(fixture));
+  const FrameStack frames = io::loadCameraFile(fixture);
   const RotationLog log = io::loadVicon(viconFile(8)).rotations;
   std::size_t used = 0;
   const double psnr = renderAndScore(frames, log, 0.120, &used);

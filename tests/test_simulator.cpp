@@ -1,14 +1,14 @@
 #include "test_support.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/evaluation.hpp"
-#include "ukfpano/filter/simulator.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/json_io.hpp"
 
 namespace ukfpano {
 namespace {
 
 struct SimRun {
-  SimulatedRecording sim;
+  sim::SimulatedRecording recording;
   PreparedImu imu;
   FilterResult ukf;
   FilterResult predict;
@@ -18,22 +18,22 @@ struct SimRun {
 
 SimRun runSimulation(std::uint32_t seed, bool bias_state) {
   SimRun r;
-  SimulatorOptions o;
+  sim::SimulatorOptions o;
   o.seed = seed;
-  r.sim = simulateImu(o);
-  r.imu = prepareImu(r.sim.raw, o.sensor);
-  FilterParams p = io::defaultFilterParams();  // the shipped, tuned noise model
+  r.recording = sim::simulateImu(o);
+  r.imu = prepareImu(r.recording.raw, o.sensor);
+  FilterParams p;  // the shipped, tuned noise model
   p.bias_state = bias_state;
   r.ukf = runFilter(r.imu, p, FilterMode::kUkf);
   r.predict = runFilter(r.imu, p, FilterMode::kPredict);
-  r.ukf_metrics = *evaluate(r.ukf.asRotationLog(), r.sim.truth);
-  r.predict_metrics = *evaluate(r.predict.asRotationLog(), r.sim.truth);
+  r.ukf_metrics = *evaluate(r.ukf.asRotationLog(), r.recording.truth);
+  r.predict_metrics = *evaluate(r.predict.asRotationLog(), r.recording.truth);
   return r;
 }
 
 TEST(Simulator, IsDeterministicAndInEse650Format) {
-  const SimulatedRecording a = simulateImu({.seed = 3});
-  const SimulatedRecording b = simulateImu({.seed = 3});
+  const sim::SimulatedRecording a = sim::simulateImu({.seed = 3});
+  const sim::SimulatedRecording b = sim::simulateImu({.seed = 3});
   ASSERT_EQ(a.raw.size(), b.raw.size());
   EXPECT_EQ(a.raw.counts[1234], b.raw.counts[1234]);
   for (const Vec6& c : a.raw.counts) {
@@ -44,8 +44,8 @@ TEST(Simulator, IsDeterministicAndInEse650Format) {
 }
 
 TEST(Simulator, StaticStartIsDetectedAndGivesTheBias) {
-  const SimulatorOptions o;
-  const SimulatedRecording s = simulateImu(o);
+  const sim::SimulatorOptions o;
+  const sim::SimulatedRecording s = sim::simulateImu(o);
   const auto st = detectInitialStatic(s.raw);
   ASSERT_TRUE(st.has_value());
   // The simulated rest lasts 1.5 s; motion ramps in smoothly, so detection ends a little later.
@@ -79,7 +79,7 @@ TEST(Simulator, TiltNeesIsConsistent) {
   std::size_t n = 0;
   for (std::size_t k = 200; k < r.ukf.t.size(); ++k) {
     const Quat& q_est = r.ukf.q_world_body[k];
-    const Vec3 e = boxminus(r.sim.truth.q_world_body[k], q_est);  // body frame
+    const Vec3 e = boxminus(r.recording.truth.q_world_body[k], q_est);  // body frame
     const Vec3 up = q_est.conjugate() * Vec3::UnitZ();
     // Project error and covariance onto the tilt plane (normal to up in the body frame).
     Eigen::Matrix<double, 3, 2> B;

@@ -21,8 +21,6 @@
 #include "tone_spv.h"
 #include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
-#include "ukfpano/render/procedural_world.hpp"
-#include "ukfpano/render/synth.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace {
@@ -306,23 +304,42 @@ void toneCpu(std::uint8_t* px) {
   }
 }
 
+/// This program's own camera frames: 320 x 240, a smooth colour field with a grid, different
+/// in every frame, so that overlaps blend distinct content.
+ukfpano::FrameStack makeFrames(int count) {
+  ukfpano::FrameStack f;
+  f.width = 320;
+  f.height = 240;
+  f.rgba.resize(std::size_t(count) * f.frameBytes());
+  for (int k = 0; k < count; ++k) {
+    f.ts.push_back(0.1 * k);
+    std::uint8_t* px = f.frame(std::size_t(k));
+    for (int y = 0; y < f.height; ++y)
+      for (int x = 0; x < f.width; ++x, px += 4) {
+        const bool line = x % 40 == 0 || y % 40 == 0;
+        px[0] = std::uint8_t(line ? 255 : (x * 255) / f.width);
+        px[1] = std::uint8_t(line ? 255 : (y * 255) / f.height);
+        px[2] = std::uint8_t((k * 37) % 256);
+        px[3] = 255;
+      }
+  }
+  return f;
+}
+
 /// Renders and compares; true when the result matches the CPU reference.
 bool run(bool validation) {
-  // The scene: 24 frames of a yaw sweep at two pitches, rendered from ukfpano's built-in world.
-  const ur::Rgba8Image world = ur::proceduralWorld(1024);
-  ur::SynthJob synth;
-  synth.camera = ur::defaultPinhole();
-  synth.world = &world;
+  // The scene: 24 frames of a yaw sweep at two pitches.
+  const ur::CameraModel camera = ur::defaultPinhole();
+  std::vector<glm::mat3> R_world_cam;
   for (int k = 0; k < 24; ++k) {
     const float yaw = glm::radians(30.0f * float(k % 12));
     const float pitch = glm::radians(k < 12 ? 15.0f : -15.0f);
     const glm::mat4 R = glm::rotate(glm::mat4(1.0f), yaw, glm::vec3(0, 0, 1)) *
                         glm::rotate(glm::mat4(1.0f), pitch, glm::vec3(0, 1, 0));
-    synth.R_world_cam.push_back(glm::mat3(R));
-    synth.ts.push_back(0.1 * k);
+    R_world_cam.push_back(glm::mat3(R));
   }
-  const ur::FrameStack raw = ur::synthesizeCpu(synth);
-  const ur::StageParams params{{1024, 512}, synth.camera, ur::Blend::kFeather, {0, 0, 1024, 512}};
+  const ukfpano::FrameStack raw = makeFrames(24);
+  const ur::StageParams params{{1024, 512}, camera, ur::Blend::kFeather, {0, 0, 1024, 512}};
   const auto W = std::uint32_t(params.region.width), H = std::uint32_t(params.region.height);
   const auto texels = std::uint32_t(raw.rgba.size() / 4);
 
@@ -336,13 +353,13 @@ bool run(bool validation) {
     HostBuffer graded(gpu, raw.rgba.size(),
                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                       VK_FORMAT_R8G8B8A8_UNORM);
-    const std::vector<glm::vec4> rotations = ur::packRotations(synth.R_world_cam);
+    const std::vector<glm::vec4> rotations = ur::packRotations(R_world_cam);
     HostBuffer rotation_buffer(gpu, rotations.size() * sizeof(glm::vec4),
                                VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                                VK_FORMAT_R32G32B32A32_SFLOAT);
-    const ur::TileBins bins = ur::planTiles(params, synth.R_world_cam);
+    const ur::TileBins bins = ur::planTiles(params, R_world_cam);
     const std::vector<std::uint32_t> lists =
-        ur::tileLists(bins, 0, std::uint32_t(synth.R_world_cam.size()));
+        ur::tileLists(bins, 0, std::uint32_t(R_world_cam.size()));
     HostBuffer tiles(gpu, lists.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                      VK_FORMAT_R32_UINT);
     StorageImage accumulator(gpu, VK_FORMAT_R32G32B32A32_SFLOAT, 1, 1, VK_IMAGE_USAGE_STORAGE_BIT);
@@ -448,7 +465,7 @@ bool run(bool validation) {
     vkDestroyCommandPool(gpu.device, pool, nullptr);
 
     // CPU reference of the same three steps.
-    ur::FrameStack graded_cpu = raw;
+    ukfpano::FrameStack graded_cpu = raw;
     for (std::size_t i = 0; i < graded_cpu.rgba.size(); i += 4) gradeCpu(&graded_cpu.rgba[i]);
     ur::CompositeJob job;
     job.pano = params.pano;
@@ -456,8 +473,8 @@ bool run(bool validation) {
     job.blend = params.blend;
     job.frames = &graded_cpu;
     for (std::uint32_t k = 0; k < graded_cpu.count(); ++k) job.frame_index.push_back(k);
-    job.R_world_cam = synth.R_world_cam;
-    ur::Rgba8Image expected = ur::renderCpu(job, params.region);
+    job.R_world_cam = R_world_cam;
+    ukfpano::Rgba8Image expected = ur::renderCpu(job, params.region);
     for (std::size_t i = 0; i < expected.pixels.size(); i += 4) toneCpu(&expected.pixels[i]);
 
     const auto* got = static_cast<const std::uint8_t*>(readback.mapped);

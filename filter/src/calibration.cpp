@@ -5,8 +5,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/filter/interpolation.hpp"
+#include "ukfpano/filter/detail/shipped_calibration.hpp"
 #include "ukfpano/filter/prepare.hpp"
 
 namespace ukfpano {
@@ -197,6 +198,18 @@ Calibration Calibration::datasheet() {
   c.gyro_matrix = Mat3::Identity() * gyro_rad_per_count;
   c.gyro_bias_counts = Vec3::Constant(zero);
   c.method = "datasheet";
+  return c;
+}
+
+Calibration Calibration::shipped() {
+  namespace file = detail::shipped_calibration;
+  Calibration c;
+  c.accel_matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(file::accel_matrix);
+  c.accel_offset_g = Eigen::Map<const Vec3>(file::accel_offset_g);
+  c.gyro_matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(file::gyro_matrix);
+  c.gyro_bias_counts = Eigen::Map<const Vec3>(file::gyro_bias_counts);
+  c.vicon_lag_s = file::vicon_lag_s;
+  c.method = file::method;
   return c;
 }
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 
 namespace ukfpano {
 

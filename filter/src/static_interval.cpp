@@ -1,4 +1,4 @@
-#include "ukfpano/filter/static_interval.hpp"
+#include "ukfpano/filter/detail/static_interval.hpp"
 
 #include <cmath>
 

@@ -3,28 +3,9 @@
 #include <cmath>
 #include <limits>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 
 namespace ukfpano {
-namespace {
-
-double* parameter(FilterParams& p, int i) {
-  switch (i) {
-    case 0:
-      return &p.gyro_noise;
-    case 1:
-      return &p.bias_walk;
-    case 2:
-      return &p.accel_noise;
-    case 3:
-      return &p.magnitude_tolerance;
-    default:
-      return &p.nis_gate;
-  }
-}
-constexpr int kTunedParameters = 5;
-
-}  // namespace
 
 Metrics evaluateSet(const EvaluationSet& s, const FilterParams& params, FilterMode mode) {
   const FilterResult r = runFilter(s.imu, params, mode);
@@ -55,12 +36,13 @@ TuningResult tuneFilter(std::span<const EvaluationSet> sets, const FilterParams&
   constexpr double kFactors[] = {4.0, 2.0, 1.4142135623730951};
   for (int pass = 0; pass < options.passes; ++pass) {
     const double f = kFactors[std::min(pass, 2)];
-    for (int i = 0; i < kTunedParameters; ++i) {
+    for (const FilterParamField& field : kFilterParamFields) {
+      if (!field.tuned) continue;
       for (double step : {f, 1.0 / f}) {
         // Keep moving in a direction while it helps.
         for (;;) {
           FilterParams trial = best.params;
-          *parameter(trial, i) *= step;
+          trial.*field.number *= step;
           const double obj = tuningObjective(sets, trial);
           ++best.evaluations;
           if (obj >= best.objective - 1e-9) break;

@@ -9,10 +9,10 @@
 
 namespace ukfpano::io {
 
-CameraFrames loadCameraFile(const std::filesystem::path& path) {
+FrameStack loadCameraFile(const std::filesystem::path& path) {
   MatFile file = openMat(path);
   MatVar cam = readVariable(file.get(), path, "cam");
-  CameraFrames out;
+  FrameStack out;
   out.ts = readTimestamps(file.get(), path);
   if (cam->class_type != MAT_C_UINT8)
     throw InputError(path.string(), "'cam' must be uint8 RGB frames, found class " +
@@ -55,7 +55,7 @@ CameraFrames loadCameraFile(const std::filesystem::path& path) {
   return out;
 }
 
-void writeCameraFile(const std::filesystem::path& path, const CameraFrames& frames) {
+void writeCameraFile(const std::filesystem::path& path, const FrameStack& frames) {
   const std::size_t h = std::size_t(frames.height), w = std::size_t(frames.width);
   const std::size_t k = frames.ts.size();
   std::vector<std::uint8_t> data(h * w * 3 * k);

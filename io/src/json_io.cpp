@@ -6,10 +6,6 @@
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::io {
-namespace embedded {
-extern const char* const kCalibrationJson;
-}  // namespace embedded
-
 namespace {
 
 using nlohmann::json;
@@ -82,45 +78,32 @@ Calibration calibrationFromJson(const json& j, const std::string& origin) {
   return c;
 }
 
-namespace {
-
-/// Every numeric filter parameter once: JSON key, member, and whether it must be positive
-/// (noise densities and gates; min_accel_g may be 0 to never skip an update).
-struct NumericParam {
-  const char* key;
-  double FilterParams::*member;
-  bool positive;
-};
-constexpr NumericParam kNumericParams[] = {
-    {"gyro_noise", &FilterParams::gyro_noise, true},
-    {"bias_walk", &FilterParams::bias_walk, true},
-    {"accel_noise", &FilterParams::accel_noise, true},
-    {"magnitude_tolerance", &FilterParams::magnitude_tolerance, true},
-    {"nis_gate", &FilterParams::nis_gate, true},
-    {"min_accel_g", &FilterParams::min_accel_g, false},
-    {"fault_rate_noise", &FilterParams::fault_rate_noise, true},
-    {"initial_attitude_sigma", &FilterParams::initial_attitude_sigma, true},
-    {"initial_bias_sigma", &FilterParams::initial_bias_sigma, true},
-};
-
-}  // namespace
-
 json toJson(const FilterParams& p) {
-  json j = {{"bias_state", p.bias_state}};
-  for (const NumericParam& n : kNumericParams) j[n.key] = p.*n.member;
+  json j = json::object();
+  for (const FilterParamField& f : kFilterParamFields) {
+    if (f.flag)
+      j[f.key] = p.*f.flag;
+    else
+      j[f.key] = p.*f.number;
+  }
   return j;
 }
 
 FilterParams filterParamsFromJson(const json& j, const std::string& origin) {
   if (!j.is_object()) throw InputError(origin, "filter parameters must be a JSON object");
   FilterParams p;
-  if (!j.contains("bias_state") || !j["bias_state"].is_boolean())
-    throw InputError(origin, "'bias_state' must be true or false");
-  p.bias_state = j["bias_state"].get<bool>();
-  for (const NumericParam& n : kNumericParams) {
-    p.*n.member = number(j, n.key, origin);
-    if (n.positive && p.*n.member <= 0.0)
+  for (const FilterParamField& f : kFilterParamFields) {
+    if (f.flag) {
+      if (!j.contains(f.key) || !j[f.key].is_boolean())
+        throw InputError(origin, std::string("'") + f.key + "' must be true or false");
+      p.*f.flag = j[f.key].get<bool>();
+      continue;
+    }
+    const double v = number(j, f.key, origin);
+    if (f.range == FilterParamField::Range::kPositive && v <= 0.0)
       throw InputError(origin, "noise parameters must be positive");
+    if (v < 0.0) throw InputError(origin, std::string("'") + f.key + "' must not be negative");
+    p.*f.number = v;
   }
   return p;
 }
@@ -165,12 +148,5 @@ json readJsonFile(const std::filesystem::path& path) {
     throw InputError(path.string(), std::string("invalid JSON: ") + e.what());
   }
 }
-
-Calibration defaultCalibration() {
-  return calibrationFromJson(json::parse(embedded::kCalibrationJson),
-                             "embedded data/calibration.json");
-}
-
-FilterParams defaultFilterParams() { return tunedFilterParams(); }
 
 }  // namespace ukfpano::io

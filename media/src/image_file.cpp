@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "image_header.hpp"
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/strip_writer.hpp"
@@ -21,13 +21,13 @@ std::string lowerExtension(const std::filesystem::path& p) {
   return e;
 }
 
-cv::Mat wrap(const render::Rgba8Image& img) {
+cv::Mat wrap(const Rgba8Image& img) {
   return cv::Mat(img.height, img.width, CV_8UC4, const_cast<std::uint8_t*>(img.pixels.data()));
 }
 
 }  // namespace
 
-render::Rgba8Image readImage(const std::filesystem::path& path) {
+Rgba8Image readImage(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw io::InputError(path.string(), "no such file");
   readImageHeader(path);  // refuses what is not PNG/JPEG/TIFF or too large, before decoding
@@ -39,7 +39,7 @@ render::Rgba8Image readImage(const std::filesystem::path& path) {
   }
   if (img.empty()) throw io::InputError(path.string(), "corrupt image data");
   if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257.0 : 255.0);
-  render::Rgba8Image out(img.cols, img.rows);
+  Rgba8Image out(img.cols, img.rows);
   cv::Mat rgba = wrap(out);
   switch (img.channels()) {
     case 1:
@@ -63,7 +63,7 @@ bool isSupportedImagePath(const std::filesystem::path& path) {
   return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff";
 }
 
-void writeImage(const std::filesystem::path& path, const render::Rgba8Image& image,
+void writeImage(const std::filesystem::path& path, const Rgba8Image& image,
                 int jpeg_quality, const std::string& xmp) {
   if (!isSupportedImagePath(path))
     throw io::InputError(path.string(), "unsupported image type (use .png, .jpg or .tif)");
@@ -124,15 +124,15 @@ std::string photoSphereXmp(int width, int height) {
          "<?xpacket end=\"w\"?>";
 }
 
-render::Rgba8Image resizeArea(const render::Rgba8Image& image, int width, int height) {
-  render::Rgba8Image out(width, height);
+Rgba8Image resizeArea(const Rgba8Image& image, int width, int height) {
+  Rgba8Image out(width, height);
   cv::Mat dst = wrap(out);
   cv::resize(wrap(image), dst, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   return out;
 }
 
-double psnrWhereCovered(const render::Rgba8Image& image, const render::Rgba8Image& reference,
-                        const render::Rgba8Image& mask) {
+double psnrWhereCovered(const Rgba8Image& image, const Rgba8Image& reference,
+                        const Rgba8Image& mask) {
   UKFPANO_ENSURE(image.width == reference.width && image.height == reference.height);
   UKFPANO_ENSURE(image.width == mask.width && image.height == mask.height);
   double se = 0;

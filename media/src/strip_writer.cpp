@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::media {
@@ -217,7 +217,7 @@ StripWriter::~StripWriter() {
   }
 }
 
-void StripWriter::write(const render::Rgba8Image& band) {
+void StripWriter::write(const Rgba8Image& band) {
   UKFPANO_ENSURE(band.width == width_ && rows_written_ + band.height <= height_);
   for (int y = 0; y < band.height; ++y)
     if (!encoder_->row(band.at(0, y)))

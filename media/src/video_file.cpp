@@ -5,7 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::media {
@@ -51,7 +51,7 @@ VideoFile::~VideoFile() {
   }
 }
 
-void VideoFile::write(const render::Rgba8Image& frame) {
+void VideoFile::write(const Rgba8Image& frame) {
   const cv::Mat rgba(frame.height, frame.width, CV_8UC4,
                      const_cast<std::uint8_t*>(frame.pixels.data()));
   cv::cvtColor(rgba, impl_->bgr, cv::COLOR_RGBA2BGR);

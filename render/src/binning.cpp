@@ -1,4 +1,4 @@
-#include "ukfpano/render/binning.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 
 #include <algorithm>
 #include <array>

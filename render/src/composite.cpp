@@ -1,6 +1,6 @@
 #include "ukfpano/render/composite.hpp"
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 
 namespace ukfpano::render {
 

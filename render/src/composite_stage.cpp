@@ -5,8 +5,8 @@
 #include <utility>
 
 #include "composite_spv.h"
-#include "compute_pipeline.hpp"
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {

@@ -1,4 +1,4 @@
-#include "compute_pipeline.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
 
 #include "ukfpano/render/vulkan_error.hpp"
 

@@ -1,11 +1,13 @@
 #include "ukfpano/render/cpu_renderer.hpp"
 
 #include <algorithm>
-#include <chrono>
+#include <string>
+#include <thread>
 #include <cmath>
 
-#include "parallel.hpp"
-#include "ukfpano/render/binning.hpp"
+#include "ukfpano/core/parallel.hpp"
+#include "ukfpano/core/stopwatch.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 
 namespace ukfpano::render {
 namespace {
@@ -36,15 +38,14 @@ glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv) 
 Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads,
                      RenderStats* stats) {
   ensureValid(job, region);
-  using Clock = std::chrono::steady_clock;
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const TileBins bins = binFrames(job, region);
   if (stats) {
-    stats->bin_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    stats->bin_s += t0.seconds();
     stats->samples += binnedSamples(bins, region);
     ++stats->batches;
   }
-  t0 = Clock::now();
+  t0.restart();
   std::vector<glm::mat3> R_cam_world(job.size());
   for (std::size_t k = 0; k < job.size(); ++k) R_cam_world[k] = glm::transpose(job.R_world_cam[k]);
   Rgba8Image out(region.width, region.height);
@@ -77,8 +78,19 @@ Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned thr
         }  // else background: zero colour, alpha 0 (Rgba8Image starts zeroed)
       }
   });
-  if (stats) stats->gpu_s += std::chrono::duration<double>(Clock::now() - t0).count();
+  if (stats) stats->gpu_s += t0.seconds();
   return out;
+}
+
+CpuRenderer::CpuRenderer(unsigned threads)
+    : threads_(threads ? threads : std::max(1u, std::thread::hardware_concurrency())) {}
+
+Rgba8Image CpuRenderer::render(const CompositeJob& job, const Region& region, RenderStats* stats) {
+  return renderCpu(job, region, threads_, stats);
+}
+
+std::string CpuRenderer::description() const {
+  return "CPU reference (" + std::to_string(threads_) + " threads)";
 }
 
 }  // namespace ukfpano::render

@@ -2,28 +2,20 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <optional>
 #include <tuple>
 
-#include "compute_pipeline.hpp"
-#include "ukfpano/filter/ensure.hpp"
-#include "ukfpano/render/binning.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
+#include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/stopwatch.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-}  // namespace
 
 RenderStats& RenderStats::operator+=(const RenderStats& o) {
   bin_s += o.bin_s;
@@ -92,9 +84,9 @@ struct GpuRenderer::Impl {
     ensureValid(job, region);
     UKFPANO_ENSURE(region.width <= int(ctx.limits().maxImageDimension2D) &&
                    region.height <= int(ctx.limits().maxImageDimension2D));
-    auto t0 = Clock::now();
+    Stopwatch t0;
     const TileBins bins = binFrames(job, region);
-    stats.bin_s += since(t0);
+    stats.bin_s += t0.seconds();
     stats.samples += binnedSamples(bins, region);
     Rgba8Image result(region.width, region.height);
     if (job.size() == 0) return result;
@@ -117,7 +109,7 @@ struct GpuRenderer::Impl {
     const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;
 
     for (std::uint32_t b = 0; b < batches; ++b) {
-      t0 = Clock::now();
+      t0.restart();
       const std::uint32_t begin = b * batch;
       const std::uint32_t count = std::min<std::uint32_t>(batch, std::uint32_t(job.size()) - begin);
       auto* dst = static_cast<std::uint8_t*>(res.frames.mapped);
@@ -132,7 +124,7 @@ struct GpuRenderer::Impl {
                                       VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
       std::memcpy(tiles.mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
       BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
-      stats.upload_s += since(t0);
+      stats.upload_s += t0.seconds();
 
       const CompositeStage::Bindings bindings =
           stage.bind({res.frames_view.get(), rotations_view.get(), tiles_view.get(),
@@ -141,7 +133,7 @@ struct GpuRenderer::Impl {
       const std::uint32_t flags =
           (b > 0 ? kLoadAccumulator : 0u) | (last ? kStoreOutput : kStoreAccumulator);
 
-      t0 = Clock::now();
+      t0.restart();
       for (std::uint32_t row0 = 0; row0 < tiles_y; row0 += chunk_rows) {
         const std::uint32_t rows = std::min(chunk_rows, tiles_y - row0);
         const bool first_chunk = row0 == 0, last_chunk = row0 + rows == tiles_y;
@@ -165,12 +157,12 @@ struct GpuRenderer::Impl {
         });
         if (options.progress) options.progress(b * tiles_y + row0 + rows, batches * tiles_y);
       }
-      stats.gpu_s += since(t0);
+      stats.gpu_s += t0.seconds();
       ++stats.batches;
     }
-    t0 = Clock::now();
+    t0.restart();
     std::memcpy(result.pixels.data(), readback.mapped, result.pixels.size());
-    stats.readback_s += since(t0);
+    stats.readback_s += t0.seconds();
     return result;
   }
 };
@@ -178,6 +170,12 @@ struct GpuRenderer::Impl {
 GpuRenderer::GpuRenderer(const VulkanContext& context, GpuRenderOptions options)
     : impl_(std::make_unique<Impl>(context, options)) {}
 GpuRenderer::~GpuRenderer() = default;
+
+std::string GpuRenderer::description() const {
+  return "Vulkan on " + impl_->ctx.deviceName();
+}
+
+const VulkanContext* GpuRenderer::context() const { return &impl_->ctx; }
 
 Rgba8Image GpuRenderer::render(const CompositeJob& job, const Region& region, RenderStats* stats) {
   RenderStats local;

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "compute_pipeline.hpp"
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/composite_stage.hpp"
 
 namespace ukfpano::render {

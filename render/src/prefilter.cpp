@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "parallel.hpp"
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/parallel.hpp"
+#include "ukfpano/core/ensure.hpp"
 
 namespace ukfpano::render {
 

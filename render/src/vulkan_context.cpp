@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {

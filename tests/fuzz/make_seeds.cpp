@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
                  {{"rots", MAT_C_DOUBLE, MAT_T_DOUBLE, {3, 3, 4}, rots.data()},
                   {"ts", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 4}, ts.data()}},
                  MAT_COMPRESSION_NONE);
-  io::CameraFrames cam;
+  FrameStack cam;
   cam.width = 4;
   cam.height = 3;
   cam.rgba.assign(2 * 4 * 3 * 4, 128);
@@ -53,13 +53,13 @@ int main(int argc, char** argv) {
   io::writeRotationCsv(out / "fuzz_csv/rot.csv",
                        {{0.0, 0.01}, {Quat::Identity(), Quat::Identity()}, {true, true}});
 
-  render::Rgba8Image img(4, 3);
+  Rgba8Image img(4, 3);
   for (std::size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = std::uint8_t(i * 7);
   for (const char* name : {"a.png", "a.jpg", "a.tif"})
     media::writeImage(out / "fuzz_image" / name, img, 90, "");
 
   std::ofstream(out / "fuzz_json/calibration.json") << io::toJson(Calibration::datasheet()).dump(2);
-  std::ofstream(out / "fuzz_json/filter_params.json") << io::toJson(tunedFilterParams()).dump(2);
+  std::ofstream(out / "fuzz_json/filter_params.json") << io::toJson(FilterParams{}).dump(2);
   std::printf("seeds written to %s\n", out.c_str());
   return 0;
 }

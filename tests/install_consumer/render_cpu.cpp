@@ -1,28 +1,26 @@
-// Links ukfpano::render from the installed tree: a small CPU reference render.
+// Links ukfpano::render from the installed tree: a small CPU reference render of one frame
+// through the Renderer interface and the stitching facade.
 #include <cstdio>
 
 #include "ukfpano/render/cpu_renderer.hpp"
-#include "ukfpano/render/procedural_world.hpp"
-#include "ukfpano/render/synth.hpp"
+#include "ukfpano/render/stitch.hpp"
 
 int main() {
   namespace ur = ukfpano::render;
-  const ur::Rgba8Image world = ur::proceduralWorld(256);
-  ur::SynthJob synth;
-  synth.camera = ur::defaultPinhole();
-  synth.world = &world;
-  synth.R_world_cam = {glm::mat3(1.0f)};
-  synth.ts = {0.0};
-  synth.supersample = 1;
-  const ur::FrameStack frames = ur::synthesizeCpu(synth);
-  ur::CompositeJob job;
-  job.pano = {256, 128};
-  job.camera = synth.camera;
-  job.frames = &frames;
-  job.frame_index = {0};
-  job.R_world_cam = synth.R_world_cam;
-  const ur::Rgba8Image pano = ur::renderCpu(job, job.fullRegion());
-  std::printf("render_cpu: %zu of %d pixels covered by one frame\n", pano.coveredPixels(),
-              pano.width * pano.height);
+  const ur::CameraModel camera = ur::defaultPinhole();
+  ukfpano::FrameStack frames;
+  frames.width = camera.width;
+  frames.height = camera.height;
+  frames.ts = {0.0};
+  frames.rgba.assign(frames.frameBytes(), 200);
+  ukfpano::RotationLog log;  // identity around t = 0: the camera looks along world +x
+  log.t = {-0.05, 0.05};
+  log.q_world_body = {ukfpano::Quat::Identity(), ukfpano::Quat::Identity()};
+  log.valid = {true, true};
+  const ur::StitchPlan plan = ur::planStitch(frames, camera, log, {.pano = {256, 128}});
+  ur::CpuRenderer renderer;
+  const ukfpano::Rgba8Image pano = ur::stitch(renderer, plan.job);
+  std::printf("render_cpu: %zu of %d pixels covered by one frame (%s)\n", pano.coveredPixels(),
+              pano.width * pano.height, renderer.description().c_str());
   return pano.coveredPixels() > 0 ? 0 : 1;
 }

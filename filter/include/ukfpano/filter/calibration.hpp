@@ -15,7 +15,7 @@
 
 #include "ukfpano/filter/faults.hpp"
 #include "ukfpano/filter/imu_types.hpp"
-#include "ukfpano/filter/static_interval.hpp"
+#include "ukfpano/filter/detail/static_interval.hpp"
 
 namespace ukfpano {
 
@@ -31,6 +31,9 @@ struct Calibration {
   /// Datasheet starting point: Vref 3300 mV over 1023 counts, accel 330 mV/g with Ax, Ay
   /// negated, gyro 3.33 mV/(deg/s), zero at Vref/2.
   static Calibration datasheet();
+  /// The shipped calibration, learned from ESE650 sets 1-9 (data/calibration.json, compiled
+  /// in: the one file that holds it).
+  static Calibration shipped();
 };
 
 /// Everything the filter needs from one raw recording: calibrated samples, the fault mask and

@@ -10,7 +10,7 @@
 #include <array>
 #include <optional>
 
-#include "ukfpano/filter/ensure.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/filter/models.hpp"
 
 namespace ukfpano {

@@ -24,8 +24,4 @@ FilterParams filterParamsFromJson(const nlohmann::json& j, const std::string& or
 /// Reads and parses a JSON file (InputError on any problem).
 nlohmann::json readJsonFile(const std::filesystem::path& path);
 
-/// Parameters shipped in data/ and embedded at build time.
-Calibration defaultCalibration();
-FilterParams defaultFilterParams();
-
 }  // namespace ukfpano::io

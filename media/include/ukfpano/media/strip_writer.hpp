@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "ukfpano/render/image.hpp"
+#include "ukfpano/core/image.hpp"
 
 namespace ukfpano::media {
 
@@ -23,7 +23,7 @@ class StripWriter {
   StripWriter& operator=(const StripWriter&) = delete;
 
   /// Appends the rows of `band` (width must match); rows arrive top to bottom.
-  void write(const render::Rgba8Image& band);
+  void write(const Rgba8Image& band);
   /// After the last row: finishes the file and renames it into place.
   void commit();
 

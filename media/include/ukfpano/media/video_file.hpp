@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "ukfpano/render/image.hpp"
+#include "ukfpano/core/image.hpp"
 
 namespace ukfpano::media {
 
@@ -18,7 +18,7 @@ class VideoFile {
   VideoFile& operator=(const VideoFile&) = delete;
 
   /// Appends one frame; uncovered (alpha 0) pixels show the black background.
-  void write(const render::Rgba8Image& frame);
+  void write(const Rgba8Image& frame);
   /// Finishes the file and renames it into place.
   void close();
   int framesWritten() const { return frames_; }

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "ukfpano/render/geometry.hpp"
-#include "ukfpano/render/image.hpp"
+#include "ukfpano/core/image.hpp"
 
 namespace ukfpano::render {
 

@@ -18,9 +18,9 @@
 #include <tuple>
 #include <vector>
 
-#include "ukfpano/render/binning.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/composite.hpp"
-#include "ukfpano/render/vk_handle.hpp"
+#include "ukfpano/render/detail/vk_handle.hpp"
 
 namespace ukfpano::render {
 

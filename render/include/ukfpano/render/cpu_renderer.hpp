@@ -1,7 +1,7 @@
 #pragma once
 /// The CPU reference renderer: the shader's math in plain C++ (geometry.hpp), one thread per
 /// core over the tiles of binFrames. The GPU output is tested against it.
-#include "ukfpano/render/composite.hpp"
+#include "ukfpano/render/renderer.hpp"
 
 namespace ukfpano::render {
 
@@ -12,5 +12,18 @@ glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv);
 /// Renders `region` of the job's panorama; threads = 0 uses every core.
 Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads = 0,
                      RenderStats* stats = nullptr);
+
+/// renderCpu behind the Renderer interface.
+class CpuRenderer final : public Renderer {
+ public:
+  /// threads = 0: one per core.
+  explicit CpuRenderer(unsigned threads = 0);
+  Rgba8Image render(const CompositeJob& job, const Region& region,
+                    RenderStats* stats = nullptr) override;
+  std::string description() const override;
+
+ private:
+  unsigned threads_;
+};
 
 }  // namespace ukfpano::render

@@ -6,7 +6,7 @@
 #include <functional>
 #include <memory>
 
-#include "ukfpano/render/composite.hpp"
+#include "ukfpano/render/renderer.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
 
 namespace ukfpano::render {
@@ -25,15 +25,19 @@ struct GpuRenderOptions {
   bool roofline = false;
 };
 
-class GpuRenderer {
+/// Renders on `context`, which must outlive it.
+class GpuRenderer final : public Renderer {
  public:
   explicit GpuRenderer(const VulkanContext& context, GpuRenderOptions options = {});
-  ~GpuRenderer();
+  ~GpuRenderer() override;
   GpuRenderer(const GpuRenderer&) = delete;
   GpuRenderer& operator=(const GpuRenderer&) = delete;
 
   /// Renders `region` (at most 16384 on a side) of the job's panorama.
-  Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats = nullptr);
+  Rgba8Image render(const CompositeJob& job, const Region& region,
+                    RenderStats* stats = nullptr) override;
+  std::string description() const override;
+  const VulkanContext* context() const override;
 
  private:
   struct Impl;

@@ -4,7 +4,7 @@
 /// A separable 3-tap kernel [-a, 1 + 2a, -a] applied once per frame before upload lifts the
 /// mid frequencies back (prefiltered interpolation, Unser 2000, "Sampling - 50 years after
 /// Shannon", sec. IV-B). The amount is measured, not derived: see docs/rendering.md.
-#include "ukfpano/render/image.hpp"
+#include "ukfpano/core/image.hpp"
 
 namespace ukfpano::render {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "ukfpano/render/vk_handle.hpp"
+#include "ukfpano/render/detail/vk_handle.hpp"
 
 namespace ukfpano::render {
 

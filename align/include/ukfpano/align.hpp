@@ -1,0 +1,3 @@
+#pragma once
+/// ukfpano::align: registration of the camera against the IMU (the camera clock offset).
+#include "ukfpano/align/time_offset.hpp"

@@ -1,0 +1,21 @@
+#pragma once
+/// `ukfpano bench estimate`: UKF (3-D and 6-D state) and gyro-only prediction throughput on one
+/// core, on a simulated recording and optionally the ESE650 sets. Figures, never tests.
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+
+namespace ukfpano::bench {
+
+struct EstimateBenchOptions {
+  double samples = 1e7;  ///< length of the simulated recording
+  int repeats = 3;       ///< timed runs after one warm-up
+  std::filesystem::path ese650;  ///< dataset folder (ese650/): also time imuRaw1-13
+};
+
+/// The report (benchmark, workload, machine, results[]); `row` is called with each entry of
+/// results[] as it completes.
+nlohmann::json estimateBenchmark(const EstimateBenchOptions& options,
+                                 const std::function<void(const nlohmann::json& row)>& row = {});
+
+}  // namespace ukfpano::bench

@@ -1,0 +1,6 @@
+#pragma once
+/// ukfpano::core: what every other library shares (contracts, results, images, timing).
+#include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/image.hpp"
+#include "ukfpano/core/result.hpp"
+#include "ukfpano/core/stopwatch.hpp"

@@ -1,0 +1,42 @@
+#pragma once
+/// One interface for the two renderers of a CompositeJob: the Vulkan compute renderer
+/// (GpuRenderer) and the CPU reference of the same math (CpuRenderer). Both return the same
+/// image for the same job (tested to within one level on 99.9 % of covered pixels).
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "ukfpano/core/image.hpp"
+#include "ukfpano/render/composite.hpp"
+
+namespace ukfpano::render {
+
+class VulkanContext;
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+  /// Renders `region` (at most kMaxPanoramaSide on a side) of the job's panorama.
+  virtual Rgba8Image render(const CompositeJob& job, const Region& region,
+                            RenderStats* stats = nullptr) = 0;
+  /// For logs: "Vulkan on <device>" or "CPU reference (<n> threads)".
+  virtual std::string description() const = 0;
+  /// The device this renderer runs on, for work that shares it (streaming, synthesis);
+  /// nullptr for the CPU reference.
+  virtual const VulkanContext* context() const { return nullptr; }
+};
+
+struct RendererOptions {
+  bool cpu = false;                  ///< the CPU reference instead of Vulkan
+  std::optional<int> device;         ///< Vulkan device index (VulkanContext::listDevices)
+  bool validation = false;           ///< Khronos validation layer
+  /// GPU only: called as tiles complete (done and total tile rows of the current render).
+  std::function<void(std::size_t done, std::size_t total)> progress;
+};
+
+/// The Vulkan renderer on a headless context of its own, or the CPU reference (options.cpu).
+/// Throws NoVulkanDevice when there is no usable device (a caller may then ask for the CPU).
+std::unique_ptr<Renderer> makeRenderer(const RendererOptions& options);
+
+}  // namespace ukfpano::render

@@ -1,0 +1,34 @@
+#include "ukfpano/render/renderer.hpp"
+
+#include "ukfpano/render/cpu_renderer.hpp"
+#include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/vulkan_context.hpp"
+
+namespace ukfpano::render {
+namespace {
+
+/// GpuRenderer with the context it renders on; members in this order so that the renderer
+/// goes before its device.
+class HeadlessGpuRenderer final : public Renderer {
+ public:
+  explicit HeadlessGpuRenderer(const RendererOptions& o)
+      : context_(ContextOptions{o.device, o.validation}), gpu_(context_, {.progress = o.progress}) {}
+  Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats) override {
+    return gpu_.render(job, region, stats);
+  }
+  std::string description() const override { return gpu_.description(); }
+  const VulkanContext* context() const override { return &context_; }
+
+ private:
+  VulkanContext context_;
+  GpuRenderer gpu_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> makeRenderer(const RendererOptions& options) {
+  if (options.cpu) return std::make_unique<CpuRenderer>();
+  return std::make_unique<HeadlessGpuRenderer>(options);
+}
+
+}  // namespace ukfpano::render
