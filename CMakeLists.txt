@@ -3,6 +3,7 @@ project(ukfpano VERSION 0.1.0 LANGUAGES CXX)
 
 option(UKFPANO_WERROR "Treat compiler warnings as errors" OFF)
 option(UKFPANO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(UKFPANO_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(UkfpanoWarnings)

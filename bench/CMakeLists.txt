@@ -10,6 +10,9 @@ target_link_libraries(ukfpano_bench PUBLIC ukfpano::render nlohmann_json::nlohma
   PRIVATE ukfpano::io ukfpano::sim)
 ukfpano_warnings(ukfpano_bench)
 
+if(NOT UKFPANO_BUILD_BENCHMARKS)
+  return()
+endif()
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "Google Benchmark not found: micro-benchmarks not built")

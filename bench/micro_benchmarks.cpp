@@ -24,7 +24,8 @@ void ukfStep(benchmark::State& state) {
   const Mat3 R = Mat3::Identity() * 1e-2;
   const Vec3 gyro(0.3, -0.2, 0.5), accel(0.05, -0.02, 0.99);
   for (auto _ : state) {
-    ukf.predict(Q, [&](const AttitudeState& x) { return processModel(x, gyro, 0.01); });
+    benchmark::DoNotOptimize(
+        ukf.predict(Q, [&](const AttitudeState& x) { return processModel(x, gyro, 0.01); }));
     const auto m = ukf.predictMeasurement([](const AttitudeState& x) { return gravityModel(x); });
     benchmark::DoNotOptimize(ukf.update(m, accel, R));
   }

@@ -32,14 +32,19 @@ layout(push_constant) uniform Push {
   ivec2 regionOrigin;  // region top-left in the full panorama
   ivec2 regionSize;
   float tanLatMax;     // cylindrical only
-  uint flags;          // 1: load accumulator, 2: store accumulator, 4: store output,
-                       // 8: leave tiles without frames untouched
+  uint flags;          // kLoadAccumulator | kStoreAccumulator | ... below
   uint tilesX;
   uint entryBase;      // first entry index of this batch (entries are global)
   uint tileRowBase;    // first tile row of this dispatch (long renders go in chunks)
   uint tileColBase;    // first tile column (streaming updates dispatch a frame's footprint)
 }
 pc;
+
+// Pass flags: StageFlags in composite_stage.hpp, same names and values.
+const uint kLoadAccumulator = 1u;   // start from the accumulator (a later batch)
+const uint kStoreAccumulator = 2u;  // keep running sums for a later batch
+const uint kStoreOutput = 4u;       // write the normalised RGBA8 result
+const uint kSkipEmptyTiles = 8u;    // leave tiles with no frame untouched (streaming updates)
 
 const uint kPixels = kPixelsX * kPixelsY;
 
@@ -66,7 +71,7 @@ void main() {
   const uint tile = tileId.y * pc.tilesX + tileId.x;
   const uint begin = texelFetch(uTiles, int(tile)).x;
   const uint end = texelFetch(uTiles, int(tile) + 1).x;
-  if ((pc.flags & 8u) != 0u && begin == end) return;  // uniform per workgroup
+  if ((pc.flags & kSkipEmptyTiles) != 0u && begin == end) return;  // uniform per workgroup
   if (kRoofline != 0u) {
     for (uint i = 0u; i < kPixels; ++i) {
       ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
@@ -82,7 +87,7 @@ void main() {
     ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
     dir[i] = panoramaDirection(vec2(p + pc.regionOrigin), pc.panoSize, pc.tanLatMax);
     bool inside = all(lessThan(p, pc.regionSize));
-    acc[i] = ((pc.flags & 1u) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
+    acc[i] = ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
   }
   for (uint e = begin; e < end; ++e) {
     const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);
@@ -105,8 +110,8 @@ void main() {
   for (uint i = 0u; i < kPixels; ++i) {
     ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
     if (any(greaterThanEqual(p, pc.regionSize))) continue;
-    if ((pc.flags & 2u) != 0u) imageStore(uAccum, p, acc[i]);
-    if ((pc.flags & 4u) != 0u) {
+    if ((pc.flags & kStoreAccumulator) != 0u) imageStore(uAccum, p, acc[i]);
+    if ((pc.flags & kStoreOutput) != 0u) {
       vec4 result = vec4(0.0);  // uncovered: background black, alpha 0
       if (acc[i].w > 0.0) result = vec4(kBlend == 0u ? acc[i].rgb : acc[i].rgb / acc[i].w, 1.0);
       imageStore(uOut, p, result);

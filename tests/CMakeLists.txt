@@ -1,56 +1,95 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO_TESTS REQUIRED IMPORTED_TARGET matio)
 
 set(UKFPANO_TEST_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
 
+# ukfpano_test(NAME [LIBS lib...]): one test program from NAME.cpp.
 function(ukfpano_test name)
-  add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE ukfpano::filter ukfpano::io GTest::gtest_main)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ukfpano::filter ukfpano::io GTest::gtest_main ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     UKFPANO_TEST_DATA_DEFAULT="${UKFPANO_TEST_DATA_DEFAULT}"
     UKFPANO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
   ukfpano_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# ukfpano_tests(NAME LABELS label... [FILTER gtest-filter]): the tests of program NAME that
+# match FILTER (default: all) become ctest tests with these labels:
+#   unit     library code in-process          cli      runs the ukfpano program
+#   gpu      needs a Vulkan device            dataset  reads ../shared/data (UKFPANO_DATA)
+#   slow     over ~10 s in Release or ~40 s under the sanitizers: sweeps over the ESE650 sets
+#            and the 10^4-10^6-step stress runs; CI runs them once, in the Release stage
+#   install  cmake --install and outside projects built against it
+function(ukfpano_tests name)
+  cmake_parse_arguments(T "" "FILTER" "LABELS" ${ARGN})
+  set(filter "*")
+  if(T_FILTER)
+    set(filter "${T_FILTER}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${filter}"
+    PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
 ukfpano_test(test_quaternion)
+ukfpano_tests(test_quaternion LABELS unit)
 ukfpano_test(test_ukf)
-ukfpano_test(test_orientation_filter)
-target_link_libraries(test_orientation_filter PRIVATE ukfpano::sim)
+ukfpano_tests(test_ukf LABELS unit)
+ukfpano_test(test_orientation_filter LIBS ukfpano::sim)
+ukfpano_tests(test_orientation_filter LABELS unit)
 ukfpano_test(test_filter_stress)
-ukfpano_test(test_simulator)
-target_link_libraries(test_simulator PRIVATE ukfpano::sim)
-ukfpano_test(test_faults)
-target_link_libraries(test_faults PRIVATE ukfpano::sim)
-ukfpano_test(test_loaders)
-ukfpano_test(test_cli)
-add_dependencies(test_cli ukfpano)
+ukfpano_tests(test_filter_stress LABELS unit FILTER "-FilterStress.MillionSteps*")
+ukfpano_tests(test_filter_stress LABELS unit slow FILTER "FilterStress.MillionSteps*")
+ukfpano_test(test_simulator LIBS ukfpano::sim)
+ukfpano_tests(test_simulator LABELS unit)
+ukfpano_test(test_faults LIBS ukfpano::sim)
+ukfpano_tests(test_faults LABELS unit FILTER "-FaultsRealData.*")
+ukfpano_tests(test_faults LABELS unit dataset FILTER "FaultsRealData.*")
+ukfpano_test(test_loaders LIBS PkgConfig::MATIO_TESTS)
+ukfpano_tests(test_loaders LABELS unit)
 ukfpano_test(test_real_data)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(MATIO_TESTS REQUIRED IMPORTED_TARGET matio)
-target_link_libraries(test_loaders PRIVATE PkgConfig::MATIO_TESTS)
-target_link_libraries(test_cli PRIVATE PkgConfig::MATIO_TESTS)
-ukfpano_test(test_render)
-target_link_libraries(test_render PRIVATE ukfpano::render ukfpano::sim)
-ukfpano_test(test_roundtrip)
-target_link_libraries(test_roundtrip PRIVATE ukfpano::render ukfpano::media ukfpano::sim)
-ukfpano_test(test_cli_render)
-add_dependencies(test_cli_render ukfpano)
-target_link_libraries(test_cli_render PRIVATE ukfpano::render ukfpano::media ukfpano::sim
+ukfpano_tests(test_real_data LABELS unit dataset slow)
+ukfpano_test(test_render LIBS ukfpano::render ukfpano::sim)
+ukfpano_tests(test_render LABELS unit gpu)
+ukfpano_test(test_render_stress LIBS ukfpano::render ukfpano::sim)
+ukfpano_tests(test_render_stress LABELS unit gpu FILTER "-RenderStress.TenThousandFrames*")
+ukfpano_tests(test_render_stress LABELS unit gpu slow FILTER "RenderStress.TenThousandFrames*")
+ukfpano_test(test_roundtrip LIBS ukfpano::render ukfpano::media ukfpano::sim)
+ukfpano_tests(test_roundtrip LABELS unit gpu dataset)
+ukfpano_test(test_alignment LIBS ukfpano::align ukfpano::media ukfpano::sim)
+ukfpano_tests(test_alignment LABELS unit
+  FILTER "-TimeAlignment.RecoversKnownOffsetsOnViconSets:TimeAlignment.FindsTheSharedFixtureOffset:TimeAlignment.RefusesWhenTheCameraDoesNotMove")
+ukfpano_tests(test_alignment LABELS unit dataset FILTER "TimeAlignment.FindsTheSharedFixtureOffset")
+ukfpano_tests(test_alignment LABELS unit slow FILTER "TimeAlignment.RefusesWhenTheCameraDoesNotMove")
+ukfpano_tests(test_alignment LABELS unit dataset slow
+  FILTER "TimeAlignment.RecoversKnownOffsetsOnViconSets")
+
+ukfpano_test(test_cli LIBS PkgConfig::MATIO_TESTS)
+add_dependencies(test_cli ukfpano)
+ukfpano_tests(test_cli LABELS cli FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
+ukfpano_tests(test_cli LABELS cli dataset FILTER "Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
+ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim
   PkgConfig::MATIO_TESTS)
-ukfpano_test(test_alignment)
-target_link_libraries(test_alignment PRIVATE ukfpano::align ukfpano::media ukfpano::sim)
+add_dependencies(test_cli_render ukfpano)
+ukfpano_tests(test_cli_render LABELS cli gpu
+  FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama")
+ukfpano_tests(test_cli_render LABELS cli gpu dataset
+  FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama")
+ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
+  FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")
+ukfpano_test(test_bad_inputs LIBS ukfpano::media PkgConfig::MATIO_TESTS)
+add_dependencies(test_bad_inputs ukfpano)
+ukfpano_tests(test_bad_inputs LABELS cli)
 
 # The embedding example, in-tree, with the validation layer required.
 add_test(NAME EmbedStage.InTree COMMAND embed_stage --require-validation)
+set_tests_properties(EmbedStage.InTree PROPERTIES LABELS "gpu")
 # cmake --install, then outside projects built against the installed package.
 add_test(NAME Install.ConsumersBuildAndRun
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.sh ${PROJECT_BINARY_DIR}
     ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER})
-ukfpano_test(test_bad_inputs)
-add_dependencies(test_bad_inputs ukfpano)
-target_link_libraries(test_bad_inputs PRIVATE ukfpano::media PkgConfig::MATIO_TESTS)
-ukfpano_test(test_render_stress)
-target_link_libraries(test_render_stress PRIVATE ukfpano::render ukfpano::sim)
+set_tests_properties(Install.ConsumersBuildAndRun PROPERTIES LABELS "install")

@@ -73,7 +73,9 @@ TEST(Ukf, GravityUpdateNeverTouchesHeading) {
 
 TEST(Ukf, PredictReportsNonPositiveCovariance) {
   QuaternionUkf<3> ukf({}, Mat3::Identity() * 0.01);
-  EXPECT_FALSE(ukf.predict(-Mat3::Identity(), [](const AttitudeState& s) { return s; }));
+  const Status s = ukf.predict(-Mat3::Identity(), [](const AttitudeState& x) { return x; });
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.reason(), "P + Q is not positive definite");
   EXPECT_LT((ukf.covariance() - Mat3::Identity() * 0.01).norm(), tol::kRoundOff);
 }
 

@@ -178,7 +178,8 @@ VkPipeline CompositeStage::pipeline(const StageParams& s, bool roofline) {
 void CompositeStage::record(VkCommandBuffer cmd, const Bindings& bindings,
                             const StageParams& params, std::uint32_t flags,
                             std::uint32_t first_frame, TileRange tiles) {
-  UKFPANO_ENSURE((flags & ~15u) == 0 && (flags & (kStoreAccumulator | kStoreOutput)) != 0);
+  UKFPANO_ENSURE((flags & ~std::uint32_t(kLoadAccumulator | kStoreAccumulator | kStoreOutput |
+                                        kSkipEmptyTiles)) == 0 && (flags & (kStoreAccumulator | kStoreOutput)) != 0);
   dispatch(cmd, pipeline(params, false), bindings, params, flags, first_frame, tiles);
 }
 

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/result.hpp"
 #include "ukfpano/filter/models.hpp"
 
 namespace ukfpano {
@@ -43,12 +44,12 @@ class QuaternionUkf {
     propagated_ = false;
   }
 
-  /// Time update with process noise Q (already scaled by dt). Returns false and leaves the
-  /// belief untouched when P + Q is not positive definite or the mean does not converge.
+  /// Time update with process noise Q (already scaled by dt). Fails, leaving the belief
+  /// untouched, when P + Q is not positive definite or the sigma mean does not converge.
   template <class Process>
-  bool predict(const Cov& Q, Process&& f) {
+  Status predict(const Cov& Q, Process&& f) {
     const Eigen::LLT<Cov> llt(static_cast<double>(N) * (P_ + Q));
-    if (llt.info() != Eigen::Success) return false;
+    if (llt.info() != Eigen::Success) return Failure{"P + Q is not positive definite"};
     const Cov S = llt.matrixL();
     for (int j = 0; j < N; ++j) {
       sigma_[j] = f(boxplusState(x_, S.col(j)));
@@ -56,7 +57,7 @@ class QuaternionUkf {
     }
     const AttitudeState guess = f(x_);
     const std::optional<AttitudeState> mean = sigmaMean(guess);
-    if (!mean) return false;
+    if (!mean) return Failure{"the sigma-point mean did not converge"};
     Cov P = Cov::Zero();
     for (int i = 0; i < kSigmaCount; ++i) {
       deviation_[i] = boxminusState(sigma_[i], *mean);
@@ -65,7 +66,7 @@ class QuaternionUkf {
     x_ = *mean;
     P_ = symmetric(P / kSigmaCount);
     propagated_ = true;
-    return true;
+    return {};
   }
 
   /// Pushes the propagated sigma points through h. Requires a successful predict() since the
@@ -99,12 +100,13 @@ class QuaternionUkf {
   /// With `unobservable_axis` (the body-frame direction of world up) the rotation rows of the
   /// gain are projected onto the plane normal to it, and P is updated with the general
   /// (Joseph-equivalent) formula P - K Pxz^T - Pxz K^T + K Pvv K^T valid for any gain, so it
-  /// stays consistent. Returns false and leaves the belief untouched if Pvv is singular.
-  bool update(const MeasurementPrediction& m, const Vec3& z, const Mat3& R,
-              const std::optional<Vec3>& unobservable_axis = std::nullopt) {
+  /// stays consistent. Fails, leaving the belief untouched, if Pvv is not positive definite.
+  Status update(const MeasurementPrediction& m, const Vec3& z, const Mat3& R,
+                const std::optional<Vec3>& unobservable_axis = std::nullopt) {
     const Mat3 Pvv = m.Pzz + R;
     const Eigen::LLT<Mat3> llt(Pvv);
-    if (llt.info() != Eigen::Success) return false;
+    if (llt.info() != Eigen::Success)
+      return Failure{"the innovation covariance is not positive definite"};
     Eigen::Matrix<double, N, 3> K = llt.solve(m.Pxz.transpose()).transpose();
     if (unobservable_axis) {
       const Vec3 u = unobservable_axis->normalized();
@@ -115,7 +117,7 @@ class QuaternionUkf {
     const Cov KPxzT = K * m.Pxz.transpose();
     P_ = symmetric(P_ - KPxzT - KPxzT.transpose() + K * Pvv * K.transpose());
     propagated_ = false;
-    return true;
+    return {};
   }
 
   static AttitudeState boxplusState(const AttitudeState& x, const Tangent& d) {

@@ -62,7 +62,8 @@ struct StageParams {
   Region region;
 };
 
-/// Pass flags, as the shader reads them (docs/shader-interface.md).
+/// Pass flags; shaders/composite.comp declares the same names and values
+/// (docs/shader-interface.md).
 enum StageFlags : std::uint32_t {
   kLoadAccumulator = 1,   ///< start from the accumulator (a later batch)
   kStoreAccumulator = 2,  ///< keep running sums for a later batch

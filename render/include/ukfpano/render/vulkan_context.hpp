@@ -54,7 +54,6 @@ class VulkanContext {
   std::uint32_t queueFamily() const { return queue_family_; }
   const std::string& deviceName() const { return device_name_; }
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
-  bool isCpuDevice() const { return properties_.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU; }
 
   /// Validation messages so far (empty unless options.validation).
   std::vector<std::string> validationMessages() const;
