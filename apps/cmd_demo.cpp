@@ -6,7 +6,6 @@
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
 #include "ukfpano/filter/evaluation.hpp"
-#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -14,9 +13,10 @@
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/stitch.hpp"
+#include "ukfpano/render/vulkan_error.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/sim/procedural_world.hpp"
 #include "ukfpano/sim/synth.hpp"
-#include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::app {
 namespace {

@@ -61,10 +61,11 @@ int runRender(const RenderArgs& a) {
   const RotationLog log = a.source.load();
   const double time_offset_s =
       a.time_offset == "auto" ? autoTimeOffset(frames, camera, log) : std::stod(a.time_offset);
-  const render::StitchPlan plan = render::planStitch(
-      frames, camera, log,
-      {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = time_offset_s,
-       .max_gap_s = a.max_gap_s});
+  const render::StitchPlan plan = render::planStitch(frames, camera, log,
+                                                     {.pano = pano,
+                                                      .blend = *render::parseBlend(a.blend),
+                                                      .time_offset_s = time_offset_s,
+                                                      .max_gap_s = a.max_gap_s});
   const render::MatchedFrames& m = plan.matched;
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
                m.frame_index.size());

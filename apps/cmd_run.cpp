@@ -67,9 +67,8 @@ int runRun(const RunArgs& a) {
   render::sharpenFrames(frames, render::kDefaultSharpen);
   ProgressLine progress;
   const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
-  const double covered = a.video.path.empty()
-                             ? stitchToFile(*renderer, job, out, {}, progress)
-                             : renderVideo(*renderer, job, a.out, a.video).covered;
+  const double covered = a.video.path.empty() ? stitchToFile(*renderer, job, out, {}, progress)
+                                              : renderVideo(*renderer, job, a.out, a.video).covered;
   stages.push_back({"render", t.seconds()});
 
   std::optional<Metrics> metrics;

@@ -37,8 +37,7 @@ Calibration calibrationOrDefault(const std::string& path) {
 }
 
 FilterParams filterParamsOrDefault(const std::string& path) {
-  return path.empty() ? FilterParams{}
-                      : io::filterParamsFromJson(io::readJsonFile(path), path);
+  return path.empty() ? FilterParams{} : io::filterParamsFromJson(io::readJsonFile(path), path);
 }
 
 void printFaultSummary(const std::string& label, const std::vector<FaultInterval>& faults,

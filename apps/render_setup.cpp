@@ -92,7 +92,9 @@ std::unique_ptr<render::Renderer> openRenderer(const BackendOptions& o, Progress
   options.device = o.device;
   options.validation = o.validation;
   if (progress)
-    options.progress = [progress](std::size_t done, std::size_t total) { (*progress)(done, total); };
+    options.progress = [progress](std::size_t done, std::size_t total) {
+      (*progress)(done, total);
+    };
   std::unique_ptr<render::Renderer> r = render::makeRenderer(options);
   std::fprintf(stderr, "renderer: %s\n", r->description().c_str());
   return r;

@@ -23,7 +23,7 @@ struct RotationSource {
   RotationLog load() const;
 };
 
-/// --camera and optional intrinsics; defaults are the data README's models for 320 x 240.
+/// --camera and optional intrinsics; defaults are the models of docs/conventions.md for 320 x 240.
 struct CameraOptions {
   std::string kind = "pinhole";
   std::optional<float> fx, fy, cx, cy;

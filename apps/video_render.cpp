@@ -30,8 +30,7 @@ StreamResult renderVideo(const render::Renderer& renderer, const render::Composi
     r.add_frames_s += add.seconds();
     if (k % std::size_t(video.every) == 0 || k + 1 == job.size()) file.write(pano.snapshot());
     const int percent = int(100 * (k + 1) / job.size());
-    if (percent >= reported + 10 &&
-        started.seconds() > 1.0) {
+    if (percent >= reported + 10 && started.seconds() > 1.0) {
       std::fprintf(stderr, "render: %d %% (%zu of %zu frames)\n", percent, k + 1, job.size());
       reported = percent;
     }

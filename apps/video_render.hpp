@@ -2,7 +2,6 @@
 /// `render --video`: stitches frame by frame with render::Panorama (the streaming renderer)
 /// and writes the growing panorama as a video, then the final panorama as an image.
 #include <filesystem>
-
 #include <string>
 
 #include "ukfpano/render/renderer.hpp"
@@ -22,7 +21,8 @@ struct StreamResult {
   int video_frames = 0;
 };
 
-/// Needs a Vulkan renderer (its device streams the frames) and a panorama of at most 16384 x 8192 (InputError otherwise).
+/// Needs a Vulkan renderer (its device streams the frames) and a panorama of at most 16384 x 8192
+/// (InputError otherwise).
 StreamResult renderVideo(const render::Renderer& renderer, const render::CompositeJob& job,
                          const std::filesystem::path& out, const VideoOptions& video);
 

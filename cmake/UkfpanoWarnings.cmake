@@ -1,4 +1,4 @@
-# Per-target warnings and instrumentation: no global flags (see DEVELOPERS.md).
+# Per-target warnings and instrumentation: no global flags (see CONTRIBUTING.md).
 #   UKFPANO_SANITIZE  e.g. "address,undefined" (scripts/sanitize.sh): every ukfpano target is
 #                     compiled with it, and everything linking one is linked with it.
 #   UKFPANO_FUZZ      coverage instrumentation for libFuzzer (scripts/fuzz.sh, clang only).

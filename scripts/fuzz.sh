@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # libFuzzer on the file loaders (.mat, CSV, images, calibration/parameter JSON), built with
-# clang, ASan and UBSan in build-fuzz, starting from the committed seed corpus
+# clang, ASan and UBSan by the `fuzz` preset in build-fuzz, starting from the committed seed corpus
 # tests/fuzz/corpus/<target>. Each target runs a fixed number of inputs, about SECONDS (default
 # 60) worth on 2 vCPUs, with a fixed seed (UKFPANO_FUZZ_SEED, default 1): the same inputs on
 # every machine, so a finding reproduces instead of flickering; 3 x SECONDS caps the time.
@@ -10,15 +10,12 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
-build=${FUZZ_BUILD_DIR:-$root/build-fuzz}
+build=$root/build-fuzz
 UKFPANO_EXTRA_PACKAGES="clang libclang-rt-14-dev" "$root/scripts/setup.sh" --packages-only
 targets=(fuzz_mat fuzz_csv fuzz_image fuzz_json)
 # Inputs per second measured on the 2-vCPU CI machine, two targets at a time, rounded down.
 declare -A rate=([fuzz_mat]=800 [fuzz_csv]=1000 [fuzz_image]=400 [fuzz_json]=1000)
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-  -DCMAKE_CXX_COMPILER=clang++ -DUKFPANO_FUZZ=ON -DUKFPANO_BUILD_TESTS=OFF \
-  -DUKFPANO_SANITIZE=address,undefined -DUKFPANO_WERROR=ON >/dev/null
-cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
+(cd "$root" && cmake --preset fuzz >/dev/null && cmake --build --preset fuzz --parallel "$(nproc)")
 mkdir -p "$build/findings"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

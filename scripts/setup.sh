@@ -1,13 +1,12 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package ukfpano needs (skipping what is present), then configures
-# and builds into ./build. Idempotent: a second run installs nothing and rebuilds incrementally.
-#   scripts/setup.sh            # install + build (Release)
-#   BUILD_DIR=dir scripts/setup.sh
-#   UKFPANO_EXTRA_PACKAGES="clang ..." scripts/setup.sh   # more packages (sanitize/fuzz builds)
+# and builds the `release` preset into ./build. Idempotent: a second run installs nothing and
+# rebuilds incrementally.
+#   scripts/setup.sh                                      # install + build (release preset)
+#   UKFPANO_EXTRA_PACKAGES="clang ..." scripts/setup.sh   # more packages (the fuzz stage)
 #   scripts/setup.sh --packages-only                      # install, do not build
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-build=${BUILD_DIR:-$root/build}
 
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -32,5 +31,6 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 [ "${1:-}" = "--packages-only" ] && exit 0
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release ${UKFPANO_CMAKE_ARGS:-}
-cmake --build "$build" --parallel "$(nproc)"
+cd "$root"
+cmake --preset release >/dev/null
+cmake --build --preset release --parallel "$(nproc)"

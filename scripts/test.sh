@@ -1,19 +1,42 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds with warnings as errors, and runs the whole test suite; then
-# the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (scripts/sanitize.sh,
-# build-asan); then each libFuzzer target for about 60 s (scripts/fuzz.sh, build-fuzz).
-#   scripts/test.sh [CTEST ARGS]                 # all three stages
-#   UKFPANO_FUZZ_SECONDS=300 scripts/test.sh      # fuzz longer (0: no fuzz stage)
-#   UKFPANO_QUICK=1 scripts/test.sh               # the plain suite only
+# The README's test command (.ci/run calls it): installs what is missing, then three stages,
+# each a CMake preset (CMakePresets.json):
+#   1. release: every C++ file as clang-format writes it (.clang-format), the build with
+#      warnings as errors, the whole suite (labels: unit, cli, gpu, dataset, slow, install);
+#   2. asan: the suite under ASan + UBSan (scripts/sanitize.sh), less the slow and install
+#      tests, which ran in stage 1;
+#   3. fuzz: each libFuzzer target for a fixed input count (scripts/fuzz.sh, clang).
+#   scripts/test.sh [CTEST ARGS]             # all three stages (CTEST ARGS go to stage 1)
+#   UKFPANO_QUICK=1 scripts/test.sh          # stage 1 only
+#   UKFPANO_FUZZ_SECONDS=300 scripts/test.sh # fuzz longer (0: no fuzz stage)
 # Dataset tests read UKFPANO_DATA (default ../shared/data); with CI set they fail, not skip,
 # when the data is missing. Renderer tests run with the Vulkan validation layer on.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-export UKFPANO_CMAKE_ARGS="-DUKFPANO_WERROR=ON ${UKFPANO_CMAKE_ARGS:-}"
-"$root/scripts/setup.sh"
-build=${BUILD_DIR:-$root/build}
-(cd "$build" && ctest --output-on-failure --parallel "$(nproc)" "$@")
-if [ "${UKFPANO_QUICK:-0}" != 1 ]; then
-  "$root/scripts/sanitize.sh"
-  if [ "${UKFPANO_FUZZ_SECONDS:-60}" != 0 ]; then "$root/scripts/fuzz.sh" "${UKFPANO_FUZZ_SECONDS:-60}"; fi
+cd "$(dirname "$0")/.."
+fuzz_seconds=${UKFPANO_FUZZ_SECONDS:-60}
+extra="clang-format"
+if [ "${UKFPANO_QUICK:-0}" != 1 ] && [ "$fuzz_seconds" != 0 ]; then
+  extra="$extra clang libclang-rt-14-dev"
 fi
+UKFPANO_EXTRA_PACKAGES="$extra" scripts/setup.sh --packages-only
+
+times=()
+stage() {  # name command...
+  local name=$1 start=$SECONDS
+  shift
+  echo "== stage $name" >&2
+  "$@"
+  times+=("$name $((SECONDS - start)) s")
+}
+release() {
+  git ls-files -z '*.cpp' '*.hpp' | xargs -0 clang-format --dry-run --Werror
+  cmake --preset release >/dev/null
+  cmake --build --preset release --parallel "$(nproc)"
+  ctest --preset release --parallel "$(nproc)" "$@"
+}
+stage release release "$@"
+if [ "${UKFPANO_QUICK:-0}" != 1 ]; then
+  stage asan scripts/sanitize.sh
+  if [ "$fuzz_seconds" != 0 ]; then stage fuzz scripts/fuzz.sh "$fuzz_seconds"; fi
+fi
+echo "test.sh: stage times: ${times[*]}" >&2

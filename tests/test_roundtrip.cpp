@@ -4,9 +4,9 @@
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/image_file.hpp"
-#include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
 #include "ukfpano/render/prefilter.hpp"
+#include "ukfpano/render/stitch.hpp"
 
 namespace ukfpano::test {
 namespace {
@@ -24,17 +24,11 @@ std::filesystem::path worldFile() { return dataDir() / "worlds/jordan_pond_4096x
 double renderAndScore(FrameStack frames, const RotationLog& log, double offset_s,
                       std::size_t* used) {
   sharpenFrames(frames, kDefaultSharpen);
-  const MatchedFrames m = matchFrames(frames.ts, log, offset_s);
-  *used = m.frame_index.size();
-  CompositeJob job;
-  job.pano = {2048, 1024};
-  job.camera = defaultPinhole();
-  job.blend = Blend::kFeather;
-  job.frames = &frames;
-  job.frame_index = m.frame_index;
-  job.R_world_cam = m.R_world_cam;
+  const StitchPlan plan = planStitch(frames, defaultPinhole(), log,
+                                     {.pano = {2048, 1024}, .time_offset_s = offset_s});
+  *used = plan.job.size();
   GpuRenderer gpu(*gpuContext());
-  const Rgba8Image pano = gpu.render(job, job.fullRegion());
+  const Rgba8Image pano = stitch(gpu, plan.job);
   const Rgba8Image world = media::resizeArea(media::readImage(worldFile()), 2048, 1024);
   return media::psnrWhereCovered(pano, world, pano);
 }

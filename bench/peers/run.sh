@@ -6,6 +6,9 @@
 # Creates its own virtualenv (PEERS_VENV, default bench/peers/.venv) from PyPI, installs
 # python3-venv and hugin-tools with apt-get when missing, and builds ukfpano if needed.
 # The dataset comes from UKFPANO_DATA (default ../shared/data).
+# The command line recorded in docs/benchmarks.md names paths relative to the repository root
+# (peers.py rewrites them; folders outside the repository and its siblings become <work>/NAME),
+# so the committed doc names no machine's folders.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${BUILD_DIR:-$root/build}

@@ -47,8 +47,8 @@ std::string machineName() {
 }
 
 /// The three filter variants on one recording, appended to `results`.
-void timeVariants(const std::string& workload, const PreparedImu& imu, int repeats,
-                  json& results, const std::function<void(const json&)>& row) {
+void timeVariants(const std::string& workload, const PreparedImu& imu, int repeats, json& results,
+                  const std::function<void(const json&)>& row) {
   FilterParams p;  // shipped
   struct Variant {
     const char* name;
@@ -79,21 +79,21 @@ json estimateBenchmark(const EstimateBenchOptions& a, const std::function<void(c
     for (int n = 1; n <= 13; ++n) {
       const auto file = a.ese650 / "imu" / ("imuRaw" + std::to_string(n) + ".mat");
       timeVariants("ese650 imuRaw" + std::to_string(n),
-                   prepareImu(io::loadEse650Imu(file), Calibration::shipped()), a.repeats,
-                   results, row);
+                   prepareImu(io::loadEse650Imu(file), Calibration::shipped()), a.repeats, results,
+                   row);
     }
   }
   sim::SimulatorOptions so;
   so.duration_s = a.samples / so.rate_hz;
   const sim::SimulatedRecording recording = sim::simulateImu(so);
   timeVariants("simulated", prepareImu(recording.raw, so.sensor), a.repeats, results, row);
-  return {{"benchmark", "estimate"},
-          {"workload",
-           "simulated 100 Hz recording (and the ESE650 sets with --ese650), one thread"},
-          {"machine", machineName()},
-          {"repeats", a.repeats},
-          {"warmup_runs", 1},
-          {"results", results}};
+  return {
+      {"benchmark", "estimate"},
+      {"workload", "simulated 100 Hz recording (and the ESE650 sets with --ese650), one thread"},
+      {"machine", machineName()},
+      {"repeats", a.repeats},
+      {"warmup_runs", 1},
+      {"results", results}};
 }
 
 }  // namespace ukfpano::bench

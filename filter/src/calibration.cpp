@@ -6,8 +6,8 @@
 #include <numbers>
 
 #include "ukfpano/core/ensure.hpp"
-#include "ukfpano/filter/interpolation.hpp"
 #include "ukfpano/filter/detail/shipped_calibration.hpp"
+#include "ukfpano/filter/interpolation.hpp"
 #include "ukfpano/filter/prepare.hpp"
 
 namespace ukfpano {
@@ -204,7 +204,8 @@ Calibration Calibration::datasheet() {
 Calibration Calibration::shipped() {
   namespace file = detail::shipped_calibration;
   Calibration c;
-  c.accel_matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(file::accel_matrix);
+  c.accel_matrix =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(file::accel_matrix);
   c.accel_offset_g = Eigen::Map<const Vec3>(file::accel_offset_g);
   c.gyro_matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(file::gyro_matrix);
   c.gyro_bias_counts = Eigen::Map<const Vec3>(file::gyro_bias_counts);

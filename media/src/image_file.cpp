@@ -63,8 +63,8 @@ bool isSupportedImagePath(const std::filesystem::path& path) {
   return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff";
 }
 
-void writeImage(const std::filesystem::path& path, const Rgba8Image& image,
-                int jpeg_quality, const std::string& xmp) {
+void writeImage(const std::filesystem::path& path, const Rgba8Image& image, int jpeg_quality,
+                const std::string& xmp) {
   if (!isSupportedImagePath(path))
     throw io::InputError(path.string(), "unsupported image type (use .png, .jpg or .tif)");
   const std::string ext = lowerExtension(path);

@@ -9,9 +9,8 @@
 namespace ukfpano::media {
 
 std::string panoramaXmp(const render::PanoramaSpec& pano) {
-  return pano.projection == render::Projection::kEquirect
-             ? photoSphereXmp(pano.width, pano.height)
-             : std::string();
+  return pano.projection == render::Projection::kEquirect ? photoSphereXmp(pano.width, pano.height)
+                                                          : std::string();
 }
 
 PanoramaFile::PanoramaFile(std::filesystem::path path, const render::PanoramaSpec& pano,
@@ -27,7 +26,8 @@ void PanoramaFile::write(const Rgba8Image& rows) {
     writeImage(path_, rows, jpeg_quality_, panoramaXmp(pano_));
     return;
   }
-  if (!strips_) strips_.emplace(path_, pano_.width, pano_.height, jpeg_quality_, panoramaXmp(pano_));
+  if (!strips_)
+    strips_.emplace(path_, pano_.width, pano_.height, jpeg_quality_, panoramaXmp(pano_));
   strips_->write(rows);
 }
 

@@ -5,8 +5,8 @@
 #include <utility>
 
 #include "composite_spv.h"
-#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "ukfpano/core/ensure.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {
@@ -179,7 +179,8 @@ void CompositeStage::record(VkCommandBuffer cmd, const Bindings& bindings,
                             const StageParams& params, std::uint32_t flags,
                             std::uint32_t first_frame, TileRange tiles) {
   UKFPANO_ENSURE((flags & ~std::uint32_t(kLoadAccumulator | kStoreAccumulator | kStoreOutput |
-                                        kSkipEmptyTiles)) == 0 && (flags & (kStoreAccumulator | kStoreOutput)) != 0);
+                                         kSkipEmptyTiles)) == 0 &&
+                 (flags & (kStoreAccumulator | kStoreOutput)) != 0);
   dispatch(cmd, pipeline(params, false), bindings, params, flags, first_frame, tiles);
 }
 

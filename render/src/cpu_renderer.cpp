@@ -1,9 +1,9 @@
 #include "ukfpano/render/cpu_renderer.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <thread>
-#include <cmath>
 
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"

@@ -8,11 +8,11 @@
 #include <optional>
 #include <tuple>
 
-#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/stopwatch.hpp"
-#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/composite_stage.hpp"
+#include "ukfpano/render/detail/binning.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {
@@ -171,9 +171,7 @@ GpuRenderer::GpuRenderer(const VulkanContext& context, GpuRenderOptions options)
     : impl_(std::make_unique<Impl>(context, options)) {}
 GpuRenderer::~GpuRenderer() = default;
 
-std::string GpuRenderer::description() const {
-  return "Vulkan on " + impl_->ctx.deviceName();
-}
+std::string GpuRenderer::description() const { return "Vulkan on " + impl_->ctx.deviceName(); }
 
 const VulkanContext* GpuRenderer::context() const { return &impl_->ctx; }
 

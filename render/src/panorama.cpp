@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cstring>
 
-#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/composite_stage.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
 
 namespace ukfpano::render {
 namespace {

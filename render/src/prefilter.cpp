@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/parallel.hpp"
 
 namespace ukfpano::render {
 

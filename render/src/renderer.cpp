@@ -12,7 +12,8 @@ namespace {
 class HeadlessGpuRenderer final : public Renderer {
  public:
   explicit HeadlessGpuRenderer(const RendererOptions& o)
-      : context_(ContextOptions{o.device, o.validation}), gpu_(context_, {.progress = o.progress}) {}
+      : context_(ContextOptions{o.device, o.validation}),
+        gpu_(context_, {.progress = o.progress}) {}
   Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats) override {
     return gpu_.render(job, region, stats);
   }

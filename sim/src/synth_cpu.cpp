@@ -1,8 +1,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/parallel.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/sim/synth.hpp"
 

@@ -3,11 +3,11 @@
 #include <cstring>
 #include <glm/gtc/matrix_access.hpp>
 
-#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "synth_spv.h"
 #include "ukfpano/core/ensure.hpp"
-#include "ukfpano/sim/synth.hpp"
+#include "ukfpano/render/detail/compute_pipeline.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
+#include "ukfpano/sim/synth.hpp"
 
 namespace ukfpano::sim {
 // The synthesiser is the renderer's inverse: it speaks the renderer's vocabulary throughout.

@@ -1,5 +1,6 @@
 #pragma once
-/// ukfpano::filter (Eigen only): calibration, the quaternion UKF, the streaming OrientationFilter, runFilter over a recording, evaluation against ground truth, tuning.
+/// ukfpano::filter (Eigen only): calibration, the quaternion UKF, the streaming OrientationFilter,
+/// runFilter over a recording, evaluation against ground truth, tuning.
 #include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/evaluation.hpp"

@@ -1,5 +1,6 @@
 #pragma once
-/// ukfpano::io: ESE650 .mat files, CSV logs, JSON parameters and reports, atomic file writes; InputError for every bad input.
+/// ukfpano::io: ESE650 .mat files, CSV logs, JSON parameters and reports, atomic file writes;
+/// InputError for every bad input.
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/csv.hpp"

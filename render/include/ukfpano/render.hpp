@@ -1,5 +1,6 @@
 #pragma once
-/// ukfpano::render (Vulkan, glm): the stitching facade over the GPU renderer and the CPU reference, the streaming Panorama, and CompositeStage for use inside your own Vulkan pipeline.
+/// ukfpano::render (Vulkan, glm): the stitching facade over the GPU renderer and the CPU reference,
+/// the streaming Panorama, and CompositeStage for use inside your own Vulkan pipeline.
 #include "ukfpano/render/composite.hpp"
 #include "ukfpano/render/composite_stage.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"

@@ -20,20 +20,20 @@
 namespace ukfpano::align {
 
 struct TimeOffsetOptions {
-  double search_s = 1.0;       ///< offsets in [-search_s, +search_s]
-  double max_gap_s = 0.1;      ///< rotation-log gaps not bridged (as in matchFrames)
-  double min_pair_dt_s = 0.25; ///< pairs closer in time carry little signal
+  double search_s = 1.0;        ///< offsets in [-search_s, +search_s]
+  double max_gap_s = 0.1;       ///< rotation-log gaps not bridged (as in matchFrames)
+  double min_pair_dt_s = 0.25;  ///< pairs closer in time carry little signal
   double max_pair_angle_deg = 35.0;
   std::size_t max_pairs = 400;
   unsigned threads = 0;
 };
 
 struct TimeOffset {
-  double offset_s = 0;         ///< ts = t_capture + offset_s
-  double uncertainty_s = 0;    ///< standard error over 8 disjoint groups of pairs
-  double confidence = 0;       ///< 1 - cost(best) / cost(best outside +-0.1 s), in [0, 1]
+  double offset_s = 0;       ///< ts = t_capture + offset_s
+  double uncertainty_s = 0;  ///< standard error over 8 disjoint groups of pairs
+  double confidence = 0;     ///< 1 - cost(best) / cost(best outside +-0.1 s), in [0, 1]
   std::size_t pairs = 0;
-  std::size_t evaluations = 0; ///< cost evaluations (candidate offsets)
+  std::size_t evaluations = 0;  ///< cost evaluations (candidate offsets)
 };
 
 /// The offset, or why the frames and rotations do not determine it (too few overlapping pairs,

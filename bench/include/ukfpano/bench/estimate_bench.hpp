@@ -8,8 +8,8 @@
 namespace ukfpano::bench {
 
 struct EstimateBenchOptions {
-  double samples = 1e7;  ///< length of the simulated recording
-  int repeats = 3;       ///< timed runs after one warm-up
+  double samples = 1e7;          ///< length of the simulated recording
+  int repeats = 3;               ///< timed runs after one warm-up
   std::filesystem::path ese650;  ///< dataset folder (ese650/): also time imuRaw1-13
 };
 

@@ -19,7 +19,7 @@ struct Failure {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : v_(std::move(value)) {}  // NOLINT: implicit, like std::optional
+  Result(T value) : v_(std::move(value)) {}            // NOLINT: implicit, like std::optional
   Result(Failure failure) : v_(std::move(failure)) {}  // NOLINT
 
   bool ok() const { return v_.index() == 0; }

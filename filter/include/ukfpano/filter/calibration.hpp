@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "ukfpano/filter/detail/static_interval.hpp"
 #include "ukfpano/filter/faults.hpp"
 #include "ukfpano/filter/imu_types.hpp"
-#include "ukfpano/filter/detail/static_interval.hpp"
 
 namespace ukfpano {
 

@@ -7,8 +7,9 @@
 
 namespace ukfpano::io {
 
-/// The frames as RGBA (alpha 255) in a FrameStack, ts as stored. Throws InputError for a missing file or variable, a `cam` that is not uint8 H x W x 3 x K,
-/// a frame count that differs from `ts`, or timestamps that are not finite and increasing.
+/// The frames as RGBA (alpha 255) in a FrameStack, ts as stored. Throws InputError for a missing
+/// file or variable, a `cam` that is not uint8 H x W x 3 x K, a frame count that differs from `ts`,
+/// or timestamps that are not finite and increasing.
 FrameStack loadCameraFile(const std::filesystem::path& path);
 
 /// Writes the same format (zlib-compressed MAT 5), atomically.

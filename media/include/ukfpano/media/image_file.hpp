@@ -16,8 +16,8 @@ bool isSupportedImagePath(const std::filesystem::path& path);
 /// Writes atomically by extension. PNG and TIFF keep the alpha channel (0 = no frame covers
 /// the pixel); JPEG has none, so its uncovered pixels show the black background only. `xmp`
 /// is embedded in JPEG files (see photoSphereXmp).
-void writeImage(const std::filesystem::path& path, const Rgba8Image& image,
-                int jpeg_quality = 92, const std::string& xmp = "");
+void writeImage(const std::filesystem::path& path, const Rgba8Image& image, int jpeg_quality = 92,
+                const std::string& xmp = "");
 
 /// Photo Sphere XMP (Google's GPano namespace) for an equirectangular panorama that is the
 /// whole sphere: 360-degree viewers open such a JPEG as a sphere.

@@ -17,8 +17,7 @@ std::string panoramaXmp(const render::PanoramaSpec& pano);
 class PanoramaFile final : public render::RowSink {
  public:
   /// Throws io::InputError for an unsupported extension (isSupportedImagePath).
-  PanoramaFile(std::filesystem::path path, const render::PanoramaSpec& pano,
-               int jpeg_quality = 92);
+  PanoramaFile(std::filesystem::path path, const render::PanoramaSpec& pano, int jpeg_quality = 92);
   void write(const Rgba8Image& rows) override;
   /// After the last rows: the file appears (nothing is left behind without it).
   void commit();

@@ -4,8 +4,8 @@
 #include <glm/glm.hpp>
 #include <vector>
 
-#include "ukfpano/render/geometry.hpp"
 #include "ukfpano/core/image.hpp"
+#include "ukfpano/render/geometry.hpp"
 
 namespace ukfpano::render {
 

@@ -18,8 +18,8 @@
 #include <tuple>
 #include <vector>
 
-#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/composite.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/detail/vk_handle.hpp"
 
 namespace ukfpano::render {

@@ -1,7 +1,7 @@
 #pragma once
 /// Panorama projections and camera models: the CPU twin of shaders/geometry.glsl.
 ///
-/// Conventions (shared/data/README.md): the camera frame is the body frame, optical axis +x,
+/// Conventions (docs/conventions.md): the camera frame is the body frame, optical axis +x,
 /// image left +y, image up +z, so R_world_cam = R_world_body. Pinhole pixel (col, row) looks
 /// along normalize([1, -(col - cx) / fx, -(row - cy) / fy]). Equiangular pixel (col, row) has
 /// azimuth (cx - col) / fx and elevation (cy - row) / fy (fx, fy in pixels per radian).
@@ -53,7 +53,7 @@ struct CameraModel {
   float cy = 119.5f;
 };
 
-/// The README camera: pinhole 320 x 240, f = 160 / tan(30 deg).
+/// The default camera (docs/conventions.md): pinhole 320 x 240, f = 160 / tan(30 deg).
 CameraModel defaultPinhole();
 /// The course's angle-linear model: 60 x 45 deg over 320 x 240 (angle linear in pixels).
 CameraModel defaultEquiangular();

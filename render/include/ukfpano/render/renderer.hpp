@@ -28,11 +28,11 @@ class Renderer {
 };
 
 struct RendererOptions {
-  bool cpu = false;                  ///< the CPU reference instead of Vulkan
-  std::optional<int> device;         ///< Vulkan device index (VulkanContext::listDevices)
-  bool validation = false;           ///< Khronos validation layer
+  bool cpu = false;           ///< the CPU reference instead of Vulkan
+  std::optional<int> device;  ///< Vulkan device index (VulkanContext::listDevices)
+  bool validation = false;    ///< Khronos validation layer
   /// GPU only: called as tiles complete (done and total tile rows of the current render).
-  std::function<void(std::size_t done, std::size_t total)> progress;
+  std::function<void(std::size_t done, std::size_t total)> progress = {};
 };
 
 /// The Vulkan renderer on a headless context of its own, or the CPU reference (options.cpu).

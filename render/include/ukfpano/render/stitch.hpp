@@ -14,7 +14,7 @@
 namespace ukfpano::render {
 
 struct StitchOptions {
-  PanoramaSpec pano;
+  PanoramaSpec pano = {};
   Blend blend = Blend::kFeather;
   /// Camera clock offset: the frame stamped ts was captured at ts - time_offset_s on the
   /// rotation log's clock (the camera file convention ts = t_capture + offset).
@@ -44,9 +44,9 @@ class RowSink {
 };
 
 struct BandOptions {
-  int rows = 2048;                       ///< rows per band
-  int region_width = kMaxPanoramaSide;   ///< widest region rendered at once
-  bool force = false;                    ///< bands even when the panorama fits in one go
+  int rows = 2048;                      ///< rows per band
+  int region_width = kMaxPanoramaSide;  ///< widest region rendered at once
+  bool force = false;                   ///< bands even when the panorama fits in one go
 };
 
 /// Called before each band: its index, the band count, its first row and its height.

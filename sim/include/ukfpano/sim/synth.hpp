@@ -5,9 +5,9 @@
 #include <memory>
 #include <vector>
 
+#include "ukfpano/core/image.hpp"
 #include "ukfpano/filter/imu_types.hpp"
 #include "ukfpano/render/geometry.hpp"
-#include "ukfpano/core/image.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
 
 namespace ukfpano::sim {
