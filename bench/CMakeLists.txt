@@ -1,14 +1,12 @@
 # The benchmark harnesses behind `ukfpano bench` (figures, never tests; not installed), and
 # the Google Benchmark micro-benchmarks when libbenchmark-dev is present.
 find_package(nlohmann_json 3.10 REQUIRED)
-add_library(ukfpano_bench STATIC
+ukfpano_library(bench STATIC
   src/estimate_bench.cpp
   src/render_bench.cpp
 )
-target_include_directories(ukfpano_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ukfpano_bench PUBLIC ukfpano::render nlohmann_json::nlohmann_json
   PRIVATE ukfpano::io ukfpano::sim)
-ukfpano_warnings(ukfpano_bench)
 
 if(NOT UKFPANO_BUILD_BENCHMARKS)
   return()

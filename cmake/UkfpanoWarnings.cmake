@@ -1,5 +1,6 @@
-# Per-target warnings and instrumentation: no global flags (see CONTRIBUTING.md).
-#   UKFPANO_SANITIZE  e.g. "address,undefined" (scripts/sanitize.sh): every ukfpano target is
+# Per-target warnings and instrumentation: no global flags (see CONTRIBUTING.md); and the
+# one way a folder declares its library.
+#   UKFPANO_SANITIZE  e.g. "address,undefined" (the asan preset): every ukfpano target is
 #                     compiled with it, and everything linking one is linked with it.
 #   UKFPANO_FUZZ      coverage instrumentation for libFuzzer (scripts/fuzz.sh, clang only).
 set(UKFPANO_SANITIZE "" CACHE STRING "sanitizers for every ukfpano target, e.g. address,undefined")
@@ -20,4 +21,17 @@ function(ukfpano_warnings target)
   if(UKFPANO_FUZZ)
     target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
+endfunction()
+
+# ukfpano_library(NAME SOURCE...): the library of one folder: target ukfpano_NAME, alias
+# ukfpano::NAME, C++20, the folder's include/ as its public headers (include/ once installed),
+# the warnings above.
+function(ukfpano_library name)
+  add_library(ukfpano_${name} ${ARGN})
+  add_library(ukfpano::${name} ALIAS ukfpano_${name})
+  target_compile_features(ukfpano_${name} PUBLIC cxx_std_20)
+  target_include_directories(ukfpano_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:include>)
+  ukfpano_warnings(ukfpano_${name})
 endfunction()

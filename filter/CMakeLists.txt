@@ -8,7 +8,7 @@ ukfpano_embed_json(${PROJECT_SOURCE_DIR}/data/calibration.json
   ${UKFPANO_FILTER_GENERATED}/ukfpano/filter/detail/shipped_calibration.hpp
   ukfpano::detail::shipped_calibration)
 
-add_library(ukfpano_filter
+ukfpano_library(filter
   src/quaternion.cpp
   src/static_interval.cpp
   src/faults.cpp
@@ -19,13 +19,7 @@ add_library(ukfpano_filter
   src/interpolation.cpp
   src/tuning.cpp
 )
-add_library(ukfpano::filter ALIAS ukfpano_filter)
-target_compile_features(ukfpano_filter PUBLIC cxx_std_20)
-target_include_directories(ukfpano_filter PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${UKFPANO_FILTER_GENERATED}>
-  $<INSTALL_INTERFACE:include>)
+target_include_directories(ukfpano_filter PUBLIC $<BUILD_INTERFACE:${UKFPANO_FILTER_GENERATED}>)
 target_link_libraries(ukfpano_filter PUBLIC ukfpano::core Eigen3::Eigen)
-ukfpano_warnings(ukfpano_filter)
 # errno from libm is never read here; without it sqrt inlines and sin/cos fuse (UKF hot path).
 target_compile_options(ukfpano_filter PRIVATE -fno-math-errno)

@@ -431,7 +431,7 @@ def markdown(est, ren, args, estimate=None, render=None):
          "estimate is scored by `ukfpano evaluate` (heading aligned once per set, Vicon lag "
          "estimated from the IMU, Vicon faults masked). ukfpano runs its shipped parameters "
          "(tuned on sets 1-9, like the peers' gains); its leave-one-out figure, with calibration "
-         "and Q/R learned without the set, is 1.82 deg (docs/filter.md). Speed: samples/s of "
+         "and Q/R learned without the set, is in docs/filter.md. Speed: samples/s of "
          "each tool's own loop in this process (Python for the peers, `bench estimate` for "
          "ukfpano). The CSV streams carry the recordings' stuck-gyro faults (sets 1, 2, 4, 5, 8, "
          "9) undetected for every tool, ukfpano included: its flat-line detector works on raw "
