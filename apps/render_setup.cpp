@@ -12,17 +12,14 @@
 namespace ukfpano::app {
 
 void RotationSource::addOptions(CLI::App& c) {
-  auto* r = c.add_option("--rotations", rotations, "orientation CSV written by `ukfpano estimate`");
-  auto* v = c.add_option("--vicon", vicon, "Vicon file viconRotN.mat");
-  auto* i = c.add_option("--imu", imu, "raw IMU file imuRawN.mat (filtered with the defaults)");
-  r->excludes(v)->excludes(i);
-  v->excludes(i);
+  CLI::Option_group* g = c.add_option_group("rotations", "exactly one source of rotations");
+  g->add_option("--rotations", rotations, "orientation CSV written by `ukfpano estimate`");
+  g->add_option("--vicon", vicon, "Vicon file viconRotN.mat");
+  g->add_option("--imu", imu, "raw IMU file imuRawN.mat (filtered with the defaults)");
+  g->require_option(1);
 }
 
 RotationLog RotationSource::load() const {
-  const int given = !rotations.empty() + !vicon.empty() + !imu.empty();
-  if (given != 1)
-    throw CLI::ValidationError("rotations", "give exactly one of --rotations, --vicon, --imu");
   if (!rotations.empty()) return io::loadRotationCsv(rotations);
   if (!vicon.empty()) {
     std::vector<FaultInterval> faults;

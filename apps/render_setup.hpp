@@ -16,7 +16,8 @@
 namespace ukfpano::app {
 
 /// Exactly one of --rotations (estimate CSV), --vicon (viconRotN.mat, faults marked invalid),
-/// --imu (raw IMU, filtered here with the shipped calibration and parameters).
+/// --imu (raw IMU, filtered here with the shipped calibration and parameters); CLI11 refuses
+/// none or several when parsing.
 struct RotationSource {
   std::string rotations, vicon, imu;
   void addOptions(CLI::App& c);
