@@ -1,3 +1,6 @@
+#include <numbers>
+#include <optional>
+
 #include "test_support.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/evaluation.hpp"
@@ -51,6 +54,61 @@ TEST(Simulator, StaticStartIsDetectedAndGivesTheBias) {
   // The simulated rest lasts 1.5 s; motion ramps in smoothly, so detection ends a little later.
   EXPECT_NEAR(st->t_end - st->t_start, o.static_s, 0.3);
   EXPECT_LT((st->mean_counts.tail<3>() - o.gyro_bias_counts).cwiseAbs().maxCoeff(), 0.2);
+}
+
+/// The panorama capture: a static start the filter initialises from, then per row the optical
+/// axis holds the row's elevation through one full yaw turn in the row's direction, with a
+/// small roll. Clean, it raises no fault; a stuck channel is found where it was injected.
+TEST(Simulator, PanoramaCaptureTurnsFullCirclesAtTheRowElevations) {
+  sim::SimulatorOptions o;
+  o.motion = sim::Motion::kPanoramaCapture;
+  const sim::SimulatedRecording s = sim::simulateImu(o);
+  EXPECT_EQ(s.raw.counts[1234], sim::simulateImu(o).raw.counts[1234]);
+  const std::vector<sim::CaptureRow> rows = sim::panoramaCaptureRows(o);
+  ASSERT_EQ(rows.size(), o.capture.row_elevations_deg.size());
+  EXPECT_NEAR(rows.back().t_turn_end_s + o.capture.pause_s, o.duration_s, 1e-9);
+
+  const auto st = detectInitialStatic(s.raw);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_GT(st->t_end - sim::kStartTimeS, o.static_s - 0.3);
+  EXPECT_LT(st->t_end - sim::kStartTimeS, rows.front().t_change_s);
+
+  const double deg = std::numbers::pi / 180.0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    SCOPED_TRACE("row " + std::to_string(i));
+    const sim::CaptureRow& row = rows[i];
+    EXPECT_NEAR(row.elevation_rad, o.capture.row_elevations_deg[i] * deg, 1e-12);
+    EXPECT_EQ(row.direction, i % 2 == 0 ? 1 : -1);
+    double elevation_error_rad = 0.0;
+    double turned_rad = 0.0;
+    std::optional<double> azimuth_rad;
+    for (std::size_t k = 0; k < s.truth.size(); ++k) {
+      const double t = s.truth.t[k] - sim::kStartTimeS;
+      if (t < row.t_turn_start_s || t > row.t_turn_end_s) continue;
+      const Vec3 axis_world = s.truth.q_world_body[k] * Vec3::UnitX();
+      elevation_error_rad =
+          std::max(elevation_error_rad, std::abs(std::asin(axis_world.z()) - row.elevation_rad));
+      const double a = std::atan2(axis_world.y(), axis_world.x());
+      if (azimuth_rad) turned_rad += wrapAngle(a - *azimuth_rad);
+      azimuth_rad = a;
+    }
+    // Hand jitter (0.6 deg peak per axis) moves the axis off the row and the turn's ends.
+    EXPECT_LT(elevation_error_rad, 1.0 * deg);
+    EXPECT_NEAR(turned_rad, row.direction * 2 * std::numbers::pi, 2.5 * deg);
+  }
+  double roll_rad = 0.0;
+  for (const Quat& q : s.truth.q_world_body)
+    roll_rad = std::max(roll_rad, std::abs(rollPitchYaw(q)[0]));
+  EXPECT_LT(roll_rad, 5.0 * deg);  // the 3 deg slow roll plus jitter
+
+  EXPECT_TRUE(prepareImu(s.raw, o.sensor).faults.empty());
+  o.stuck_channels = {{.channel = kWy, .t_start_s = 10.0, .duration_s = 2.0, .count = 390}};
+  const PreparedImu stuck = prepareImu(sim::simulateImu(o).raw, o.sensor);
+  ASSERT_EQ(stuck.faults.size(), 1u);
+  EXPECT_EQ(stuck.faults[0].channel, "wy");
+  EXPECT_EQ(stuck.faults[0].kind, "flat_line");
+  EXPECT_NEAR(stuck.faults[0].t_start - sim::kStartTimeS, 10.0, 0.012);
+  EXPECT_NEAR(stuck.faults[0].t_end - stuck.faults[0].t_start, 2.0, 0.024);
 }
 
 /// Stated bound: on the simulated 60 s of hand-held-like motion (2.5 rad/s peaks, 0.05 g
