@@ -1,12 +1,13 @@
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
 
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
 #include "ukfpano/filter/evaluation.hpp"
-#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -14,9 +15,10 @@
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/stitch.hpp"
+#include "ukfpano/render/vulkan_error.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/sim/procedural_world.hpp"
 #include "ukfpano/sim/synth.hpp"
-#include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::app {
 namespace {
@@ -54,16 +56,51 @@ FrameStack synthesizeFrames(const RotationLog& truth, const Rgba8Image& world, d
   return sim::GpuSynthesizer(*renderer.context()).render(s);
 }
 
+/// The panorama capture the demo simulates, with the faults the pipeline must survive.
+sim::SimulatorOptions demoRecording(unsigned seed) {
+  sim::SimulatorOptions o;
+  o.seed = seed;
+  o.motion = sim::Motion::kPanoramaCapture;
+  const std::vector<sim::CaptureRow> rows = sim::panoramaCaptureRows(o);
+  // wz stuck at 382 counts for 2 s, as in ESE650 set 4, while the camera tilts from the first
+  // row to the second. Masked, the axis is propagated at zero rate: gravity cannot observe
+  // heading, so what it misses stays lost, here only hand jitter. Integrated, the stuck
+  // 12 counts would add a false 12 deg/s about body z.
+  o.stuck_channels = {
+      {.channel = kWz, .t_start_s = rows[0].t_turn_end_s + 0.25, .duration_s = 2.0}};
+  // A jostle halfway through the third row's turn: 0.5 g sideways for 0.3 s.
+  o.linear_bursts = {{.t_start_s = 0.5 * (rows[2].t_turn_start_s + rows[2].t_turn_end_s),
+                      .duration_s = 0.3,
+                      .peak_accel_world_g = Vec3(0.0, 0.5, 0.0)}};
+  return o;
+}
+
+/// Fraction of the sphere's solid angle an equirectangular panorama covers (alpha > 0): rows
+/// weigh cos(elevation), so the stretched rows near the poles count for what they cover.
+double sphereCoveredFraction(const Rgba8Image& pano) {
+  double covered = 0.0;
+  double total = 0.0;
+  for (int row = 0; row < pano.height; ++row) {
+    const double elevation_rad = (0.5 - (row + 0.5) / pano.height) * std::numbers::pi;
+    int n = 0;
+    for (int col = 0; col < pano.width; ++col) n += pano.at(col, row)[3] != 0;
+    covered += n * std::cos(elevation_rad);
+    total += pano.width * std::cos(elevation_rad);
+  }
+  return covered / total;
+}
+
 int runDemo(const DemoArgs& a) {
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) throw io::InputError(a.out_dir, "cannot create output folder: " + ec.message());
-  sim::SimulatorOptions so;
-  so.seed = a.seed;
-  std::fprintf(stderr, "demo: simulating %.0f s of raw ESE650-format IMU data (seed %u)\n",
+  const sim::SimulatorOptions so = demoRecording(a.seed);
+  std::fprintf(stderr,
+               "demo: simulating a %.0f s panorama capture, raw ESE650-format IMU data (seed %u)\n",
                so.duration_s, a.seed);
   const sim::SimulatedRecording recording = sim::simulateImu(so);
   const PreparedImu imu = prepareImu(recording.raw, so.sensor);
+  printFaultSummary("demo: simulated IMU", imu.faults, recording.raw.t.front());
   const FilterParams params;  // shipped
   const FilterResult ukf = runFilter(imu, params, FilterMode::kUkf);
   const FilterResult pred = runFilter(imu, params, FilterMode::kPredict);
@@ -74,7 +111,7 @@ int runDemo(const DemoArgs& a) {
   if (!m_ukf || !m_pred) throw std::runtime_error("demo: evaluation failed");
   const std::filesystem::path dir(a.out_dir);
   io::writeRotationCsv(dir / "rot.csv", ukf_log);
-  writeRpyPlot(dir / "rpy.png", "demo: simulated motion",
+  writeRpyPlot(dir / "rpy.png", "demo: simulated panorama capture",
                {{"truth", &recording.truth},
                 {"gyro only", &pred_log, 0, headingRad(m_pred)},
                 {"UKF", &ukf_log, 0, headingRad(m_ukf)}},
@@ -98,6 +135,7 @@ int runDemo(const DemoArgs& a) {
   media::writeImage(dir / "panorama.png", pano);
   const Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
   const double psnr = media::psnrWhereCovered(pano, world_small, pano);
+  const double covered = sphereCoveredFraction(pano);
 
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
                       {"predict", io::toJson(*m_pred)},
@@ -107,14 +145,15 @@ int runDemo(const DemoArgs& a) {
                        {{"frames", job.size()},
                         {"size", {a.width, a.width / 2}},
                         {"renderer", renderer->description()},
+                        {"covered_fraction", covered},
                         {"psnr_vs_world_db", psnr}}}};
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
   std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
               m_ukf->geodesic_mean_deg, m_pred->geodesic_mean_deg, ukf.t.size());
   std::printf(
-      "panorama: %zu frames stitched with the UKF rotations, PSNR %.1f dB against the "
-      "world\n",
-      job.size(), psnr);
+      "panorama: %zu frames stitched with the UKF rotations, %.1f %% of the sphere covered, "
+      "PSNR %.1f dB against the world\n",
+      job.size(), 100.0 * covered, psnr);
   std::printf("wrote %s, %s, %s, %s\n", (dir / "panorama.png").c_str(), (dir / "rot.csv").c_str(),
               (dir / "rpy.png").c_str(), (dir / "metrics.json").c_str());
   return kExitOk;

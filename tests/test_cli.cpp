@@ -69,13 +69,23 @@ TEST_F(Cli, DemoRunsWithoutInputFiles) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"panorama.png", "rot.csv", "rpy.png", "metrics.json"})
     EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
-  // Stitched with the filter's rotations (about 1.5 deg off), the panorama still matches the
-  // built-in world (about 25 dB); a convention error anywhere in the chain (axes, panorama
+  // Stitched with the filter's rotations (about 2 deg off), the panorama still matches the
+  // built-in world (about 24.7 dB); a convention error anywhere in the chain (axes, panorama
   // layout, clock) misplaces the content and falls far below the bound.
   std::ifstream in(dir_ / "demo" / "metrics.json");
   const auto metrics = nlohmann::json::parse(in);
   EXPECT_GT(metrics["panorama"]["psnr_vs_world_db"].get<double>(), 22.0);
   EXPECT_GT(metrics["panorama"]["frames"].get<int>(), 500);
+  // Fraction of the sphere covered, measured 0.988: the capture's rows reach +-81 deg, so
+  // only the polar caps stay empty. A 1 deg gap between two rows would cost about 0.007.
+  constexpr double kMinCoveredFraction = 0.98;
+  EXPECT_GT(metrics["panorama"]["covered_fraction"].get<double>(), kMinCoveredFraction);
+  // The one fault injected, wz stuck for 2 s, is found, and the capture raises no other.
+  const auto& faults = metrics["faults"];
+  ASSERT_EQ(faults.size(), 1u) << faults.dump();
+  EXPECT_EQ(faults[0]["channel"], "wz");
+  EXPECT_EQ(faults[0]["kind"], "flat_line");
+  EXPECT_NEAR(faults[0]["t_end"].get<double>() - faults[0]["t_start"].get<double>(), 2.0, 0.03);
 }
 
 TEST_F(Cli, EstimateOnRealDataReportsFaultsAndAccuracy) {
