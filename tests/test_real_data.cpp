@@ -23,53 +23,125 @@ std::vector<TrainingSet> loadTrainingSets() {
     UKFPANO_REQUIRE_DATA(test::viconFile(n)); \
   }
 
-/// The accuracy target of issue 2, leave-one-out: each set filtered with calibration and Q/R
-/// learned without it. Deterministic (no randomness anywhere in learning or filtering).
+/// Upper bounds on one set's errors against Vicon (deg).
+struct SetBounds {
+  double geodesic_mean, roll_rms, pitch_rms;
+};
+
+/// Leave-one-out UKF errors of sets 1-9, bounds measured + 10-15 % (measured 2026-12-15, in
+/// deg, geodesic mean / roll RMS / pitch RMS, on the row's right). Issue 2's targets were
+/// 8 / 2 / 2 deg per set.
+constexpr SetBounds kLeaveOneOutBounds[9] = {
+    {0.61, 0.46, 0.46},  // set 1: 0.538 / 0.408 / 0.409
+    {1.35, 0.52, 0.64},  // set 2: 1.219 / 0.458 / 0.569
+    {0.99, 0.65, 0.64},  // set 3: 0.881 / 0.576 / 0.566
+    {7.8, 1.6, 1.13},    // set 4: 6.965 / 1.410 / 1.007
+    {2.15, 1.5, 1.2},    // set 5: 1.923 / 1.338 / 1.076
+    {1.06, 1.17, 0.65},  // set 6: 0.944 / 1.044 / 0.574
+    {1.25, 1.06, 0.66},  // set 7: 1.120 / 0.945 / 0.588
+    {0.82, 0.6, 0.65},   // set 8: 0.731 / 0.528 / 0.579
+    {2.35, 0.95, 1.05},  // set 9: 2.096 / 0.839 / 0.933
+};
+/// Mean over the nine sets of the leave-one-out geodesic mean error (deg). Measured 1.824 deg
+/// (2026-12-15); 10 % margin (issue 2's target was 3.5 deg).
+constexpr double kLeaveOneOutMeanDeg = 2.0;
+
+/// Issue 2's accuracy test, leave-one-out: each set filtered with calibration and Q/R learned
+/// without it. Deterministic (no randomness anywhere in learning or filtering).
 TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
   REQUIRE_ALL_SETS();
   const std::vector<TrainingSet> sets = loadTrainingSets();
   const auto loo = leaveOneOut(sets, FilterParams{});
+  ASSERT_EQ(loo.size(), std::size(kLeaveOneOutBounds));
   double sum = 0, predict_sum = 0;
-  for (const LeaveOneOutEntry& e : loo) {
+  for (std::size_t i = 0; i < loo.size(); ++i) {
+    const LeaveOneOutEntry& e = loo[i];
+    const SetBounds& bound = kLeaveOneOutBounds[i];
     SCOPED_TRACE(e.name);
-    EXPECT_LE(e.ukf.geodesic_mean_deg, 8.0);
-    EXPECT_LE(e.ukf.roll_rms_deg, 2.0);
-    EXPECT_LE(e.ukf.pitch_rms_deg, 2.0);
+    EXPECT_LE(e.ukf.geodesic_mean_deg, bound.geodesic_mean);
+    EXPECT_LE(e.ukf.roll_rms_deg, bound.roll_rms);
+    EXPECT_LE(e.ukf.pitch_rms_deg, bound.pitch_rms);
     sum += e.ukf.geodesic_mean_deg;
     predict_sum += e.predict.geodesic_mean_deg;
     RecordProperty(e.name + "_geodesic_mean_deg", std::to_string(e.ukf.geodesic_mean_deg));
   }
   const double mean = sum / static_cast<double>(loo.size());
-  EXPECT_LE(mean, 3.5);
+  EXPECT_LE(mean, kLeaveOneOutMeanDeg);
   EXPECT_LT(mean, predict_sum / static_cast<double>(loo.size()));  // the UKF beats gyro only
   RecordProperty("loo_geodesic_mean_deg", std::to_string(mean));
 }
+
+/// Shipped defaults on sets 1-9: upper bounds on the UKF's geodesic mean error (deg) and on
+/// the magnitude of the estimated Vicon lag (s, found on a 0.5 ms grid). Measured 2026-12-15
+/// (on the row's right); error bounds measured + 10-15 %, lag bounds measured + 10-15 % or
+/// + 1 ms (two grid steps), whichever is more. The earlier bounds were 8 deg and 50 ms.
+struct ShippedBounds {
+  double geodesic_mean_deg, abs_lag_s;
+};
+constexpr ShippedBounds kShippedBounds[9] = {
+    {0.57, 0.031},   // set 1: 0.507 deg, lag 27.5 ms
+    {1.35, 0.026},   // set 2: 1.209 deg, lag 23.0 ms
+    {1.04, 0.001},   // set 3: 0.925 deg, lag 0.0 ms
+    {7.8, 0.009},    // set 4: 6.969 deg, lag 8.0 ms
+    {2.0, 0.011},    // set 5: 1.766 deg, lag 9.5 ms
+    {0.98, 0.0015},  // set 6: 0.871 deg, lag 0.5 ms
+    {1.04, 0.006},   // set 7: 0.922 deg, lag 5.0 ms
+    {0.81, 0.004},   // set 8: 0.722 deg, lag 3.0 ms
+    {2.35, 0.0065},  // set 9: 2.087 deg, lag 5.5 ms
+};
 
 /// Shipped defaults (learned on all of 1-9) on the training sets themselves.
 TEST(RealData, ShippedDefaultsTrackEverySet) {
   REQUIRE_ALL_SETS();
   const Calibration cal = Calibration::shipped();
   const FilterParams params;  // shipped
-  for (const TrainingSet& s : loadTrainingSets()) {
+  const std::vector<TrainingSet> sets = loadTrainingSets();
+  ASSERT_EQ(sets.size(), std::size(kShippedBounds));
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const TrainingSet& s = sets[i];
     const EvaluationSet e = prepareEvaluationSet(s, cal);
     const Metrics m = evaluateSet(e, params, FilterMode::kUkf);
-    EXPECT_LT(m.geodesic_mean_deg, 8.0) << s.name;
-    EXPECT_LT(std::abs(e.vicon_lag_s), 0.05) << s.name;
+    EXPECT_LT(m.geodesic_mean_deg, kShippedBounds[i].geodesic_mean_deg) << s.name;
+    EXPECT_LT(std::abs(e.vicon_lag_s), kShippedBounds[i].abs_lag_s) << s.name;
   }
 }
+
+/// Learned sensitivity / datasheet sensitivity, per axis: bounds on |ratio - 1|. Measured
+/// 2026-12-15 (on the right); 10-18 % margin (rounded). The earlier bound was 0.15 (15 %).
+constexpr double kAccelSensitivityDeviation[3] = {
+    0.025,  // x: ratio 0.9779 (0.0221 off)
+    0.019,  // y: ratio 0.9827 (0.0173 off)
+    0.015,  // z: ratio 0.9864 (0.0136 off)
+};
+constexpr double kGyroSensitivityDeviation[3] = {
+    0.095,  // x: ratio 0.9157 (0.0843 off)
+    0.06,   // y: ratio 0.9466 (0.0534 off)
+    0.04,   // z: ratio 1.0358 (0.0358 off)
+};
+/// Gyro cross-axis terms as a fraction of the row's diagonal term, bounds on |g(i,j) / g(i,i)|.
+/// Measured 2026-12-15: 0.0082 0.0154 / 0.0106 0.0056 / 0.0092 0.0033 (off-diagonal, row by
+/// row); 10-18 % margin (rounded). The earlier bound was 0.05 for every term.
+constexpr double kGyroCrossAxis[3][3] = {
+    {0.0, 0.0092, 0.017},
+    {0.012, 0.0, 0.0064},
+    {0.0104, 0.0037, 0.0},
+};
 
 TEST(RealData, LearnedCalibrationIsPhysical) {
   REQUIRE_ALL_SETS();
   const std::vector<TrainingSet> sets = loadTrainingSets();
   const Calibration c = learnCalibration(sets);
   const Calibration d = Calibration::datasheet();
-  // Same signs as the datasheet (Ax, Ay negated), sensitivities within 15 %, small cross-axis.
+  // Same signs as the datasheet (Ax, Ay negated), sensitivities near it, small cross-axis.
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(c.accel_matrix(i, i) / d.accel_matrix(i, i), 1.0, 0.15) << i;
-    EXPECT_NEAR(c.gyro_matrix(i, i) / d.gyro_matrix(i, i), 1.0, 0.15) << i;
+    EXPECT_NEAR(c.accel_matrix(i, i) / d.accel_matrix(i, i), 1.0, kAccelSensitivityDeviation[i])
+        << i;
+    EXPECT_NEAR(c.gyro_matrix(i, i) / d.gyro_matrix(i, i), 1.0, kGyroSensitivityDeviation[i]) << i;
     for (int j = 0; j < 3; ++j)
       if (i != j) {
-        EXPECT_LT(std::abs(c.gyro_matrix(i, j)), 0.05 * std::abs(c.gyro_matrix(i, i)));
+        EXPECT_LT(std::abs(c.gyro_matrix(i, j)),
+                  kGyroCrossAxis[i][j] * std::abs(c.gyro_matrix(i, i)))
+            << i << "," << j;
       }
   }
 }
