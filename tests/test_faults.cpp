@@ -43,6 +43,11 @@ TEST(Faults, NoFalseAlarmsOnCleanSimulatedMotionOrRest) {
   }
 }
 
+/// Tilt RMS errors (deg) with the injected 3 s gyro fault handled. Measured roll 1.087 and
+/// pitch 0.858 deg (2026-12-15); 10 % and 11 % margin (both were 3 deg).
+constexpr double kFaultRollRmsDeg = 1.2;
+constexpr double kFaultPitchRmsDeg = 0.95;
+
 TEST(Faults, FilterSurvivesGyroFaultBetterThanIntegratingIt) {
   sim::SimulatedRecording recording = sim::simulateImu({.seed = 5});
   injectGyroFault(recording.raw, 2000, 2300);
@@ -56,8 +61,8 @@ TEST(Faults, FilterSurvivesGyroFaultBetterThanIntegratingIt) {
       *evaluate(runFilter(ignored, p, FilterMode::kUkf).asRotationLog(), recording.truth);
   // Heading through a 3 s gap of fast motion is lost either way; tilt must stay sane.
   EXPECT_LT(with.roll_rms_deg + with.pitch_rms_deg, without.roll_rms_deg + without.pitch_rms_deg);
-  EXPECT_LT(with.roll_rms_deg, 3.0);
-  EXPECT_LT(with.pitch_rms_deg, 3.0);
+  EXPECT_LT(with.roll_rms_deg, kFaultRollRmsDeg);
+  EXPECT_LT(with.pitch_rms_deg, kFaultPitchRmsDeg);
 }
 
 TEST(Faults, DetectsViconNanNonRotationAndJumps) {

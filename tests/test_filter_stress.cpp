@@ -63,9 +63,14 @@ struct Motion {
   return ::testing::AssertionSuccess();
 }
 
+/// Worst tilt over the million random steps (deg). Measured 0.798 deg (3-D state) and
+/// 0.805 deg (6-D) (2026-12-15); 12 % margin over the worse (was 3 deg).
+constexpr double kRandomMotionTiltDeg = 0.9;
+
 /// Stated bound: 10^6 steps (about 2.8 h at 100 Hz) of rates up to 8 rad/s per axis, changing
 /// at random, 0.05 g linear acceleration: the covariance stays symmetric positive definite,
-/// the quaternion unit, and tilt within 3 deg at every step after the first second.
+/// the quaternion unit, and tilt within kRandomMotionTiltDeg at every step after the first
+/// second.
 void stressRandomMotion(bool bias_state) {
   FilterParams p;  // shipped
   p.bias_state = bias_state;
@@ -84,7 +89,8 @@ void stressRandomMotion(bool bias_state) {
     if (k >= 100) worst_tilt = std::max(worst_tilt, tiltError(e.q_world_body, m.q));
   }
   EXPECT_EQ(unhealthy, 0u);
-  EXPECT_LT(worst_tilt, 3 * kDeg) << "worst tilt " << worst_tilt / kDeg << " deg";
+  EXPECT_LT(worst_tilt, kRandomMotionTiltDeg * kDeg)
+      << "worst tilt " << worst_tilt / kDeg << " deg";
   EXPECT_EQ(filter.skipped(), 0u);
   std::printf("%s state: worst tilt %.2f deg over 1e6 steps, %zu resets\n",
               bias_state ? "6-D" : "3-D", worst_tilt / kDeg, filter.resets());
@@ -93,9 +99,13 @@ void stressRandomMotion(bool bias_state) {
 TEST(FilterStress, MillionStepsOfFastRandomMotion3D) { stressRandomMotion(false); }
 TEST(FilterStress, MillionStepsOfFastRandomMotion6D) { stressRandomMotion(true); }
 
+/// Tilt 2 s after each gap of 1-5 s (deg). Measured 0.517, 0.191, 0.519, 0.103, 0.256 deg
+/// (2026-12-15); 12-17 % margin (rounded; was 5 deg after every gap).
+constexpr double kTiltAfterGapDeg[5] = {0.58, 0.22, 0.59, 0.12, 0.29};
+
 /// Degenerate time: repeated timestamps (dt = 0) and gaps of 1-5 s (the gyro reading after the
 /// gap is applied over the whole gap). Stated bound: healthy throughout, and tilt back under
-/// 5 deg within 2 s of data after each gap.
+/// kTiltAfterGapDeg within 2 s of data after each gap.
 TEST(FilterStress, ZeroDtAndGapsOfSeconds) {
   OrientationFilter filter(FilterParams{});
   Motion m;
@@ -115,14 +125,19 @@ TEST(FilterStress, ZeroDtAndGapsOfSeconds) {
     }
     const double tilt = tiltError(filter.estimate().q_world_body, m.q);
     std::printf("gap of %d s: tilt %.2f deg 2 s later\n", 1 + gap, tilt / kDeg);
-    EXPECT_LT(tilt, 5 * kDeg) << "gap " << 1 + gap;
+    EXPECT_LT(tilt, kTiltAfterGapDeg[gap] * kDeg) << "gap " << 1 + gap;
   }
   EXPECT_EQ(filter.skipped(), 0u);
 }
 
+/// Tilt after 3 s of clean data following free fall and saturation (deg). Measured 1.750 deg
+/// (2026-12-15); 14 % margin (was 5 deg).
+constexpr double kTiltAfterSaturationDeg = 2.0;
+
 /// Free fall (|a| ~ 0 for 2 s) and saturation (accelerometer clipped at 1.2 g, gyro at
 /// 4 rad/s while the motion reaches 8): no update is made in free fall, nothing goes
-/// non-finite, and tilt recovers under 5 deg within 3 s of clean data afterwards.
+/// non-finite, and tilt recovers under kTiltAfterSaturationDeg within 3 s of clean data
+/// afterwards.
 TEST(FilterStress, FreeFallAndSaturation) {
   OrientationFilter filter(FilterParams{});
   Motion m;
@@ -159,19 +174,25 @@ TEST(FilterStress, FreeFallAndSaturation) {
   }
   const double tilt = tiltError(filter.estimate().q_world_body, m.q);
   std::printf("after free fall and saturation: tilt %.2f deg\n", tilt / kDeg);
-  EXPECT_LT(tilt, 5 * kDeg);
+  EXPECT_LT(tilt, kTiltAfterSaturationDeg * kDeg);
 }
+
+/// Tilt at +-90 deg pitch. Both measured 2.1e-8 rad (1.2e-6 deg), the resolution of acos near 1,
+/// after the initialisation and at worst over the run (2026-12-15); the bounds leave a few
+/// times that (were 1e-6 rad and 1 deg).
+constexpr double kPoleInitialTiltRad = 1e-7;
+constexpr double kPoleTiltDeg = 1e-5;
 
 /// Pitch at exactly +-90 deg (roll and yaw degenerate in Euler angles, not in quaternions):
 /// initialised from gravity alone and held for 10 s, then rotated about the vertical body
-/// axis. Stated bound: tilt under 1 deg throughout.
+/// axis. Stated bound: tilt under kPoleTiltDeg throughout.
 TEST(FilterStress, PitchAtPlusMinus90Degrees) {
   for (double pitch : {90 * kDeg, -90 * kDeg}) {
     const Quat q0 = fromRollPitchYaw(0.0, pitch, 0.3);
     OrientationFilter filter(FilterParams{});
     const Vec3 up = q0.conjugate() * Vec3::UnitZ();
     filter.update(0.0, Vec3::Zero(), up);
-    EXPECT_LT(tiltError(filter.estimate().q_world_body, q0), 1e-6);
+    EXPECT_LT(tiltError(filter.estimate().q_world_body, q0), kPoleInitialTiltRad);
     Quat q = q0;
     const Vec3 spin = up * 1.5;  // about world vertical, seen in the body frame
     double worst = 0.0;
@@ -183,9 +204,13 @@ TEST(FilterStress, PitchAtPlusMinus90Degrees) {
       worst = std::max(worst, tiltError(e.q_world_body, q));
     }
     std::printf("pitch %+.0f deg: worst tilt %.3f deg\n", pitch / kDeg, worst / kDeg);
-    EXPECT_LT(worst, 1 * kDeg) << "pitch " << pitch / kDeg;
+    EXPECT_LT(worst, kPoleTiltDeg * kDeg) << "pitch " << pitch / kDeg;
   }
 }
+
+/// Largest error of an estimate equal to the truth, lost frames skipped (deg). Measured exactly
+/// 0 (2026-12-15); a small absolute margin (was 1e-3 deg).
+constexpr double kNanViconMaxErrorDeg = 1e-5;
 
 /// Vicon with NaN frames (tracking lost; the loader marks them invalid) and a run of frames
 /// that are all NaN: the metrics skip them and stay finite.
@@ -209,7 +234,7 @@ TEST(FilterStress, ViconWithNanFramesGivesFiniteMetrics) {
   ASSERT_TRUE(m.has_value());
   EXPECT_TRUE(std::isfinite(m->geodesic_mean_deg) && std::isfinite(m->geodesic_max_deg) &&
               std::isfinite(m->roll_rms_deg) && std::isfinite(m->yaw_rms_deg));
-  EXPECT_LT(m->geodesic_max_deg, 1e-3);
+  EXPECT_LT(m->geodesic_max_deg, kNanViconMaxErrorDeg);
   EXPECT_GE(m->frames_skipped, lost_frames);
   EXPECT_EQ(m->frames_evaluated + m->frames_skipped, 1000u);
 }

@@ -11,10 +11,13 @@ using test::IsNear;
 
 constexpr double kDeg = M_PI / 180.0;
 
+/// Geodesic mean error of the streaming filter against the simulated truth (seed 7). Measured
+/// 0.434 deg (2026-12-15); 15 % margin (was 5 deg).
+constexpr double kStreamingGeodesicMeanDeg = 0.5;
+
 /// The streaming filter on the simulated recording, sample by sample in calibrated units,
-/// with no static-interval or fault preprocessing: stated bound 5 deg geodesic mean against
-/// the truth (the batch path, with its static-start initialisation, is held to the same bound
-/// in test_simulator).
+/// with no static-interval or fault preprocessing, against the truth (the batch path, with its
+/// static-start initialisation, is held to its own measured bounds in test_simulator).
 TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
   const sim::SimulatorOptions o{.seed = 7};
   const sim::SimulatedRecording recording = sim::simulateImu(o);
@@ -30,7 +33,7 @@ TEST(OrientationFilter, StreamingSamplesTrackTheSimulatedTruth) {
     estimate.valid.push_back(true);
   }
   const Metrics m = *evaluate(estimate, recording.truth);
-  EXPECT_LT(m.geodesic_mean_deg, 5.0);
+  EXPECT_LT(m.geodesic_mean_deg, kStreamingGeodesicMeanDeg);
   EXPECT_GT(filter.updates(), imu.samples.size() / 2);
   EXPECT_EQ(filter.resets(), 0u);
 }
@@ -61,7 +64,7 @@ TEST(OrientationFilter, FirstSampleGivesRollAndPitchFromGravity) {
   const OrientationEstimate e = filter.update(10.0, Vec3::Zero(), up_in_body);
   EXPECT_EQ(e.step, StepKind::kInitialised);
   EXPECT_TRUE(filter.initialized());
-  EXPECT_TRUE(IsNear(e.q_world_body, q, test::tol::kIterative));
+  EXPECT_TRUE(IsNear(e.q_world_body, q, test::tol::kRoundOff));  // measured 5.6e-17 rad
   EXPECT_DOUBLE_EQ(e.t, 10.0);
 }
 
@@ -82,8 +85,10 @@ TEST(OrientationFilter, CovarianceStaysSymmetricPositiveDefiniteAndGrowsWithoutU
   }
   EXPECT_EQ(filter.rejected(), 100u);
   // 1 s at 0.1 rad/s about x. The sigma-point mean differs from the central path only at second
-  // order in the spread (bias sigma 0.01 rad/s), here ~2e-6 rad.
-  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, expMap(Vec3(0.1, 0, 0)), 1e-5));
+  // order in the spread of a bias state (~2e-6 rad with bias sigma 0.01 rad/s); the shipped
+  // filter has none, and follows it to round-off (measured 2.8e-17 rad, 2026-12-15; was 1e-5).
+  EXPECT_TRUE(
+      IsNear(filter.estimate().q_world_body, expMap(Vec3(0.1, 0, 0)), test::tol::kRoundOff));
 }
 
 TEST(OrientationFilter, RefusesNonFiniteInputAndTimeGoingBackwards) {
@@ -120,7 +125,8 @@ TEST(OrientationFilter, StuckGyroAxisIsPropagatedAtZeroRate) {
   filter.initialize(0.0, Quat::Identity());
   const std::uint8_t wz_stuck = 1u << kWz;
   for (int k = 1; k <= 50; ++k) filter.update(0.01 * k, Vec3(0, 0, 3.0), Vec3::UnitZ(), wz_stuck);
-  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, Quat::Identity(), 1e-6));
+  // Measured exactly 0 (2026-12-15; was 1e-6).
+  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, Quat::Identity(), test::tol::kRoundOff));
   // The stuck axis' uncertainty grows with fault_rate_noise, far beyond the healthy ones.
   const Mat3& P = filter.estimate().attitude_covariance;
   EXPECT_GT(P(2, 2), 100 * P(0, 0));

@@ -43,36 +43,65 @@ TEST(Simulator, IsDeterministicAndInEse650Format) {
   EXPECT_GT(a.raw.size(), 5000u);
 }
 
+/// Detected rest length minus the simulated 1.5 s (s). Measured 0.069 s (2026-12-15); 15 %
+/// margin (was 0.3 s).
+constexpr double kStaticLengthErrorS = 0.08;
+/// Largest error of the gyro bias taken from the rest (counts). Measured 0.184 counts
+/// (2026-12-15); the bound, unchanged, sits 9 % above it.
+constexpr double kStaticBiasErrorCounts = 0.2;
+
 TEST(Simulator, StaticStartIsDetectedAndGivesTheBias) {
   const sim::SimulatorOptions o;
   const sim::SimulatedRecording s = sim::simulateImu(o);
   const auto st = detectInitialStatic(s.raw);
   ASSERT_TRUE(st.has_value());
   // The simulated rest lasts 1.5 s; motion ramps in smoothly, so detection ends a little later.
-  EXPECT_NEAR(st->t_end - st->t_start, o.static_s, 0.3);
-  EXPECT_LT((st->mean_counts.tail<3>() - o.gyro_bias_counts).cwiseAbs().maxCoeff(), 0.2);
+  EXPECT_NEAR(st->t_end - st->t_start, o.static_s, kStaticLengthErrorS);
+  EXPECT_LT((st->mean_counts.tail<3>() - o.gyro_bias_counts).cwiseAbs().maxCoeff(),
+            kStaticBiasErrorCounts);
 }
 
+struct SimCase {
+  std::uint32_t seed;
+  bool bias_state;
+  double geodesic_mean_deg, roll_rms_deg, pitch_rms_deg;  ///< upper bounds
+};
+/// Bounds measured + 10-15 % (measured 2026-12-15, geodesic mean / roll RMS / pitch RMS in deg,
+/// on the row's right). The earlier bounds were 5 / 2 / 2 deg for every case.
+constexpr SimCase kSimCases[] = {
+    {1, false, 1.75, 0.75, 0.53},  // 1.564 / 0.666 / 0.469
+    {1, true, 0.89, 0.83, 0.59},   // 0.790 / 0.733 / 0.523
+    {2, false, 0.75, 0.52, 0.36},  // 0.661 / 0.457 / 0.317
+    {2, true, 1.2, 0.56, 0.42},    // 1.061 / 0.499 / 0.375
+    {3, false, 0.64, 0.7, 0.42},   // 0.563 / 0.618 / 0.372
+    {3, true, 0.78, 0.81, 0.47},   // 0.690 / 0.719 / 0.418
+};
+
 /// Stated bound: on the simulated 60 s of hand-held-like motion (2.5 rad/s peaks, 0.05 g
-/// linear acceleration, ESE650 noise and quantisation) the UKF stays within 5 deg geodesic
-/// mean and 2 deg roll/pitch RMS. (Gyro-only integration is not a useful yardstick here: the
-/// simulated gyro has exactly the calibration the filter assumes.)
+/// linear acceleration, ESE650 noise and quantisation) the UKF stays within the errors of
+/// kSimCases (all under 2 deg geodesic mean and 1 deg roll/pitch RMS). (Gyro-only integration
+/// is not a useful yardstick here: the simulated gyro has exactly the calibration the filter
+/// assumes.)
 TEST(Simulator, UkfErrorStaysWithinStatedBound) {
-  for (std::uint32_t seed : {1u, 2u, 3u}) {
-    for (bool bias : {false, true}) {
-      const SimRun r = runSimulation(seed, bias);
-      SCOPED_TRACE("seed " + std::to_string(seed) + (bias ? " bias state" : " 3-D"));
-      EXPECT_LT(r.ukf_metrics.geodesic_mean_deg, 5.0);
-      EXPECT_LT(r.ukf_metrics.roll_rms_deg, 2.0);
-      EXPECT_LT(r.ukf_metrics.pitch_rms_deg, 2.0);
-      EXPECT_EQ(r.ukf.numerical_resets, 0u);
-    }
+  for (const SimCase& c : kSimCases) {
+    const SimRun r = runSimulation(c.seed, c.bias_state);
+    SCOPED_TRACE("seed " + std::to_string(c.seed) + (c.bias_state ? " bias state" : " 3-D"));
+    EXPECT_LT(r.ukf_metrics.geodesic_mean_deg, c.geodesic_mean_deg);
+    EXPECT_LT(r.ukf_metrics.roll_rms_deg, c.roll_rms_deg);
+    EXPECT_LT(r.ukf_metrics.pitch_rms_deg, c.pitch_rms_deg);
+    EXPECT_EQ(r.ukf.numerical_resets, 0u);
   }
 }
 
+/// Band for the mean tilt NEES of seed 1. Measured 1.542 (2026-12-15); 12-13 % margin either way
+/// (was [0.2, 5], the band a consistent filter must lie in).
+constexpr double kMinTiltNees = 1.35;
+constexpr double kMaxTiltNees = 1.75;
+
 /// NEES of the observable (tilt) part of the error: with the default noise model it must lie
-/// in a consistent band, mean in [0.2, 5] for 2 degrees of freedom (the model is deliberately
-/// conservative about linear acceleration, so it may sit below 2, never far above).
+/// in a consistent band for 2 degrees of freedom (the model is deliberately conservative about
+/// linear acceleration, so it may sit below 2, never far above); kMinTiltNees and kMaxTiltNees
+/// hold it near its measured value.
 TEST(Simulator, TiltNeesIsConsistent) {
   const SimRun r = runSimulation(1, false);
   double sum = 0;
@@ -91,8 +120,8 @@ TEST(Simulator, TiltNeesIsConsistent) {
     ++n;
   }
   const double mean_nees = sum / static_cast<double>(n);
-  EXPECT_GT(mean_nees, 0.2);
-  EXPECT_LT(mean_nees, 5.0);
+  EXPECT_GT(mean_nees, kMinTiltNees);
+  EXPECT_LT(mean_nees, kMaxTiltNees);
   RecordProperty("tilt_nees_mean", std::to_string(mean_nees));
 }
 
