@@ -16,9 +16,6 @@ using namespace ukfpano::render;
 using namespace ukfpano::sim;
 using align::estimateTimeOffset;
 
-/// The accuracy target for the offset.
-constexpr double kOffsetTolerance = 0.010;
-
 /// Frames of `world` at `rate_hz` along the log, stamped ts = t_capture + offset.
 FrameStack synthAlong(const RotationLog& log, const Rgba8Image& world, double rate_hz,
                       double offset_s) {
@@ -34,21 +31,32 @@ struct Case {
   int set;
   double rate_hz;
   double offset_s;
+  double max_error_s, max_uncertainty_s, min_confidence;  ///< bounds
+};
+
+/// Bounds measured 2026-12-15 (on the row's right: error, uncertainty, confidence): error and
+/// uncertainty + 10-15 % (rounded), or a small absolute margin for set 8's error; confidence
+/// allowing 15-20 % more of 1 - confidence. The target was 10 ms for error and
+/// uncertainty, 0.3 for the confidence.
+constexpr Case kCases[] = {
+    {1, 10, -0.37, 0.35e-3, 0.12e-3, 0.81},   // 0.312 ms, 0.109 ms, 0.841
+    {4, 20, 0.45, 0.14e-3, 0.14e-3, 0.72},    // 0.125 ms, 0.122 ms, 0.761
+    {8, 15, -0.25, 0.02e-3, 0.015e-3, 0.84},  // -0.008 ms, 0.013 ms, 0.864
 };
 
 TEST(TimeAlignment, RecoversKnownOffsetsOnViconSets) {
   const auto world_file = dataDir() / "worlds/jordan_pond_4096x2048.jpg";
   UKFPANO_REQUIRE_DATA(world_file);
   const Rgba8Image world = media::readImage(world_file);
-  for (const Case& c : {Case{1, 10, -0.37}, Case{4, 20, 0.45}, Case{8, 15, -0.25}}) {
+  for (const Case& c : kCases) {
     UKFPANO_REQUIRE_DATA(viconFile(c.set));
     const RotationLog log = io::loadVicon(viconFile(c.set)).rotations;
     const FrameStack frames = synthAlong(log, world, c.rate_hz, c.offset_s);
     const auto r = estimateTimeOffset(frames, defaultPinhole(), log);
     ASSERT_TRUE(r.ok()) << "set " << c.set << ": " << r.reason();
-    EXPECT_NEAR(r->offset_s, c.offset_s, kOffsetTolerance) << "set " << c.set;
-    EXPECT_LT(r->uncertainty_s, kOffsetTolerance);
-    EXPECT_GT(r->confidence, 0.3);
+    EXPECT_NEAR(r->offset_s, c.offset_s, c.max_error_s) << "set " << c.set;
+    EXPECT_LT(r->uncertainty_s, c.max_uncertainty_s) << "set " << c.set;
+    EXPECT_GT(r->confidence, c.min_confidence) << "set " << c.set;
   }
 }
 
@@ -59,7 +67,7 @@ TEST(TimeAlignment, FindsTheSharedFixtureOffset) {
   const auto r =
       estimateTimeOffset(frames, defaultPinhole(), io::loadVicon(viconFile(8)).rotations);
   ASSERT_TRUE(r.ok()) << r.reason();
-  EXPECT_NEAR(r->offset_s, 0.120, kOffsetTolerance);
+  EXPECT_NEAR(r->offset_s, 0.120, fixture_offset::kMaxErrorS);
 }
 
 TEST(TimeAlignment, RefusesWhenTheCameraDoesNotMove) {

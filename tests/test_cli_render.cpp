@@ -190,6 +190,10 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
   EXPECT_FALSE(test::jpegXmp(path("cyl.jpg")).has_value());
 }
 
+/// |offset - 0.120 s| that `ukfpano run` finds for the fixture against the UKF's rotations of
+/// set 8 (printed to 0.1 ms). Measured 4.2 ms (+0.1242 s, 2026-12-15); 14 % margin (was 10 ms).
+constexpr double kRunOffsetErrorS = 0.0048;
+
 TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
   UKFPANO_REQUIRE_DATA(fixture);
@@ -200,7 +204,7 @@ TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   const std::size_t at = r.output.find("time offset: ");
   ASSERT_NE(at, std::string::npos) << r.output;
   // The fixture's clock offset is +0.120 s; estimated against the UKF's rotations here.
-  EXPECT_NEAR(std::stod(r.output.substr(at + 13)), 0.120, 0.010) << r.output;
+  EXPECT_NEAR(std::stod(r.output.substr(at + 13)), 0.120, kRunOffsetErrorS) << r.output;
   for (const char* line : {"frames: 34 of 34 used", "faults: 3", "accuracy vs Vicon", "stages:"})
     EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
   EXPECT_TRUE(fs::exists(path("p_rpy.png")));
@@ -215,9 +219,9 @@ TEST_F(CliRender, AlignReportsTheFixtureOffsetAndRenderUsesIt) {
   const CliRun a = runCli("align --json --cam " + fixture.string() + " --vicon " + vicon);
   ASSERT_EQ(a.exit_code, 0) << a.output;
   const auto j = nlohmann::json::parse(a.output.substr(a.output.find('{')));
-  EXPECT_NEAR(j["offset_s"].get<double>(), 0.120, 0.010);
-  EXPECT_LT(j["uncertainty_s"].get<double>(), 0.010);
-  EXPECT_GT(j["confidence"].get<double>(), 0.3);
+  EXPECT_NEAR(j["offset_s"].get<double>(), 0.120, test::fixture_offset::kMaxErrorS);
+  EXPECT_LT(j["uncertainty_s"].get<double>(), test::fixture_offset::kMaxUncertaintyS);
+  EXPECT_GT(j["confidence"].get<double>(), test::fixture_offset::kMinConfidence);
   const CliRun r = runCli("render --time-offset auto --cam " + fixture.string() + " --vicon " +
                           vicon + " --out " + path("p.png") + " --width 512");
   ASSERT_EQ(r.exit_code, 0) << r.output;

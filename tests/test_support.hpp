@@ -19,6 +19,19 @@ constexpr double kIterative = 1e-8;    ///< results of iterative solvers
 constexpr double kCovariance = 1e-10;  ///< reproduced covariance entries
 }  // namespace tol
 
+/// The clock offset found for the shared camera fixture (synthetic/cam8_jordan_pond_1hz.mat,
+/// rendered with +0.120 s) against Vicon set 8, asserted by TimeAlignment and by `ukfpano
+/// align` (CliRender). Measured 2026-12-15; the target was 10 ms for error and
+/// uncertainty, 0.3 for the confidence.
+namespace fixture_offset {
+/// |offset - 0.120 s|. Measured 1.04e-6 s; a small absolute margin.
+constexpr double kMaxErrorS = 3e-6;
+/// Measured 4.52e-6 s; 11 % margin.
+constexpr double kMaxUncertaintyS = 5e-6;
+/// Measured 0.959; the bound allows 17 % more of 1 - confidence (0.041).
+constexpr double kMinConfidence = 0.952;
+}  // namespace fixture_offset
+
 inline ::testing::AssertionResult IsNear(const Quat& a, const Quat& b, double tolerance) {
   const double angle = angleBetween(a, b);
   if (angle <= tolerance) return ::testing::AssertionSuccess();
