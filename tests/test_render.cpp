@@ -14,8 +14,12 @@ namespace {
 using namespace ukfpano::render;
 using namespace ukfpano::sim;
 
-/// Float geometry: a round trip loses no more than this (pixels).
-constexpr float kPixelRoundTrip = 2e-3f;
+/// Float geometry, largest round-trip error (pixels): panorama pixel -> direction -> pixel on
+/// 4096 x 2048 measured 0.0071 (2026-12-15), 13 % margin (was 0.016); camera pixel -> ray ->
+/// pixel measured 7.6e-6 (one float ulp at 100 px), the bound about three ulps at the frame's
+/// far edge (was 2e-3).
+constexpr float kEquirectRoundTripPx = 0.008f;
+constexpr float kCameraRoundTripPx = 1e-4f;
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -29,8 +33,8 @@ TEST(Geometry, EquirectRoundTripsAndStaysFiniteAtPolesAndSeam) {
       const glm::vec2 p = equirectPixel(d, pano.width, pano.height);
       // At the seam the column may come back one panorama width away.
       const float dc = std::fmod(std::abs(p.x - float(col)) + 1.0f, float(pano.width)) - 1.0f;
-      EXPECT_NEAR(dc, 0.0f, kPixelRoundTrip * 8) << col << "," << row;
-      EXPECT_NEAR(p.y, float(row), kPixelRoundTrip * 8) << col << "," << row;
+      EXPECT_NEAR(dc, 0.0f, kEquirectRoundTripPx) << col << "," << row;
+      EXPECT_NEAR(p.y, float(row), kEquirectRoundTripPx) << col << "," << row;
     }
 }
 
@@ -58,8 +62,8 @@ TEST(Geometry, CameraModelsRoundTripIncludingCorners) {
       for (float v : {-0.5f, 119.5f, 239.5f}) {
         const auto uv = projectToCamera(cam, cameraRay(cam, u, v));
         ASSERT_TRUE(uv.has_value());
-        EXPECT_NEAR(uv->x, u, kPixelRoundTrip) << toString(cam.kind);
-        EXPECT_NEAR(uv->y, v, kPixelRoundTrip) << toString(cam.kind);
+        EXPECT_NEAR(uv->x, u, kCameraRoundTripPx) << toString(cam.kind);
+        EXPECT_NEAR(uv->y, v, kCameraRoundTripPx) << toString(cam.kind);
       }
 }
 
@@ -110,6 +114,7 @@ struct Case {
   CameraKind camera;
   Blend blend;
   int frames;
+  double min_coverage;  ///< covered pixels / panorama pixels, lower bound
 };
 
 std::string name(const Case& c) {
@@ -117,9 +122,14 @@ std::string name(const Case& c) {
          toString(c.blend) + "_" + std::to_string(c.frames);
 }
 
+/// Fraction of covered pixels where GPU and CPU agree within one level. Measured 1.0 in five
+/// cases and 0.9999986 (one pixel) in 900_cylindrical_equiangular_latest_16 (2026-12-15); the
+/// bound allows 1e-5 of the covered pixels to differ (was 1e-3).
+constexpr double kMinGpuCpuAgreement = 0.99999;
+
 class GpuMatchesCpu : public ::testing::TestWithParam<Case> {};
 
-TEST_P(GpuMatchesCpu, OnAtLeast999PerMilleOfCoveredPixels) {
+TEST_P(GpuMatchesCpu, OnNearlyEveryCoveredPixel) {
   UKFPANO_REQUIRE_GPU();
   const Case c = GetParam();
   const CameraModel cam =
@@ -134,21 +144,28 @@ TEST_P(GpuMatchesCpu, OnAtLeast999PerMilleOfCoveredPixels) {
   const Rgba8Image g = gpu.render(job, job.fullRegion());
   const Rgba8Image r = renderCpu(job, job.fullRegion());
   const ImageAgreement a = compareImages(g, r);
-  EXPECT_GT(a.covered, std::size_t(job.pano.width) * job.pano.height / 20);
-  EXPECT_GE(a.fraction(), 0.999) << "max difference " << a.max_diff << " levels";
+  EXPECT_GT(double(a.covered), c.min_coverage * double(job.pano.width) * job.pano.height);
+  EXPECT_GE(a.fraction(), kMinGpuCpuAgreement) << "max difference " << a.max_diff << " levels";
   expectNoValidationMessages();
 }
 
+// Coverage bounds 2-3 % below the measured coverage (2026-12-15, in order: 0.735, 0.832, 0.586,
+// 0.792, 0.757, 0.915; the bound was 1/20 for every case).
 INSTANTIATE_TEST_SUITE_P(
     Renderer, GpuMatchesCpu,
     ::testing::Values(
-        Case{512, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 20},
-        Case{1024, Projection::kEquirect, CameraKind::kPinhole, Blend::kLatest, 30},
-        Case{777, Projection::kEquirect, CameraKind::kEquiangular, Blend::kFeather, 12},
-        Case{640, Projection::kCylindrical, CameraKind::kPinhole, Blend::kFeather, 20},
-        Case{900, Projection::kCylindrical, CameraKind::kEquiangular, Blend::kLatest, 16},
-        Case{2048, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 40}),
+        Case{512, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 20, 0.72},
+        Case{1024, Projection::kEquirect, CameraKind::kPinhole, Blend::kLatest, 30, 0.81},
+        Case{777, Projection::kEquirect, CameraKind::kEquiangular, Blend::kFeather, 12, 0.57},
+        Case{640, Projection::kCylindrical, CameraKind::kPinhole, Blend::kFeather, 20, 0.77},
+        Case{900, Projection::kCylindrical, CameraKind::kEquiangular, Blend::kLatest, 16, 0.74},
+        Case{2048, Projection::kEquirect, CameraKind::kPinhole, Blend::kFeather, 40, 0.89}),
     [](const auto& info) { return name(info.param); });
+
+/// Batched against whole, and a region against the same crop of the whole: fraction of covered
+/// pixels within one level. Measured 1.0 for both blends, largest difference 0 (2026-12-15);
+/// the bound allows 1e-5 of the covered pixels to differ (was 1e-3).
+constexpr double kMinBatchedAgreement = 0.99999;
 
 TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
   UKFPANO_REQUIRE_GPU();
@@ -176,14 +193,14 @@ TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
     EXPECT_EQ(stats.batches, 7);
     EXPECT_GT(calls, 7u);
     EXPECT_EQ(last_done, last_total);
-    EXPECT_GE(compareImages(a, b).fraction(), 0.999) << toString(blend);
+    EXPECT_GE(compareImages(a, b).fraction(), kMinBatchedAgreement) << toString(blend);
     // A region equals the same rectangle of the whole panorama.
     const Region region{100, 37, 333, 200};
     const Rgba8Image part = whole.render(job, region);
     Rgba8Image crop(region.width, region.height);
     for (int y = 0; y < region.height; ++y)
       std::copy_n(a.at(region.x, region.y + y), region.width * 4, crop.at(0, y));
-    EXPECT_GE(compareImages(part, crop).fraction(), 0.999);
+    EXPECT_GE(compareImages(part, crop).fraction(), kMinBatchedAgreement);
   }
   expectNoValidationMessages();
 }
@@ -202,6 +219,13 @@ TEST(GpuRenderer, NoFramesGivesAnEmptyPanorama) {
   expectNoValidationMessages();
 }
 
+/// Tiles the first frame (at the horizon) touches, as a fraction of all. Measured 16 of 200
+/// (0.08) for both blends (2026-12-15); 12.5 % margin (was 1/4).
+constexpr double kMaxHorizonFrameTileFraction = 0.09;
+/// Streamed against batch, feather blend: fraction of covered pixels within one level. Measured
+/// 1.0, largest difference 0 (2026-12-15); the bound allows 1e-5 to differ (was 1e-3).
+constexpr double kMinStreamedAgreement = 0.99999;
+
 TEST(Panorama, StreamingEqualsBatchAndTouchesOnlyTheFootprint) {
   UKFPANO_REQUIRE_GPU();
   const CameraModel cam = defaultPinhole();
@@ -217,7 +241,7 @@ TEST(Panorama, StreamingEqualsBatchAndTouchesOnlyTheFootprint) {
     for (std::uint32_t k = 0; k < R.size(); ++k) {
       pano.addFrame(frames.frame(k), R[k]);
       if (k == 0) {
-        EXPECT_LT(pano.lastTilesTouched(), tiles / 4);  // a frame at the horizon
+        EXPECT_LE(double(pano.lastTilesTouched()), kMaxHorizonFrameTileFraction * double(tiles));
       }
     }
     EXPECT_EQ(pano.frameCount(), R.size());
@@ -225,11 +249,16 @@ TEST(Panorama, StreamingEqualsBatchAndTouchesOnlyTheFootprint) {
     if (blend == Blend::kLatest) {
       EXPECT_EQ(streamed.pixels, batch.pixels);
     } else {
-      EXPECT_GE(compareImages(streamed, batch).fraction(), 0.999);
+      EXPECT_GE(compareImages(streamed, batch).fraction(), kMinStreamedAgreement);
     }
   }
   expectNoValidationMessages();
 }
+
+/// Fraction of synthesised channel values where GPU and CPU agree within one level. Measured
+/// 0.998827 (pinhole) and 0.998825 (equiangular) (2026-12-15); the bound allows 11 % more
+/// disagreeing values (1.3e-3 against 1.17e-3; was 0.998).
+constexpr double kMinSynthAgreement = 0.9987;
 
 TEST(Synth, GpuMatchesCpu) {
   UKFPANO_REQUIRE_GPU();
@@ -248,10 +277,10 @@ TEST(Synth, GpuMatchesCpu) {
     std::size_t close = 0;
     for (std::size_t i = 0; i < g.rgba.size(); ++i)
       close += std::abs(int(g.rgba[i]) - int(c.rgba[i])) <= 1;
-    // Looser than the renderer's 99.9 %: the synth samples the world at every ray with the
+    // Looser than the renderer's agreement: the synth samples the world at every ray with the
     // GPU's polynomial asin/atan, and the procedural world has hard edges (checker, landmarks)
     // where a shift of a hundredth of a pixel changes a level.
-    EXPECT_GE(double(close) / double(g.rgba.size()), 0.998) << toString(cam.kind);
+    EXPECT_GE(double(close) / double(g.rgba.size()), kMinSynthAgreement) << toString(cam.kind);
   }
   expectNoValidationMessages();
 }

@@ -16,18 +16,30 @@ using test::compareImages;
 using test::gpuContext;
 using test::hardOrientations;
 
+/// Pixels the one frame covers, per orientation of hardOrientations(0). Measured 5480, 5480,
+/// 5568, 21126, 20404, 21126, 8386 (2026-12-15); 2 % below, rounded down to 50 (was 1000 for
+/// each).
+constexpr std::size_t kSingleFrameMinCovered[] = {5350, 5350, 5450, 20700, 19950, 20700, 8200};
+/// Fraction of covered pixels where GPU and CPU agree within one level. Measured 1.0 at every
+/// orientation, largest difference 1 level (2026-12-15); the bound allows 1e-5 to differ (was
+/// 1e-3).
+constexpr double kMinSingleFrameAgreement = 0.99999;
+
 TEST(RenderStress, SingleFrameAtEachHardOrientation) {
   UKFPANO_REQUIRE_GPU();
   const CameraModel cam = defaultPinhole();
   const Rgba8Image world = proceduralWorld(512);
   GpuRenderer gpu(*gpuContext());
-  for (const glm::mat3& R : hardOrientations(0)) {  // seam, both poles, rolls
+  const std::vector<glm::mat3> orientations = hardOrientations(0);  // seam, both poles, rolls
+  ASSERT_EQ(orientations.size(), std::size(kSingleFrameMinCovered));
+  for (std::size_t i = 0; i < orientations.size(); ++i) {
+    const glm::mat3& R = orientations[i];
     const FrameStack frames = test::framesOf(cam, world, {R});
     const CompositeJob job = test::jobOf({512, 256}, cam, Blend::kFeather, frames, {R});
     const Rgba8Image g = gpu.render(job, job.fullRegion());
     const Rgba8Image c = renderCpu(job, job.fullRegion());
-    EXPECT_GT(c.coveredPixels(), 1000u);
-    EXPECT_GE(compareImages(g, c).fraction(), 0.999);
+    EXPECT_GT(c.coveredPixels(), kSingleFrameMinCovered[i]) << "orientation " << i;
+    EXPECT_GE(compareImages(g, c).fraction(), kMinSingleFrameAgreement) << "orientation " << i;
   }
   test::expectNoValidationMessages();
 }
@@ -45,6 +57,10 @@ TEST(RenderStress, IdenticalTimestampsKeepBothFrames) {
   EXPECT_EQ(m.R_world_cam[1], m.R_world_cam[2]);
   EXPECT_EQ(m.skipped(), 0u);
 }
+
+/// Fraction of covered pixels where GPU and CPU agree within one level. Measured 1.0, largest
+/// difference 1 level (2026-12-15); the bound allows 1e-5 to differ (was 1e-3).
+constexpr double kMinTenThousandFramesAgreement = 0.99999;
 
 /// 10^4 small frames in 4 batches (accumulator path) against the CPU reference.
 TEST(RenderStress, TenThousandFramesInSeveralBatches) {
@@ -67,9 +83,14 @@ TEST(RenderStress, TenThousandFramesInSeveralBatches) {
   EXPECT_EQ(stats.batches, 4);
   const Rgba8Image c = renderCpu(job, job.fullRegion());
   EXPECT_EQ(c.coveredPixels(), std::size_t(512) * 256);
-  EXPECT_GE(compareImages(g, c).fraction(), 0.999);
+  EXPECT_GE(compareImages(g, c).fraction(), kMinTenThousandFramesAgreement);
   test::expectNoValidationMessages();
 }
+
+/// Fraction of covered pixels where GPU and CPU agree within one level, per region. Measured
+/// 1.0 in both, largest difference 1 level (2026-12-15, lavapipe: 16384 px limit); the bound
+/// allows 1e-5 to differ (was 1e-3).
+constexpr double kMinWideRegionAgreement = 0.99999;
 
 /// A panorama wider than the device's largest image renders region by region (as the CLI
 /// does), each region exact against the CPU reference of the same region; a region beyond the
@@ -90,7 +111,7 @@ TEST(RenderStress, PanoramaWiderThanTheDeviceLimitInRegions) {
     const Rgba8Image g = gpu.render(job, region);
     const Rgba8Image c = renderCpu(job, region);
     EXPECT_GT(c.coveredPixels(), 0u);
-    EXPECT_GE(compareImages(g, c).fraction(), 0.999);
+    EXPECT_GE(compareImages(g, c).fraction(), kMinWideRegionAgreement);
   }
   test::expectNoValidationMessages();
 }
@@ -108,6 +129,10 @@ TEST(RenderStressDeathTest, RegionBeyondTheDeviceLimitIsAContractViolation) {
   EXPECT_DEATH(GpuRenderer(*gpuContext()).render(job, job.fullRegion()), "contract violated");
 }
 
+/// Fraction of covered pixels within one level of the single-batch image. Measured 1.0,
+/// largest difference 0 (2026-12-15); the bound allows 1e-5 to differ (was 1e-3).
+constexpr double kMinOneFramePerBatchAgreement = 0.99999;
+
 /// Frame memory squeezed to one frame per batch: the same image as one batch.
 TEST(RenderStress, OneFramePerBatchUnderMemoryPressure) {
   UKFPANO_REQUIRE_GPU();
@@ -122,7 +147,7 @@ TEST(RenderStress, OneFramePerBatchUnderMemoryPressure) {
   const Rgba8Image a = GpuRenderer(*gpuContext(), squeezed).render(job, job.fullRegion(), &stats);
   const Rgba8Image b = GpuRenderer(*gpuContext()).render(job, job.fullRegion());
   EXPECT_EQ(stats.batches, int(R.size()));
-  EXPECT_GE(compareImages(a, b).fraction(), 0.999);
+  EXPECT_GE(compareImages(a, b).fraction(), kMinOneFramePerBatchAgreement);
   test::expectNoValidationMessages();
 }
 

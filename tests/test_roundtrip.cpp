@@ -14,8 +14,16 @@ namespace {
 using namespace ukfpano::render;
 using namespace ukfpano::sim;
 
-/// The acceptance level for a stitched panorama against the world photo.
-constexpr double kMinPsnrDb = 35.0;
+/// PSNR of the stitched panorama against the world photo (the acceptance level was
+/// 35 dB), synthesised here from set 8 at 2 Hz. Measured 35.64 dB (2026-12-15); 0.44 dB
+/// margin (11 % more squared error).
+constexpr double kSynthRoundTripMinPsnrDb = 35.2;
+/// The same for the shared fixture at its +0.120 s. Measured 35.20 dB (2026-12-15); the bound,
+/// the 35 dB unchanged, sits 0.2 dB (5 % more squared error) below it.
+constexpr double kFixtureMinPsnrDb = 35.0;
+/// How much worse the fixture stitches with the clock offset left out (dB). Measured 16.15 dB
+/// (35.20 - 19.05, 2026-12-15); 13 % margin (was 1 dB).
+constexpr double kMinClockErrorPenaltyDb = 14.0;
 
 std::filesystem::path worldFile() { return dataDir() / "worlds/jordan_pond_4096x2048.jpg"; }
 
@@ -54,7 +62,7 @@ TEST(RoundTrip, SynthThenRenderMatchesTheWorld) {
   std::size_t used = 0;
   const double psnr = renderAndScore(frames, log, 0.0, &used);
   EXPECT_EQ(used, frames.count());
-  EXPECT_GE(psnr, kMinPsnrDb);
+  EXPECT_GE(psnr, kSynthRoundTripMinPsnrDb);
   std::printf("synth -> render PSNR %.2f dB over %zu frames\n", psnr, used);
   expectNoValidationMessages();
 }
@@ -69,10 +77,10 @@ TEST(RoundTrip, SharedFixtureWithItsClockOffsetMatchesTheWorld) {
   std::size_t used = 0;
   const double psnr = renderAndScore(frames, log, 0.120, &used);
   EXPECT_EQ(used, frames.count());
-  EXPECT_GE(psnr, kMinPsnrDb);
+  EXPECT_GE(psnr, kFixtureMinPsnrDb);
   // The wrong offset must visibly hurt, or the test would not see a clock error at all.
   const double psnr_no_offset = renderAndScore(frames, log, 0.0, &used);
-  EXPECT_LT(psnr_no_offset, psnr - 1.0);
+  EXPECT_LT(psnr_no_offset, psnr - kMinClockErrorPenaltyDb);
   std::printf("fixture PSNR %.2f dB with +0.120 s, %.2f dB with 0 s\n", psnr, psnr_no_offset);
   expectNoValidationMessages();
 }
