@@ -9,10 +9,10 @@
 
 #include "test_support.hpp"
 #include "ukfpano/render/composite.hpp"
-#include "ukfpano/sim/procedural_world.hpp"
-#include "ukfpano/sim/synth.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
+#include "ukfpano/sim/procedural_world.hpp"
+#include "ukfpano/sim/synth.hpp"
 
 namespace ukfpano::test {
 
@@ -92,7 +92,7 @@ inline std::vector<glm::mat3> hardOrientations(int random_count, unsigned seed =
 
 /// Frames of the procedural world seen from the given orientations (CPU synth).
 inline FrameStack framesOf(const render::CameraModel& cam, const Rgba8Image& world,
-                                   const std::vector<glm::mat3>& R) {
+                           const std::vector<glm::mat3>& R) {
   sim::SynthJob s;
   s.camera = cam;
   s.world = &world;

@@ -3,11 +3,11 @@
 #include <cmath>
 
 #include "render_support.hpp"
+#include "ukfpano/align/time_offset.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
-#include "ukfpano/align/time_offset.hpp"
 
 namespace ukfpano::test {
 namespace {

@@ -2,9 +2,9 @@
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/faults.hpp"
-#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 
 namespace ukfpano {
 namespace {

@@ -1,8 +1,8 @@
 #include "test_support.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/orientation_filter.hpp"
-#include "ukfpano/sim/imu_simulator.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/sim/imu_simulator.hpp"
 
 namespace ukfpano {
 namespace {

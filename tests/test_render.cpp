@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "render_support.hpp"
-#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
+#include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
 #include "ukfpano/render/panorama.hpp"
 

@@ -32,8 +32,8 @@ std::filesystem::path worldFile() { return dataDir() / "worlds/jordan_pond_4096x
 double renderAndScore(FrameStack frames, const RotationLog& log, double offset_s,
                       std::size_t* used) {
   sharpenFrames(frames, kDefaultSharpen);
-  const StitchPlan plan = planStitch(frames, defaultPinhole(), log,
-                                     {.pano = {2048, 1024}, .time_offset_s = offset_s});
+  const StitchPlan plan =
+      planStitch(frames, defaultPinhole(), log, {.pano = {2048, 1024}, .time_offset_s = offset_s});
   *used = plan.job.size();
   GpuRenderer gpu(*gpuContext());
   const Rgba8Image pano = stitch(gpu, plan.job);
