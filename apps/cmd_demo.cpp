@@ -1,7 +1,5 @@
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <numbers>
 
 #include "commands.hpp"
 #include "inputs.hpp"
@@ -75,21 +73,6 @@ sim::SimulatorOptions demoRecording(unsigned seed) {
   return o;
 }
 
-/// Fraction of the sphere's solid angle an equirectangular panorama covers (alpha > 0): rows
-/// weigh cos(elevation), so the stretched rows near the poles count for what they cover.
-double sphereCoveredFraction(const Rgba8Image& pano) {
-  double covered = 0.0;
-  double total = 0.0;
-  for (int row = 0; row < pano.height; ++row) {
-    const double elevation_rad = (0.5 - (row + 0.5) / pano.height) * std::numbers::pi;
-    int n = 0;
-    for (int col = 0; col < pano.width; ++col) n += pano.at(col, row)[3] != 0;
-    covered += n * std::cos(elevation_rad);
-    total += pano.width * std::cos(elevation_rad);
-  }
-  return covered / total;
-}
-
 int runDemo(const DemoArgs& a) {
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
@@ -135,7 +118,7 @@ int runDemo(const DemoArgs& a) {
   media::writeImage(dir / "panorama.png", pano);
   const Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
   const double psnr = media::psnrWhereCovered(pano, world_small, pano);
-  const double covered = sphereCoveredFraction(pano);
+  const double covered = render::sphereCoverage(pano);
 
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
                       {"predict", io::toJson(*m_pred)},

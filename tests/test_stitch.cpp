@@ -92,5 +92,19 @@ TEST(Stitch, BandsAndRegionsGiveTheImageOfOneGo) {
   EXPECT_GT(covered_one, 0.0);
 }
 
+TEST(Stitch, SphereCoverageWeighsRowsByTheSolidAngleTheyCover) {
+  Rgba8Image pano(64, 32);
+  EXPECT_EQ(sphereCoverage(pano), 0.0);
+  for (int y = 0; y < 16; ++y)  // the northern hemisphere
+    for (int x = 0; x < 64; ++x) pano.at(x, y)[3] = 255;
+  EXPECT_NEAR(sphereCoverage(pano), 0.5, 1e-12);
+  Rgba8Image cap(64, 32);  // the top row alone: a thin polar cap, far less than 1/32
+  for (int x = 0; x < 64; ++x) cap.at(x, 0)[3] = 255;
+  EXPECT_LT(sphereCoverage(cap), 0.5 / 32);
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 64; ++x) cap.at(x, y)[3] = 1;
+  EXPECT_NEAR(sphereCoverage(cap), 1.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace ukfpano::render

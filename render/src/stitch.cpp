@@ -1,6 +1,8 @@
 #include "ukfpano/render/stitch.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 
 #include "ukfpano/core/ensure.hpp"
 
@@ -60,6 +62,18 @@ double stitchInto(Renderer& renderer, const CompositeJob& job, RowSink& sink,
     sink.write(band);
   }
   return coveredFraction(covered, job.pano);
+}
+
+double sphereCoverage(const Rgba8Image& equirect) {
+  double covered = 0.0, total = 0.0;
+  for (int row = 0; row < equirect.height; ++row) {
+    const double elevation_rad = (0.5 - (row + 0.5) / equirect.height) * std::numbers::pi;
+    int n = 0;
+    for (int col = 0; col < equirect.width; ++col) n += equirect.at(col, row)[3] != 0;
+    covered += n * std::cos(elevation_rad);
+    total += equirect.width * std::cos(elevation_rad);
+  }
+  return total > 0.0 ? covered / total : 0.0;
 }
 
 }  // namespace ukfpano::render

@@ -58,4 +58,9 @@ double stitchInto(Renderer& renderer, const CompositeJob& job, RowSink& sink,
                   const BandOptions& bands, RenderStats* stats = nullptr,
                   const BandProgress& progress = {});
 
+/// Fraction of the sphere's solid angle that an equirectangular panorama covers (alpha > 0):
+/// each row weighs cos(elevation), so the stretched rows near the poles count for what they
+/// cover. In [0, 1]; 1 for a full sphere.
+double sphereCoverage(const Rgba8Image& equirect);
+
 }  // namespace ukfpano::render
