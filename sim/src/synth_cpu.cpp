@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "synth_frames.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
@@ -45,15 +46,20 @@ std::size_t addFramesAlong(SynthJob& job, const RotationLog& log, double rate_hz
   return m.skipped();
 }
 
-FrameStack synthesizeCpu(const SynthJob& job, unsigned threads) {
+FrameStack framesFor(const SynthJob& job) {
   UKFPANO_ENSURE(job.world && job.world->width > 0 && job.world->height > 0);
   UKFPANO_ENSURE(job.R_world_cam.size() == job.ts.size() && job.supersample >= 1);
-  const CameraModel& cam = job.camera;
   FrameStack out;
-  out.width = cam.width;
-  out.height = cam.height;
+  out.width = job.camera.width;
+  out.height = job.camera.height;
   out.ts = job.ts;
   out.rgba.resize(out.count() * out.frameBytes());
+  return out;
+}
+
+FrameStack synthesizeCpu(const SynthJob& job, unsigned threads) {
+  FrameStack out = framesFor(job);
+  const CameraModel& cam = job.camera;
   const int s = job.supersample;
   parallelFor(out.count() * std::size_t(cam.height), threads, [&](std::size_t r) {
     const std::size_t k = r / cam.height;

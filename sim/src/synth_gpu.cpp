@@ -3,6 +3,7 @@
 #include <cstring>
 #include <glm/gtc/matrix_access.hpp>
 
+#include "synth_frames.hpp"
 #include "synth_spv.h"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/detail/compute_pipeline.hpp"
@@ -41,16 +42,10 @@ struct GpuSynthesizer::Impl {
         sampler(makeTexelSampler(c.device())) {}
 
   FrameStack render(const SynthJob& job) {
-    UKFPANO_ENSURE(job.world && job.world->width > 0 && job.world->height > 0);
-    UKFPANO_ENSURE(job.R_world_cam.size() == job.ts.size() && job.supersample >= 1);
+    FrameStack out = framesFor(job);
     UKFPANO_ENSURE(job.world->width <= int(ctx.limits().maxImageDimension2D) &&
                    job.world->height <= int(ctx.limits().maxImageDimension2D));
     const CameraModel& cam = job.camera;
-    FrameStack out;
-    out.width = cam.width;
-    out.height = cam.height;
-    out.ts = job.ts;
-    out.rgba.resize(out.count() * out.frameBytes());
     if (out.count() == 0) return out;
 
     const std::array<std::uint32_t, 3> constants = {0u, std::uint32_t(cam.kind),
