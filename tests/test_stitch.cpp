@@ -92,6 +92,22 @@ TEST(Stitch, BandsAndRegionsGiveTheImageOfOneGo) {
   EXPECT_GT(covered_one, 0.0);
 }
 
+TEST(Stitch, OneCallFromFramesAndRotationsEqualsPlanThenStitch) {
+  const RotationLog log = turnWithGap();
+  const FrameStack frames = framesStamped({10.5, 11.2, 11.9, 15.0, 15.7});
+  const StitchOptions options{.pano = {256, 128}, .time_offset_s = 0.2};
+  CpuRenderer cpu;
+  const Rgba8Image planned = stitch(cpu, planStitch(frames, defaultPinhole(), log, options).job);
+  const Rgba8Image direct = stitch(cpu, frames, defaultPinhole(), log, options);
+  EXPECT_GT(direct.coveredPixels(), 0u);
+  EXPECT_EQ(direct.pixels, planned.pixels);
+  Collect sink;
+  const double covered =
+      stitchInto(cpu, frames, defaultPinhole(), log, options, sink, {.rows = 50, .force = true});
+  ASSERT_EQ(sink.parts.size(), 3u);
+  EXPECT_DOUBLE_EQ(covered, double(planned.coveredPixels()) / (256.0 * 128.0));
+}
+
 TEST(Stitch, SphereCoverageWeighsRowsByTheSolidAngleTheyCover) {
   Rgba8Image pano(64, 32);
   EXPECT_EQ(sphereCoverage(pano), 0.0);

@@ -64,6 +64,18 @@ double stitchInto(Renderer& renderer, const CompositeJob& job, RowSink& sink,
   return coveredFraction(covered, job.pano);
 }
 
+Rgba8Image stitch(Renderer& renderer, const FrameStack& frames, const CameraModel& camera,
+                  const RotationLog& rotations, const StitchOptions& options, RenderStats* stats) {
+  return stitch(renderer, planStitch(frames, camera, rotations, options).job, stats);
+}
+
+double stitchInto(Renderer& renderer, const FrameStack& frames, const CameraModel& camera,
+                  const RotationLog& rotations, const StitchOptions& options, RowSink& sink,
+                  const BandOptions& bands, RenderStats* stats, const BandProgress& progress) {
+  return stitchInto(renderer, planStitch(frames, camera, rotations, options).job, sink, bands,
+                    stats, progress);
+}
+
 double sphereCoverage(const Rgba8Image& equirect) {
   double covered = 0.0, total = 0.0;
   for (int row = 0; row < equirect.height; ++row) {

@@ -58,6 +58,16 @@ double stitchInto(Renderer& renderer, const CompositeJob& job, RowSink& sink,
                   const BandOptions& bands, RenderStats* stats = nullptr,
                   const BandProgress& progress = {});
 
+/// The one call from frames + rotation log + clock offset to a panorama: planStitch, then
+/// stitch / stitchInto above. Callers that report which frames were used plan themselves.
+Rgba8Image stitch(Renderer& renderer, const FrameStack& frames, const CameraModel& camera,
+                  const RotationLog& rotations, const StitchOptions& options,
+                  RenderStats* stats = nullptr);
+double stitchInto(Renderer& renderer, const FrameStack& frames, const CameraModel& camera,
+                  const RotationLog& rotations, const StitchOptions& options, RowSink& sink,
+                  const BandOptions& bands = {}, RenderStats* stats = nullptr,
+                  const BandProgress& progress = {});
+
 /// Fraction of the sphere's solid angle that an equirectangular panorama covers (alpha > 0):
 /// each row weighs cos(elevation), so the stretched rows near the poles count for what they
 /// cover. In [0, 1]; 1 for a full sphere.
