@@ -8,6 +8,7 @@
 #include "ukfpano/media/panorama_file.hpp"
 #include "ukfpano/media/video_file.hpp"
 #include "ukfpano/render/panorama.hpp"
+#include "ukfpano/render/stitch.hpp"
 
 namespace ukfpano::app {
 
@@ -15,7 +16,7 @@ StreamResult renderVideo(const render::Renderer& renderer, const render::Composi
                          const std::filesystem::path& out, const VideoOptions& video) {
   if (!renderer.context())
     throw io::InputError(video.path, "--video needs the Vulkan renderer (not --cpu)");
-  if (job.pano.width > render::kMaxPanoramaSide || job.pano.height > render::kMaxPanoramaSide / 2)
+  if (!render::fitsOneGo(job.pano))
     throw io::InputError(video.path, "--video renders at most 16384 x 8192");
   const int vw = std::min(video.max_width, job.pano.width) & ~1;  // encoders want even sizes
   const int vh = std::max(2, int(std::lround(double(vw) * job.pano.height / job.pano.width)) & ~1);

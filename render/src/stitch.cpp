@@ -9,8 +9,6 @@
 namespace ukfpano::render {
 namespace {
 
-constexpr int kOneGoWidth = kMaxPanoramaSide, kOneGoHeight = kMaxPanoramaSide / 2;
-
 double coveredFraction(std::size_t covered, const PanoramaSpec& pano) {
   return double(covered) / (double(pano.width) * pano.height);
 }
@@ -30,22 +28,26 @@ StitchPlan planStitch(const FrameStack& frames, const CameraModel& camera,
   return plan;
 }
 
+bool fitsOneGo(const PanoramaSpec& pano) {
+  return pano.width <= kMaxPanoramaSide && pano.height <= kMaxPanoramaSide / 2;
+}
+
 Rgba8Image stitch(Renderer& renderer, const CompositeJob& job, RenderStats* stats) {
-  UKFPANO_ENSURE(job.pano.width <= kOneGoWidth && job.pano.height <= kOneGoHeight);
+  UKFPANO_ENSURE(fitsOneGo(job.pano));
   return renderer.render(job, job.fullRegion(), stats);
 }
 
 double stitchInto(Renderer& renderer, const CompositeJob& job, RowSink& sink,
                   const BandOptions& bands, RenderStats* stats, const BandProgress& progress) {
   const int W = job.pano.width, H = job.pano.height;
-  if (!bands.force && W <= kOneGoWidth && H <= kOneGoHeight) {
+  if (!bands.force && fitsOneGo(job.pano)) {
     const Rgba8Image img = stitch(renderer, job, stats);
     sink.write(img);
     return coveredFraction(img.coveredPixels(), job.pano);
   }
   UKFPANO_ENSURE(bands.rows > 0 && bands.region_width > 0);
-  const int rows = std::min(bands.rows, kOneGoHeight);
-  const int region_w = std::min(bands.region_width, kOneGoWidth);
+  const int rows = std::min(bands.rows, kMaxPanoramaSide / 2);
+  const int region_w = std::min(bands.region_width, kMaxPanoramaSide);
   std::size_t covered = 0;
   const int band_count = (H + rows - 1) / rows;
   for (int b = 0; b < band_count; ++b) {

@@ -33,7 +33,10 @@ struct StitchPlan {
 StitchPlan planStitch(const FrameStack& frames, const CameraModel& camera,
                       const RotationLog& rotations, const StitchOptions& options);
 
-/// The whole panorama; contract: at most kMaxPanoramaSide x kMaxPanoramaSide / 2.
+/// True when the panorama renders in one go: at most kMaxPanoramaSide x kMaxPanoramaSide / 2.
+bool fitsOneGo(const PanoramaSpec& pano);
+
+/// The whole panorama; contract: fitsOneGo(job.pano).
 Rgba8Image stitch(Renderer& renderer, const CompositeJob& job, RenderStats* stats = nullptr);
 
 /// Receives a panorama top to bottom: whole, or in bands of consecutive full-width rows.
