@@ -1,5 +1,13 @@
 # ukfpano::align: registration of the camera against the IMU (clock offset; image registration).
+find_package(Ceres 2.1 REQUIRED)
+include(UkfpanoOpenCV)
 ukfpano_library(align
   src/time_offset.cpp
+  src/frame_pairs.cpp
+  src/features.cpp
+  src/rotation_ransac.cpp
+  src/rotation_solve.cpp
+  src/registration.cpp
 )
-target_link_libraries(ukfpano_align PUBLIC ukfpano::filter ukfpano::render)
+target_link_libraries(ukfpano_align PUBLIC ukfpano::filter ukfpano::render
+  PRIVATE Ceres::ceres ukfpano::opencv)

@@ -14,6 +14,8 @@ add_executable(ukfpano
   cmd_render.cpp
   video_render.cpp
   cmd_align.cpp
+  refinement.cpp
+  cmd_refine.cpp
   cmd_run.cpp
   cmd_evaluate.cpp
 )

@@ -1,9 +1,11 @@
 // `ukfpano bench estimate|render`: options and printing; the harnesses are in bench/.
 #include <cstdio>
+#include <cstdlib>
 
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "ukfpano/bench/estimate_bench.hpp"
+#include "ukfpano/bench/refine_bench.hpp"
 #include "ukfpano/bench/render_bench.hpp"
 
 namespace ukfpano::app {
@@ -17,6 +19,9 @@ struct BenchArgs {
   std::string ese650;
   bench::RenderBenchOptions render;
   std::string blend = "feather";
+  bench::RefineBenchOptions refine;
+  std::string data = std::getenv("UKFPANO_DATA") ? std::getenv("UKFPANO_DATA") : "../shared/data";
+  bool no_fixture = false, no_psnr = false;
 };
 
 void printEstimateRow(const json& r) {
@@ -64,6 +69,36 @@ int runBenchRender(const BenchArgs& a) {
   return kExitOk;
 }
 
+void printRefineRow(const json& r) {
+  const json& st = r["stages_s"];
+  const json& e = r["error_deg"];
+  std::printf(
+      "%-12s %4zu frames, %zu linked, %zu/%zu pairs: refine %.2f s (pairs %.2f, detect %.2f, "
+      "match %.2f, verify %.2f, solve %.2f; time offset %.2f s)\n"
+      "             error at frame times %.3f/%.3f deg -> %.3f/%.3f deg (mean/max, gauge-free)",
+      r["name"].get<std::string>().c_str(), r["frames"].get<std::size_t>(),
+      r["frames_registered"].get<std::size_t>(), r["pairs_verified"].get<std::size_t>(),
+      r["pairs_tried"].get<std::size_t>(), r["refine_s"].get<double>(), st["pairs"].get<double>(),
+      st["detect"].get<double>(), st["match"].get<double>(), st["verify"].get<double>(),
+      st["solve"].get<double>(), st["time_offset"].get<double>(), e["prior_mean"].get<double>(),
+      e["prior_max"].get<double>(), e["mean"].get<double>(), e["max"].get<double>());
+  if (r.contains("psnr_db"))
+    std::printf(", PSNR %.1f -> %.1f dB (truth rotations %.1f dB)",
+                r["psnr_db"]["prior"].get<double>(), r["psnr_db"]["refined"].get<double>(),
+                r["psnr_db"]["truth"].get<double>());
+  std::printf("\n");
+}
+
+int runBenchRefine(const BenchArgs& a) {
+  bench::RefineBenchOptions o = a.refine;
+  o.data = a.data;
+  o.fixture = !a.no_fixture;
+  o.psnr = !a.no_psnr;
+  const json report = bench::refineBenchmark(o, a.json ? nullptr : printRefineRow);
+  if (a.json) std::printf("%s\n", report.dump(2).c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 Action addBenchCommand(CLI::App& app) {
@@ -95,7 +130,24 @@ Action addBenchCommand(CLI::App& app) {
                 "sizes 1024, 2048, 4096, 16384 x 100, 1000, 2000 frames x both blends (CPU where "
                 "under 1 min)");
   ren->add_option("--device", r.device, "Vulkan device index")->check(CLI::NonNegativeNumber);
-  return [a, est] { return est->parsed() ? runBenchEstimate(*a) : runBenchRender(*a); };
+  CLI::App* ref = bench->add_subcommand(
+      "refine", "Image registration on Vicon set 8: stage times, error and PSNR against Vicon");
+  ref->add_flag("--json", a->json, "machine-readable output");
+  ref->add_option("--data", a->data, "dataset folder (default: $UKFPANO_DATA or ../shared/data)")
+      ->check(CLI::ExistingDirectory);
+  ref->add_option("--rate", a->refine.rates_hz, "synthesised frame rates (repeatable; default 10)")
+      ->check(CLI::Range(0.1, 100.0));
+  ref->add_flag("--no-fixture", a->no_fixture, "skip the shared 1 Hz fixture");
+  ref->add_flag("--no-psnr", a->no_psnr, "skip the panoramas (errors and times only)");
+  ref->add_option("--threads", a->refine.threads, "worker threads (0: one per core)");
+  ref->add_flag("--cpu", a->refine.renderer.cpu, "CPU reference renderer for the PSNR panoramas");
+  ref->add_option("--images", a->refine.images_dir,
+                  "write the panoramas (truth, UKF, refined rotations) and crops here");
+  return [a, est, ren] {
+    if (est->parsed()) return runBenchEstimate(*a);
+    if (ren->parsed()) return runBenchRender(*a);
+    return runBenchRefine(*a);
+  };
 }
 
 }  // namespace ukfpano::app

@@ -3,8 +3,10 @@
 
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "refinement.hpp"
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
+#include "ukfpano/bench/refine_bench.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/csv.hpp"
@@ -101,43 +103,69 @@ int runDemo(const DemoArgs& a) {
                recording.raw.t.front());
 
   const std::unique_ptr<render::Renderer> renderer = openDemoRenderer(a.backend);
-  const Rgba8Image world = sim::proceduralWorld(2048);
-  FrameStack frames = synthesizeFrames(recording.truth, world, a.frame_rate_hz, *renderer);
-  std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n", frames.count(),
-               a.frame_rate_hz);
+  bench::RegistrationCase c;
+  c.name = "demo";
+  c.camera = render::defaultPinhole();
+  c.world = sim::proceduralWorld(2048);
+  c.frames = synthesizeFrames(recording.truth, c.world, a.frame_rate_hz, *renderer);
+  c.prior = ukf_log;
+  c.faults = imu.faults;
+  c.truth = recording.truth;
+  std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n",
+               c.frames.count(), a.frame_rate_hz);
+  // The frames are stamped on the IMU clock (offset 0); the UKF is the prior.
+  const align::Registration reg = refineWithProgress(c.frames, c.camera, c.prior, 0.0, c.faults);
+  const bench::RegistrationScore score =
+      bench::scoreRegistration(c, reg, 0.0, renderer.get(), a.width);
+  io::writeRotationCsv(dir / "rot_refined.csv", reg.rotations);
+
+  // The panorama from the refined rotations, turned into the world image's frame by the one
+  // global rotation the estimate is free to have (heading, and the tilt of its gravity).
+  RotationLog shown = reg.rotations;
+  for (Quat& q : shown.q_world_body) q = score.refined.q_estimate_truth.conjugate() * q;
+  FrameStack frames = c.frames;
   render::sharpenFrames(frames, render::kDefaultSharpen);
-  // The filter's world frame has its own heading (yaw is unobservable from gravity): turn it
-  // to the world image's by the offset the evaluation found, so the panorama can be scored.
-  RotationLog ukf_aligned = ukf_log;
-  for (Quat& q : ukf_aligned.q_world_body) q = rotateHeading(q, headingRad(m_ukf));
   const render::CompositeJob job =
-      render::planStitch(frames, render::defaultPinhole(), ukf_aligned,
+      render::planStitch(frames, c.camera, shown,
                          {.pano = {a.width, a.width / 2}, .blend = render::Blend::kFeather})
           .job;
   const Rgba8Image pano = render::stitch(*renderer, job);
   media::writeImage(dir / "panorama.png", pano);
-  const Rgba8Image world_small = media::resizeArea(world, a.width, a.width / 2);
-  const double psnr = media::psnrWhereCovered(pano, world_small, pano);
   const double covered = render::sphereCoverage(pano);
 
+  nlohmann::json registration = reportJson(reg);
+  registration["frame_error_deg"] = {
+      {"ukf", {{"mean", score.prior.mean_deg}, {"max", score.prior.max_deg}}},
+      {"refined", {{"mean", score.refined.mean_deg}, {"max", score.refined.max_deg}}}};
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
                       {"predict", io::toJson(*m_pred)},
                       {"samples", ukf.t.size()},
                       {"faults", io::toJson(imu.faults)},
+                      {"registration", registration},
                       {"panorama",
                        {{"frames", job.size()},
                         {"size", {a.width, a.width / 2}},
                         {"renderer", renderer->description()},
                         {"covered_fraction", covered},
-                        {"psnr_vs_world_db", psnr}}}};
+                        {"psnr_vs_world_db",
+                         {{"ukf", *score.psnr_prior_db},
+                          {"refined", *score.psnr_refined_db},
+                          {"true_rotations", *score.psnr_truth_db}}}}}};
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
   std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
               m_ukf->geodesic_mean_deg, m_pred->geodesic_mean_deg, ukf.t.size());
+  std::printf("registration: %s\n", reg.report.summary().c_str());
   std::printf(
-      "panorama: %zu frames stitched with the UKF rotations, %.1f %% of the sphere covered, "
-      "PSNR %.1f dB against the world\n",
-      job.size(), 100.0 * covered, psnr);
-  std::printf("wrote %s, %s, %s, %s\n", (dir / "panorama.png").c_str(), (dir / "rot.csv").c_str(),
+      "frame rotations: UKF %.3f deg -> refined %.3f deg mean error (max %.3f -> %.3f), one "
+      "global rotation removed\n",
+      score.prior.mean_deg, score.refined.mean_deg, score.prior.max_deg, score.refined.max_deg);
+  std::printf(
+      "panorama: %zu frames, %.1f %% of the sphere covered; PSNR against the world: UKF "
+      "rotations %.1f dB -> refined %.1f dB (true rotations %.1f dB)\n",
+      job.size(), 100.0 * covered, *score.psnr_prior_db, *score.psnr_refined_db,
+      *score.psnr_truth_db);
+  std::printf("wrote %s, %s, %s, %s, %s\n", (dir / "panorama.png").c_str(),
+              (dir / "rot.csv").c_str(), (dir / "rot_refined.csv").c_str(),
               (dir / "rpy.png").c_str(), (dir / "metrics.json").c_str());
   return kExitOk;
 }
@@ -148,9 +176,10 @@ Action addDemoCommand(CLI::App& app) {
   auto args = std::make_shared<DemoArgs>();
   CLI::App* c = app.add_subcommand(
       "demo",
-      "Run the whole pipeline on built-in simulated data: IMU, UKF, camera frames, panorama");
+      "Run the whole pipeline on built-in simulated data: IMU, UKF, camera frames, image "
+      "registration, panorama");
   c->add_option("--out-dir", args->out_dir,
-                "where to write panorama.png, rot.csv, rpy.png, metrics.json");
+                "where to write panorama.png, rot.csv, rot_refined.csv, rpy.png, metrics.json");
   c->add_option("--seed", args->seed, "simulation seed");
   c->add_option("--frame-rate", args->frame_rate_hz, "camera frames per second")
       ->check(CLI::Range(0.1, 100.0));

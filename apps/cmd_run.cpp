@@ -3,10 +3,12 @@
 #include "alignment.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "refinement.hpp"
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/evaluation.hpp"
+#include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
@@ -21,6 +23,7 @@ namespace {
 struct RunArgs {
   std::string imu, cam, vicon, out, plot;
   std::string time_offset = "auto";
+  std::string refine = "on", parallax = "keep", report;
   int width = 2048;
   std::string blend = "feather";
   CameraOptions camera;
@@ -47,13 +50,28 @@ int runRun(const RunArgs& a) {
 
   t.restart();
   const FilterResult filtered = runFilter(imu, FilterParams{}, FilterMode::kUkf);
-  const RotationLog rotations = filtered.asRotationLog();
+  const RotationLog ukf = filtered.asRotationLog();
   stages.push_back({"filter", t.seconds()});
 
   t.restart();
-  const double offset = a.time_offset == "auto" ? autoTimeOffset(frames, camera, rotations)
-                                                : std::stod(a.time_offset);
+  const double offset =
+      a.time_offset == "auto" ? autoTimeOffset(frames, camera, ukf) : std::stod(a.time_offset);
   stages.push_back({"align", t.seconds()});
+
+  std::optional<align::Registration> registration;
+  if (a.refine == "on") {
+    t.restart();
+    registration = refineWithProgress(frames, camera, ukf, offset, imu.faults);
+    if (!a.report.empty()) {
+      nlohmann::json j = reportJson(*registration);
+      j["time_offset_s"] = offset;
+      io::writeTextAtomically(a.report, j.dump(2) + "\n");
+    }
+    if (a.parallax == "drop" && !registration->report.inconsistent_spans.empty())
+      frames = withoutInconsistentSpans(frames, *registration);
+    stages.push_back({"refine", t.seconds()});
+  }
+  const RotationLog& rotations = registration ? registration->rotations : ukf;
 
   t.restart();
   const render::StitchPlan plan = render::planStitch(
@@ -75,7 +93,7 @@ int runRun(const RunArgs& a) {
   if (!a.vicon.empty()) {
     t.restart();
     const double lag = estimateViconLag(imu.samples, vicon, 1.0);
-    metrics = evaluate(rotations, vicon, {.vicon_lag_s = lag});
+    metrics = evaluate(ukf, vicon, {.vicon_lag_s = lag});
     const std::string plot =
         a.plot.empty() ? (std::filesystem::path(a.out).replace_extension("").string() + "_rpy.png")
                        : a.plot;
@@ -84,7 +102,7 @@ int runRun(const RunArgs& a) {
     writeRpyPlot(plot, std::filesystem::path(a.imu).filename().string(),
                  {{"Vicon", &vicon, -lag, 0.0},
                   {"gyro only", &predicted, 0.0, headingRad(metrics)},
-                  {"UKF", &rotations, 0.0, headingRad(metrics)}},
+                  {"UKF", &ukf, 0.0, headingRad(metrics)}},
                  imu.samples.front().t);
     std::printf("wrote %s\n", plot.c_str());
     stages.push_back({"evaluate", t.seconds()});
@@ -97,13 +115,21 @@ int runRun(const RunArgs& a) {
               m.frame_index.size(), frames.count(), m.outside_range, m.in_gap);
   std::printf("time offset: %+.4f s (%s)\n", offset,
               a.time_offset == "auto" ? "estimated" : "given");
+  if (registration) {
+    printRegistration(stdout, *registration);
+    if (!registration->report.inconsistent_spans.empty())
+      std::printf("refine: frames in those spans were %s the panorama (--parallax %s)\n",
+                  a.parallax == "drop" ? "left out of" : "kept in", a.parallax.c_str());
+  } else {
+    std::printf("refine: off (UKF rotations as they are)\n");
+  }
   std::printf("faults: %zu", faults.size());
   for (const FaultInterval& f : faults)
     std::printf("%s%s %s %s %.2f s", &f == &faults.front() ? " (" : ", ", f.source.c_str(),
                 f.channel.c_str(), f.kind.c_str(), f.t_end - f.t_start);
   std::printf("%s\n", faults.empty() ? "" : ")");
   if (metrics)
-    std::printf("accuracy vs Vicon: geodesic mean %.2f deg, roll/pitch RMS %.2f/%.2f deg\n",
+    std::printf("UKF accuracy vs Vicon: geodesic mean %.2f deg, roll/pitch RMS %.2f/%.2f deg\n",
                 metrics->geodesic_mean_deg, metrics->roll_rms_deg, metrics->pitch_rms_deg);
   std::printf("stages:");
   for (const Stage& s : stages) std::printf(" %s %.2f s", s.name, s.s);
@@ -116,7 +142,9 @@ int runRun(const RunArgs& a) {
 Action addRunCommand(CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* c = app.add_subcommand(
-      "run", "IMU + camera file -> panorama: calibrate, filter, align the clocks, render");
+      "run",
+      "IMU + camera file -> panorama: calibrate, filter, align the clocks, refine from the "
+      "frames, render");
   c->add_option("--imu", a->imu, "raw IMU file imuRawN.mat")->required();
   c->add_option("--cam", a->cam, "camera file camN.mat")->required();
   c->add_option("--out", a->out, "panorama (.jpg carries Photo Sphere metadata, .png, .tif)")
@@ -127,6 +155,14 @@ Action addRunCommand(CLI::App& app) {
   c->add_option("--fps", a->video.fps, "video frame rate")->check(CLI::Range(1.0, 240.0));
   c->add_option("--time-offset", a->time_offset, "camera clock offset in seconds, or auto")
       ->check(timeOffsetValidator);
+  c->add_option("--refine", a->refine,
+                "refine the UKF's per-frame rotations from the frames: on (default) or off")
+      ->check(CLI::IsMember({"on", "off"}));
+  c->add_option("--parallax", a->parallax,
+                "frames in spans whose matches fit no rotation (parallax, moving scene): keep "
+                "(default) or drop from the panorama")
+      ->check(CLI::IsMember({"keep", "drop"}));
+  c->add_option("--report", a->report, "registration report (JSON)");
   c->add_option("--width", a->width, "panorama width (height = width / 2)")
       ->check(CLI::Range(16, 16384));
   c->add_option("--blend", a->blend, "feather (default) or latest")

@@ -15,6 +15,7 @@ Action addRenderCommand(CLI::App& app);
 Action addSynthCommand(CLI::App& app);
 Action addDevicesCommand(CLI::App& app);
 Action addAlignCommand(CLI::App& app);
+Action addRefineCommand(CLI::App& app);
 Action addRunCommand(CLI::App& app);
 Action addEvaluateCommand(CLI::App& app);
 Action addExportImuCommand(CLI::App& app);

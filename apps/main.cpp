@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   add(addRenderCommand);
   add(addSynthCommand);
   add(addAlignCommand);
+  add(addRefineCommand);
   add(addDevicesCommand);
   add(addDemoCommand);
   try {

@@ -19,7 +19,7 @@ void RotationSource::addOptions(CLI::App& c) {
   g->require_option(1);
 }
 
-RotationLog RotationSource::load() const {
+RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults) const {
   if (!rotations.empty()) return io::loadRotationCsv(rotations);
   if (!vicon.empty()) {
     std::vector<FaultInterval> faults;
@@ -30,6 +30,7 @@ RotationLog RotationSource::load() const {
   const PreparedImu prepared = loadImu(imu, Calibration::shipped());
   if (!prepared.faults.empty())
     printFaultSummary("imu", prepared.faults, prepared.samples.front().t);
+  if (imu_faults) *imu_faults = prepared.faults;
   std::fprintf(stderr, "imu: filtering %zu samples (UKF, shipped parameters)\n",
                prepared.samples.size());
   return runFilter(prepared, FilterParams{}, FilterMode::kUkf).asRotationLog();
@@ -60,6 +61,14 @@ render::CameraModel CameraOptions::model(int width, int height, const std::strin
   m.fy = fy.value_or(m.fy * sy);
   m.cx = cx.value_or((width - 1) * 0.5f);
   m.cy = cy.value_or((height - 1) * 0.5f);
+  if (!(m.fx > 0 && m.fy > 0) || !(m.cx >= -0.5f && m.cx <= width - 0.5f) ||
+      !(m.cy >= -0.5f && m.cy <= height - 0.5f))
+    throw io::InputError(source, "the camera model (fx " + std::to_string(m.fx) + ", fy " +
+                                     std::to_string(m.fy) + ", cx " + std::to_string(m.cx) +
+                                     ", cy " + std::to_string(m.cy) + ") does not fit " +
+                                     std::to_string(width) + " x " + std::to_string(height) +
+                                     " frames: focal lengths must be positive and the "
+                                     "principal point inside the frame");
   return m;
 }
 

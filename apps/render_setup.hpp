@@ -21,7 +21,9 @@ namespace ukfpano::app {
 struct RotationSource {
   std::string rotations, vicon, imu;
   void addOptions(CLI::App& c);
-  RotationLog load() const;
+  /// The log; with --imu, the IMU's fault intervals go to `imu_faults` when given (the
+  /// registration drops its gyro priors across them).
+  RotationLog load(std::vector<FaultInterval>* imu_faults = nullptr) const;
 };
 
 /// --camera and optional intrinsics; defaults are the models of docs/conventions.md for 320 x 240.

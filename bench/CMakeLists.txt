@@ -4,9 +4,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 ukfpano_library(bench STATIC
   src/estimate_bench.cpp
   src/render_bench.cpp
+  src/refine_bench.cpp
 )
-target_link_libraries(ukfpano_bench PUBLIC ukfpano::render nlohmann_json::nlohmann_json
-  PRIVATE ukfpano::io ukfpano::sim)
+target_link_libraries(ukfpano_bench PUBLIC ukfpano::render ukfpano::align
+  nlohmann_json::nlohmann_json PRIVATE ukfpano::io ukfpano::media ukfpano::sim)
 
 if(NOT UKFPANO_BUILD_BENCHMARKS)
   return()

@@ -1,8 +1,8 @@
 include_guard(GLOBAL)
 # OpenCV from Debian's per-module -dev packages (libopencv-dev pulls ~200 packages; we need
-# four modules). Debian ships OpenCVConfig.cmake only in libopencv-dev, so when it is absent
+# five: features2d for registration). Debian ships OpenCVConfig.cmake only in libopencv-dev, so when it is absent
 # the modules are found one by one and wrapped in one imported target.
-find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs videoio)
+find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs videoio features2d)
 if(OpenCV_FOUND)
   add_library(ukfpano_opencv INTERFACE)
   target_link_libraries(ukfpano_opencv INTERFACE ${OpenCV_LIBS})
@@ -11,7 +11,7 @@ else()
   find_path(UKFPANO_OPENCV_INCLUDE opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
   add_library(ukfpano_opencv INTERFACE)
   target_include_directories(ukfpano_opencv SYSTEM INTERFACE ${UKFPANO_OPENCV_INCLUDE})
-  foreach(module videoio imgcodecs imgproc core)
+  foreach(module features2d flann videoio imgcodecs imgproc core)
     find_library(UKFPANO_OPENCV_${module} opencv_${module} REQUIRED)
     target_link_libraries(ukfpano_opencv INTERFACE ${UKFPANO_OPENCV_${module}})
   endforeach()

@@ -12,6 +12,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libmatio-dev libcli11-dev nlohmann-json3-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
+  libopencv-features2d-dev libceres-dev
   libpng-dev libjpeg-dev libtiff-dev zlib1g-dev
   libvulkan-dev glslang-tools libglm-dev mesa-vulkan-drivers vulkan-validationlayers
   libgtest-dev libbenchmark-dev

@@ -67,14 +67,19 @@ TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
 TEST_F(Cli, DemoRunsWithoutInputFiles) {
   const CliRun r = runCli("demo --out-dir " + path("demo"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"panorama.png", "rot.csv", "rpy.png", "metrics.json"})
+  for (const char* f : {"panorama.png", "rot.csv", "rot_refined.csv", "rpy.png", "metrics.json"})
     EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
   // Stitched with the filter's rotations (about 2 deg off), the panorama still matches the
-  // built-in world (about 24.7 dB); a convention error anywhere in the chain (axes, panorama
-  // layout, clock) misplaces the content and falls far below the bound.
+  // built-in world (24.6 dB); a convention error anywhere in the chain (axes, panorama layout,
+  // clock) misplaces the content and falls far below the bound. Registered from the frames,
+  // it gains 10 dB (measured 34.6 dB; the true rotations give 42.6 dB).
   std::ifstream in(dir_ / "demo" / "metrics.json");
   const auto metrics = nlohmann::json::parse(in);
-  EXPECT_GT(metrics["panorama"]["psnr_vs_world_db"].get<double>(), 22.0);
+  const auto& psnr = metrics["panorama"]["psnr_vs_world_db"];
+  EXPECT_GT(psnr["ukf"].get<double>(), 22.0);
+  EXPECT_GT(psnr["refined"].get<double>(), psnr["ukf"].get<double>() + 8.0);
+  EXPECT_GT(psnr["true_rotations"].get<double>(), psnr["refined"].get<double>());
+  EXPECT_NE(r.output.find("PSNR against the world: UKF rotations"), std::string::npos) << r.output;
   EXPECT_GT(metrics["panorama"]["frames"].get<int>(), 500);
   // Fraction of the sphere covered, measured 0.988: the capture's rows reach +-81 deg, so
   // only the polar caps stay empty. A 1 deg gap between two rows would cost about 0.007.

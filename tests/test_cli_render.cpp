@@ -1,6 +1,7 @@
 // `ukfpano synth` and `ukfpano render` from the command line: a small end-to-end run, and bad
 // input giving one clear error, the documented exit code and no partial output.
 #include <cstdlib>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
@@ -205,10 +206,64 @@ TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   ASSERT_NE(at, std::string::npos) << r.output;
   // The fixture's clock offset is +0.120 s; estimated against the UKF's rotations here.
   EXPECT_NEAR(std::stod(r.output.substr(at + 13)), 0.120, kRunOffsetErrorS) << r.output;
-  for (const char* line : {"frames: 34 of 34 used", "faults: 3", "accuracy vs Vicon", "stages:"})
+  for (const char* line : {"frames: 34 of 34 used", "faults: 3", "accuracy vs Vicon",
+                           "refine: 34 of 34 frames linked", "stages:"})
     EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
   EXPECT_TRUE(fs::exists(path("p_rpy.png")));
   ASSERT_TRUE(test::jpegXmp(path("p.jpg")).has_value());
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, RefineWritesRotationsAndAReportThatRenderAndRunTake) {
+  const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
+  UKFPANO_REQUIRE_DATA(fixture);
+  UKFPANO_REQUIRE_DATA(test::imuFile(8));
+  const CliRun r =
+      runCli("refine --cam " + fixture.string() + " --imu " + test::imuFile(8).string() +
+             " --out " + path("refined.csv") + " --report " + path("report.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const RotationLog refined = io::loadRotationCsv(path("refined.csv"));
+  EXPECT_GT(refined.size(), 1000u);  // the IMU's timestamps
+  std::ifstream in(path("report.json"));
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["frames_linked"].get<int>(), 34) << j.dump(2);
+  EXPECT_GT(j["pairs_verified"].get<int>(), 100);
+  EXPECT_LT(j["residual_rms_px"]["after"].get<double>(),
+            j["residual_rms_px"]["before"].get<double>());
+  EXPECT_TRUE(j["frames_left_on_prior"].empty());
+  EXPECT_FALSE(j["frames_without_gyro_prior"].empty());  // set 8's stuck gyro
+  const std::string offset = std::to_string(j["time_offset_s"].get<double>());
+  const CliRun ren =
+      runCli("render --cam " + fixture.string() + " --rotations " + path("refined.csv") +
+             " --time-offset " + offset + " --out " + path("p.png") + " --width 512");
+  ASSERT_EQ(ren.exit_code, 0) << ren.output;
+  const CliRun off =
+      runCli("run --refine off --imu " + test::imuFile(8).string() + " --cam " + fixture.string() +
+             " --time-offset " + offset + " --out " + path("q.png") + " --width 256");
+  ASSERT_EQ(off.exit_code, 0) << off.output;
+  EXPECT_NE(off.output.find("refine: off"), std::string::npos) << off.output;
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, RefineRefusesBadInputWithOneLineAndNoOutput) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const std::string out = path("refined.csv");
+  const std::string cam = " --cam " + path("cam.mat") + " --out " + out;
+  struct Case {
+    std::string args, message;
+    int exit_code;
+  };
+  for (const Case& c : std::vector<Case>{
+           {cam, "--rotations", 1},  // frames without a prior
+           {cam + " --rotations " + path("rot.csv") + " --time-offset 50", "cover 0 of", 3},
+           {cam + " --rotations " + path("rot.csv") + " --cx 900", "does not fit", 2},
+           {cam + " --rotations " + path("rot.csv") + " --fx -5", "does not fit", 2},
+       }) {
+    const CliRun r = runCli("refine" + c.args);
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
   expectNoTemporaries();
 }
 

@@ -1,8 +1,11 @@
 #include "ukfpano/filter/evaluation.hpp"
 
+#include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/filter/interpolation.hpp"
 
 namespace ukfpano {
@@ -70,6 +73,27 @@ std::optional<Metrics> evaluate(const RotationLog& estimate, const RotationLog& 
   m.pitch_rms_deg = std::sqrt(pitch_sq / n);
   m.yaw_rms_deg = std::sqrt(yaw_sq / n_euler);
   return m;
+}
+
+GaugeFreeErrors gaugeFreeErrors(std::span<const Quat> estimate, std::span<const Quat> truth) {
+  UKFPANO_ENSURE(estimate.size() == truth.size() && !estimate.empty());
+  Mat3 M = Mat3::Zero();
+  for (std::size_t k = 0; k < estimate.size(); ++k)
+    M += estimate[k].toRotationMatrix() * truth[k].toRotationMatrix().transpose();
+  // G = argmax tr(G^T M) over SO(3): the polar factor of M.
+  const Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 D = Mat3::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  GaugeFreeErrors e;
+  e.q_estimate_truth = Quat(Mat3(svd.matrixU() * D * svd.matrixV().transpose())).normalized();
+  for (std::size_t k = 0; k < estimate.size(); ++k) {
+    const double d = angleBetween(estimate[k], e.q_estimate_truth * truth[k]) * kDeg;
+    e.error_deg.push_back(d);
+    e.mean_deg += d;
+    e.max_deg = std::max(e.max_deg, d);
+  }
+  e.mean_deg /= double(estimate.size());
+  return e;
 }
 
 }  // namespace ukfpano

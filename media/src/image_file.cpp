@@ -131,6 +131,14 @@ Rgba8Image resizeArea(const Rgba8Image& image, int width, int height) {
   return out;
 }
 
+Rgba8Image crop(const Rgba8Image& image, int x, int y, int w, int h) {
+  UKFPANO_ENSURE(x >= 0 && y >= 0 && w > 0 && h > 0 && x + w <= image.width &&
+                 y + h <= image.height);
+  Rgba8Image out(w, h);
+  for (int r = 0; r < h; ++r) std::copy_n(image.at(x, y + r), std::size_t(w) * 4, out.at(0, r));
+  return out;
+}
+
 double psnrWhereCovered(const Rgba8Image& image, const Rgba8Image& reference,
                         const Rgba8Image& mask) {
   UKFPANO_ENSURE(image.width == reference.width && image.height == reference.height);

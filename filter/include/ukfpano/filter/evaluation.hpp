@@ -2,6 +2,7 @@
 /// Accuracy against ground truth: the estimate is slerped onto each valid Vicon time, its
 /// heading (unobservable from gravity) aligned once to Vicon, and errors accumulated.
 #include <optional>
+#include <span>
 
 #include "ukfpano/filter/imu_types.hpp"
 
@@ -41,5 +42,18 @@ Quat rotateHeading(const Quat& q_world_body, double yaw);
 /// nullopt when no Vicon frame overlaps the estimate.
 std::optional<Metrics> evaluate(const RotationLog& estimate, const RotationLog& vicon,
                                 const EvaluationOptions& options = {});
+
+/// Errors of rotations whose world frame is free (image registration, stitchers: no gravity
+/// or heading of their own) against the truth at the same times, after the one global
+/// rotation G that fits best (estimate ~ G truth; the chordal L2 mean, Hartley et al. 2013,
+/// "Rotation Averaging", sec. 5.3). What remains is what ghosts in a panorama.
+struct GaugeFreeErrors {
+  Quat q_estimate_truth = Quat::Identity();  ///< G
+  std::vector<double> error_deg;             ///< per pair, after G
+  double mean_deg = 0.0;
+  double max_deg = 0.0;
+};
+/// Contract: equal, non-zero sizes.
+GaugeFreeErrors gaugeFreeErrors(std::span<const Quat> estimate, std::span<const Quat> truth);
 
 }  // namespace ukfpano

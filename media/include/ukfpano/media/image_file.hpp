@@ -26,6 +26,9 @@ std::string photoSphereXmp(int width, int height);
 /// Area-averaging resize (OpenCV INTER_AREA), all four channels.
 Rgba8Image resizeArea(const Rgba8Image& image, int width, int height);
 
+/// The w x h region at (x, y). Contract: inside the image.
+Rgba8Image crop(const Rgba8Image& image, int x, int y, int w, int h);
+
 /// PSNR in dB over the RGB of pixels where `mask`'s alpha is non-zero; +inf if identical.
 /// Sizes must match (contract).
 double psnrWhereCovered(const Rgba8Image& image, const Rgba8Image& reference,

@@ -1,0 +1,69 @@
+// `ukfpano refine`: per-frame rotations refined from the frames, the rotations as the prior.
+#include <cstdio>
+
+#include "alignment.hpp"
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "refinement.hpp"
+#include "render_setup.hpp"
+#include "ukfpano/io/atomic_file.hpp"
+#include "ukfpano/io/cam_file.hpp"
+#include "ukfpano/io/csv.hpp"
+
+namespace ukfpano::app {
+namespace {
+
+struct RefineArgs {
+  std::string cam, out, report;
+  RotationSource source;
+  CameraOptions camera;
+  std::string time_offset = "auto";
+  std::string features = "orb";
+  unsigned threads = 0;
+};
+
+int runRefine(const RefineArgs& a) {
+  const FrameStack frames = io::loadCameraFile(a.cam);
+  const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
+  std::vector<FaultInterval> faults;
+  const RotationLog prior = a.source.load(&faults);
+  const double offset =
+      a.time_offset == "auto" ? autoTimeOffset(frames, camera, prior) : std::stod(a.time_offset);
+  align::RegistrationOptions o;
+  o.features = *align::parseFeatureKind(a.features);
+  o.threads = a.threads;
+  const align::Registration r = refineWithProgress(frames, camera, prior, offset, faults, o);
+  io::writeRotationCsv(a.out, r.rotations);
+  if (!a.report.empty()) {
+    nlohmann::json j = reportJson(r);
+    j["time_offset_s"] = offset;
+    io::writeTextAtomically(a.report, j.dump(2) + "\n");
+  }
+  printRegistration(stdout, r);
+  std::printf("wrote %s (%zu rotations)%s%s\n", a.out.c_str(), r.rotations.size(),
+              a.report.empty() ? "" : " and ", a.report.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+Action addRefineCommand(CLI::App& app) {
+  auto a = std::make_shared<RefineArgs>();
+  CLI::App* c = app.add_subcommand(
+      "refine",
+      "Refine the per-frame rotations from the frames (image registration, the rotations as "
+      "the prior); writes a rotation CSV for render, evaluate and align");
+  c->add_option("--cam", a->cam, "camera file camN.mat")->required();
+  a->source.addOptions(*c);
+  c->add_option("--out", a->out, "refined rotations (CSV, the prior's timestamps)")->required();
+  c->add_option("--report", a->report, "registration report (JSON)");
+  c->add_option("--time-offset", a->time_offset, "camera clock offset in seconds, or auto")
+      ->check(timeOffsetValidator);
+  c->add_option("--features", a->features, "feature detector: orb (default), akaze or sift")
+      ->check(CLI::IsMember({"orb", "akaze", "sift"}));
+  c->add_option("--threads", a->threads, "worker threads (0: one per core)");
+  a->camera.addOptions(*c);
+  return [a] { return runRefine(*a); };
+}
+
+}  // namespace ukfpano::app

@@ -1,0 +1,102 @@
+#include "refinement.hpp"
+
+#include <cstdio>
+
+#include "alignment.hpp"
+#include "ukfpano/core/stopwatch.hpp"
+
+namespace ukfpano::app {
+
+align::Registration refineWithProgress(const FrameStack& frames, const render::CameraModel& camera,
+                                       const RotationLog& prior, double time_offset_s,
+                                       const std::vector<FaultInterval>& imu_faults,
+                                       align::RegistrationOptions options) {
+  const Stopwatch elapsed;
+  int reported_quarter = -1;
+  const char* reported_stage = "";
+  // Quarters of each stage once the work has run for a second (short runs stay quiet).
+  options.progress = [&](const char* stage, std::size_t done, std::size_t total) {
+    if (elapsed.seconds() < 1.0) return;
+    const int quarter = int(4 * done / std::max<std::size_t>(total, 1));
+    if (stage == reported_stage && quarter == reported_quarter) return;
+    if (stage != reported_stage) reported_quarter = -1;
+    reported_stage = stage;
+    if (quarter == reported_quarter) return;
+    reported_quarter = quarter;
+    std::fprintf(stderr, "refine: %s %zu/%zu (%.1f s)\n", stage, done, total, elapsed.seconds());
+  };
+  Result<align::Registration> r =
+      align::refineRotations(frames, camera, prior, time_offset_s, imu_faults, options);
+  if (!r) throw AlignmentRefused("cannot refine the rotations from the frames: " + r.reason());
+  return std::move(r).value();
+}
+
+nlohmann::json reportJson(const align::Registration& r) {
+  const align::RegistrationReport& p = r.report;
+  nlohmann::json unlinked = nlohmann::json::array(), spans = nlohmann::json::array();
+  for (const align::UnlinkedFrame& u : p.unlinked)
+    unlinked.push_back({{"frame", u.frame}, {"reason", align::toString(u.reason)}});
+  for (const align::InconsistentSpan& s : p.inconsistent_spans)
+    spans.push_back({{"t_start_s", s.t_start},
+                     {"t_end_s", s.t_end},
+                     {"first_frame", s.first_frame},
+                     {"frames", s.frames}});
+  return {{"frames", p.frames},
+          {"frames_outside_prior", p.frames_outside_prior},
+          {"frames_linked", p.frames_linked},
+          {"pairs_tried", p.pairs_tried},
+          {"pairs_verified", p.pairs_verified},
+          {"pairs_rotation_inconsistent", p.pairs_inconsistent},
+          {"pairs_contradicting_prior", p.pairs_contradicting_prior},
+          {"inliers_used", p.matches_used},
+          {"mean_features_per_frame", p.mean_features},
+          {"residual_rms_px",
+           {{"before", p.residual_rms_px_before}, {"after", p.residual_rms_px_after}}},
+          {"correction_deg", {{"mean", p.mean_correction_deg}, {"max", p.max_correction_deg}}},
+          {"solver", {{"iterations", p.solver_iterations}, {"converged", p.solver_converged}}},
+          {"frames_without_gyro_prior", p.frames_in_gyro_faults},
+          {"frames_left_on_prior", unlinked},
+          {"rotation_inconsistent_spans", spans},
+          {"stages_s",
+           {{"pairs", p.stages.pairs_s},
+            {"detect", p.stages.detect_s},
+            {"match", p.stages.match_s},
+            {"verify", p.stages.verify_s},
+            {"solve", p.stages.solve_s}}}};
+}
+
+void printRegistration(std::FILE* out, const align::Registration& r) {
+  const align::RegistrationReport& p = r.report;
+  std::fprintf(out, "refine: %s\n", p.summary().c_str());
+  if (!p.unlinked.empty()) {
+    std::fprintf(out, "refine: %zu frames left on the prior:", p.unlinked.size());
+    const std::size_t shown = std::min<std::size_t>(p.unlinked.size(), 8);
+    for (std::size_t k = 0; k < shown; ++k)
+      std::fprintf(out, "%s frame %zu (%s)", k ? "," : "", p.unlinked[k].frame,
+                   align::toString(p.unlinked[k].reason));
+    std::fprintf(out, "%s\n", shown < p.unlinked.size() ? ", ..." : "");
+  }
+  for (const align::InconsistentSpan& s : p.inconsistent_spans)
+    std::fprintf(out,
+                 "refine: frames %zu-%zu (%.2f-%.2f s) fit no rotation: the camera moved "
+                 "(parallax) or the scene did\n",
+                 s.first_frame, s.first_frame + s.frames - 1, s.t_start, s.t_end);
+}
+
+FrameStack withoutInconsistentSpans(const FrameStack& frames, const align::Registration& r) {
+  std::vector<bool> drop(frames.count(), false);
+  for (const align::InconsistentSpan& s : r.report.inconsistent_spans)
+    for (std::size_t k = s.first_frame; k < s.first_frame + s.frames && k < drop.size(); ++k)
+      drop[k] = true;
+  FrameStack out;
+  out.width = frames.width;
+  out.height = frames.height;
+  for (std::size_t k = 0; k < frames.count(); ++k) {
+    if (drop[k]) continue;
+    out.ts.push_back(frames.ts[k]);
+    out.rgba.insert(out.rgba.end(), frames.frame(k), frames.frame(k) + frames.frameBytes());
+  }
+  return out;
+}
+
+}  // namespace ukfpano::app

@@ -1,0 +1,28 @@
+#pragma once
+/// Image registration for the commands (refine, run, demo): progress on stderr, the report as
+/// JSON and as lines.
+#include <nlohmann/json.hpp>
+
+#include "ukfpano/align/registration.hpp"
+
+namespace ukfpano::app {
+
+/// align::refineRotations with "refine: ..." progress on stderr; throws AlignmentRefused with
+/// the reason when it gives no result.
+align::Registration refineWithProgress(const FrameStack& frames, const render::CameraModel& camera,
+                                       const RotationLog& prior, double time_offset_s,
+                                       const std::vector<FaultInterval>& imu_faults,
+                                       align::RegistrationOptions options = {});
+
+/// The report file: counts, residuals, stage times, the frames left on the prior and why, the
+/// rotation-inconsistent spans.
+nlohmann::json reportJson(const align::Registration& r);
+
+/// What registration did, for a command's summary: the report's one line, then the unlinked
+/// frames and the rotation-inconsistent spans (parallax or moving objects), if any.
+void printRegistration(std::FILE* out, const align::Registration& r);
+
+/// The frames of `frames` outside the rotation-inconsistent spans.
+FrameStack withoutInconsistentSpans(const FrameStack& frames, const align::Registration& r);
+
+}  // namespace ukfpano::app

@@ -1,0 +1,324 @@
+// Image registration: the rotation RANSAC on exact rays, the joint refinement on frames of the
+// built-in world with a perturbed prior, what happens without texture or with rays that fit
+// no rotation, bad inputs, and the accuracy targets on Vicon set 8 (the shared 1 Hz
+// fixture and 10 Hz synthesised frames, with the UKF as the prior).
+#include <cmath>
+#include <random>
+
+#include "render_support.hpp"
+#include "ukfpano/align/detail/rotation_ransac.hpp"
+#include "ukfpano/align/registration.hpp"
+#include "ukfpano/align/time_offset.hpp"
+#include "ukfpano/bench/refine_bench.hpp"
+#include "ukfpano/filter/evaluation.hpp"
+#include "ukfpano/filter/interpolation.hpp"
+#include "ukfpano/render/frame_rotations.hpp"
+
+namespace ukfpano::test {
+namespace {
+
+using align::refineRotations;
+using align::RegistrationOptions;
+using align::detail::fitRotation;
+using align::detail::fitRotationRansac;
+using align::detail::Rays;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+/// Rotation error of a fit on exact rays: SVD round-off.
+constexpr double kExactFitRad = 1e-9;
+
+Rays randomRays(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  Rays r;
+  for (int k = 0; k < n; ++k)
+    r.push_back(Vec3(1.0 + std::abs(g(rng)), g(rng), g(rng)).normalized());
+  return r;
+}
+
+TEST(RotationRansac, RecoversRotationsIncludingIdentityTinyAndHalfTurns) {
+  const Rays a = randomRays(200, 3);
+  for (const Mat3& R : {Mat3(Mat3::Identity()), Mat3(Eigen::AngleAxisd(1e-8, Vec3::UnitZ())),
+                        Mat3(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())),
+                        Mat3(Eigen::AngleAxisd(M_PI, Vec3::UnitY()))}) {
+    Rays b;
+    for (const Vec3& r : a) b.push_back(R * r);
+    // 40 % outliers: rays off by 6 deg (the inlier threshold is 0.4 deg).
+    for (int k = 0; k < 80; ++k)
+      b[std::size_t(k)] =
+          R * expMap(0.1 * a[std::size_t(k)].cross(Vec3::UnitZ()).normalized()) * a[std::size_t(k)];
+    const auto fit = fitRotationRansac(a, b, 2.0 / 277.0, 300, 1);
+    ASSERT_TRUE(fit);
+    EXPECT_LT(Eigen::AngleAxisd(fit->R_j_i * R.transpose()).angle(), kExactFitRad);
+    EXPECT_EQ(fit->inliers.size(), 120u);
+  }
+}
+
+TEST(RotationRansac, RefusesDegenerateRays) {
+  const Rays same(10, Vec3::UnitX());
+  EXPECT_FALSE(fitRotation(same, same, {0, 1}));
+  EXPECT_FALSE(fitRotationRansac(same, same, 0.01, 50, 1));
+}
+
+TEST(GaugeFreeErrors, RemovesOneGlobalRotationAndNothingElse) {
+  const Quat G(Eigen::AngleAxisd(2.0, Vec3(0.2, -0.5, 1).normalized()));
+  std::vector<Quat> truth, estimate;
+  for (int k = 0; k < 20; ++k) {
+    truth.push_back(Quat(Eigen::AngleAxisd(0.3 * k, Vec3::UnitZ())));
+    estimate.push_back(k % 2 ? Quat(-(G * truth.back()).coeffs()) : G * truth.back());  // q vs -q
+  }
+  const GaugeFreeErrors e = gaugeFreeErrors(estimate, truth);
+  EXPECT_LT(e.max_deg, 1e-6);
+  EXPECT_LT(angleBetween(e.q_estimate_truth, G), 1e-9);
+  estimate[5] = Quat(Eigen::AngleAxisd(0.01, Vec3::UnitX())) * estimate[5];
+  EXPECT_NEAR(gaugeFreeErrors(estimate, truth).max_deg, 0.01 / kDeg, 0.01 / kDeg * 0.1);
+}
+
+/// A pan of 150 deg with a nod, 100 Hz, and frames of `world` along it at 5 Hz.
+struct PanScene {
+  RotationLog truth;
+  FrameStack frames;
+};
+
+PanScene panScene(const Rgba8Image& world) {
+  PanScene s;
+  for (int i = 0; i <= 1200; ++i) {
+    const double t = 0.01 * i;
+    s.truth.t.push_back(t);
+    s.truth.q_world_body.push_back(Quat(Eigen::AngleAxisd(0.22 * t, Vec3::UnitZ()) *
+                                        Eigen::AngleAxisd(0.15 * std::sin(t), Vec3::UnitY())));
+    s.truth.valid.push_back(true);
+  }
+  sim::SynthJob job;
+  job.camera = render::defaultPinhole();
+  job.world = &world;
+  job.supersample = 2;
+  sim::addFramesAlong(job, s.truth, 5.0, 0.0);
+  s.frames = sim::synthesizeCpu(job);
+  return s;
+}
+
+/// The truth turned by a smooth drift (up to ~1.5 deg) plus 0.3 deg of jitter per sample: what
+/// a UKF gets wrong, consecutive frames disagreeing.
+RotationLog perturbed(const RotationLog& truth, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 0.3 * kDeg);
+  RotationLog p = truth;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double t = p.t[i];
+    const Vec3 drift = kDeg * Vec3(std::sin(0.5 * t), std::cos(0.3 * t), 0.1 * t);
+    const Vec3 jitter = i % 10 == 0 ? Vec3(g(rng), g(rng), g(rng)) : Vec3::Zero();
+    p.q_world_body[i] = expMap(drift + jitter) * truth.q_world_body[i];
+  }
+  return p;
+}
+
+/// Errors at the frames' times, gauge-free.
+GaugeFreeErrors frameErrors(const align::Registration& r, const RotationLog& truth,
+                            const RotationLog* instead = nullptr) {
+  std::vector<Quat> est, tru;
+  for (std::size_t k = 0; k < r.frame_times.size(); ++k) {
+    tru.push_back(*interpolateRotation(truth, r.frame_times[k], 0.1));
+    est.push_back(instead ? *interpolateRotation(*instead, r.frame_times[k], 0.1)
+                          : r.q_world_cam[k]);
+  }
+  return gaugeFreeErrors(est, tru);
+}
+
+const Rgba8Image& builtInWorld() {
+  static const Rgba8Image world = sim::proceduralWorld(4096);
+  return world;
+}
+
+/// Measured 2026-12-15 (procedural world, 61 frames): 0.031 / 0.080 deg from a prior of
+/// 1.16 / 2.25 deg; bounds 1.5x.
+constexpr double kPanMeanDeg = 0.045, kPanMaxDeg = 0.12;
+
+TEST(Registration, RefinesAPerturbedPriorOnTheBuiltInWorld) {
+  const PanScene s = panScene(builtInWorld());
+  const RotationLog prior = perturbed(s.truth, 5);
+  const auto r = refineRotations(s.frames, render::defaultPinhole(), prior, 0.0);
+  ASSERT_TRUE(r.ok()) << r.reason();
+  EXPECT_EQ(r->report.frames, s.frames.count());
+  EXPECT_EQ(r->report.frames_linked, s.frames.count()) << r->report.summary();
+  EXPECT_TRUE(r->report.inconsistent_spans.empty());
+  EXPECT_LT(r->report.residual_rms_px_after, r->report.residual_rms_px_before);
+  const GaugeFreeErrors before = frameErrors(*r, s.truth, &prior);
+  const GaugeFreeErrors after = frameErrors(*r, s.truth);
+  std::printf("pan: prior %.3f/%.3f deg, refined %.4f/%.4f deg\n%s\n", before.mean_deg,
+              before.max_deg, after.mean_deg, after.max_deg, r->report.summary().c_str());
+  EXPECT_LT(after.mean_deg, kPanMeanDeg);
+  EXPECT_LT(after.max_deg, kPanMaxDeg);
+  // The dense log: on the prior's times, and at a frame's time it is that frame's rotation.
+  ASSERT_EQ(r->rotations.size(), prior.size());
+  const std::size_t k = r->frame_times.size() / 2;
+  const Quat dense = *interpolateRotation(r->rotations, r->frame_times[k], 0.1);
+  EXPECT_LT(angleBetween(dense, r->q_world_cam[k]) / kDeg, 1e-3);
+}
+
+TEST(Registration, IsDeterministicForAnyThreadCount) {
+  const PanScene s = panScene(builtInWorld());
+  const RotationLog prior = perturbed(s.truth, 6);
+  RegistrationOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const auto a = refineRotations(s.frames, render::defaultPinhole(), prior, 0.0, {}, one);
+  const auto b = refineRotations(s.frames, render::defaultPinhole(), prior, 0.0, {}, two);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->report.matches_used, b->report.matches_used);
+  for (std::size_t k = 0; k < a->q_world_cam.size(); ++k)
+    EXPECT_EQ(a->q_world_cam[k].coeffs(), b->q_world_cam[k].coeffs()) << "frame " << k;
+}
+
+TEST(Registration, TexturelessWorldLeavesEveryFrameOnThePriorAndSaysSo) {
+  Rgba8Image grey(512, 256);
+  for (std::size_t i = 0; i < grey.pixels.size(); ++i) grey.pixels[i] = i % 4 == 3 ? 255 : 128;
+  const PanScene s = panScene(grey);
+  const RotationLog prior = perturbed(s.truth, 7);
+  const auto r = refineRotations(s.frames, render::defaultPinhole(), prior, 0.0);
+  ASSERT_TRUE(r.ok()) << r.reason();
+  EXPECT_EQ(r->report.frames_linked, 0u);
+  ASSERT_EQ(r->report.unlinked.size(), s.frames.count());
+  for (const align::UnlinkedFrame& u : r->report.unlinked)
+    EXPECT_EQ(u.reason, align::UnlinkedReason::kNoFeatures);
+  EXPECT_NE(r->report.summary().find("left on the prior"), std::string::npos)
+      << r->report.summary();
+  for (std::size_t i = 0; i < prior.size(); ++i)
+    ASSERT_LT(angleBetween(r->rotations.q_world_body[i], prior.q_world_body[i]), tol::kRoundOff);
+}
+
+/// Frames zoomed a little more each time (the image of a flat scene the camera flies towards):
+/// many matches, no rotation fits them.
+TEST(Registration, ZoomingFramesAreReportedAsRotationInconsistent) {
+  RotationLog still;
+  for (int i = 0; i <= 500; ++i) {
+    still.t.push_back(0.01 * i);
+    still.q_world_body.push_back(Quat(Eigen::AngleAxisd(0.5, Vec3::UnitZ())));
+    still.valid.push_back(true);
+  }
+  FrameStack frames;
+  for (int k = 0; k < 20; ++k) {
+    sim::SynthJob job;  // the focal length grows 3 % per frame
+    job.camera = render::defaultPinhole();
+    job.camera.fx = job.camera.fy = float(render::defaultPinhole().fx * std::pow(1.03, k));
+    job.world = &builtInWorld();
+    job.supersample = 2;
+    job.R_world_cam = {render::toMat3(still.q_world_body.front())};
+    job.ts = {0.2 * k};
+    const FrameStack f = sim::synthesizeCpu(job);
+    frames.width = f.width;
+    frames.height = f.height;
+    frames.ts.push_back(f.ts[0]);
+    frames.rgba.insert(frames.rgba.end(), f.rgba.begin(), f.rgba.end());
+  }
+  const auto r = refineRotations(frames, render::defaultPinhole(), still, 0.0);
+  ASSERT_TRUE(r.ok()) << r.reason();
+  EXPECT_GT(r->report.pairs_inconsistent, 0u) << r->report.summary();
+  ASSERT_FALSE(r->report.inconsistent_spans.empty()) << r->report.summary();
+  std::size_t in_spans = 0;
+  for (const align::InconsistentSpan& sp : r->report.inconsistent_spans) in_spans += sp.frames;
+  EXPECT_GE(in_spans, 10u) << r->report.summary();
+}
+
+TEST(Registration, RefusesACameraModelForAnotherFrameSize) {
+  const PanScene s = panScene(builtInWorld());
+  render::CameraModel wrong = render::defaultPinhole();
+  wrong.width = 640;
+  const auto r = refineRotations(s.frames, wrong, s.truth, 0.0);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.reason().find("640 x 240"), std::string::npos) << r.reason();
+}
+
+TEST(Registration, RefusesAPriorThatDoesNotCoverTheFrames) {
+  const PanScene s = panScene(builtInWorld());
+  const auto r = refineRotations(s.frames, render::defaultPinhole(), s.truth, 100.0);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.reason().find("cover 0 of"), std::string::npos) << r.reason();
+}
+
+// --- Vicon set 8, the UKF as the prior (the targets) ---
+
+struct Set8Run {
+  bench::RegistrationCase c;
+  double offset_s = 0;
+  align::Registration r = {};
+  bench::RegistrationScore score = {};
+};
+
+/// Offset estimated from the frames and the UKF, then refined; scored with the CPU reference
+/// renderer (PSNR at 2048 x 1024) when `psnr`.
+Set8Run runSet8(std::optional<double> rate_hz, bool psnr, double noise_sigma = 0, int blur_px = 0) {
+  Set8Run run{bench::set8Case(dataDir(), rate_hz)};
+  if (noise_sigma > 0) bench::degradeFrames(run.c.frames, noise_sigma, blur_px, 11);
+  const auto offset = align::estimateTimeOffset(run.c.frames, run.c.camera, run.c.prior);
+  EXPECT_TRUE(offset.ok()) << offset.reason();
+  run.offset_s = offset.ok() ? offset->offset_s : 0.0;
+  auto r = refineRotations(run.c.frames, run.c.camera, run.c.prior, run.offset_s, run.c.faults);
+  EXPECT_TRUE(r.ok()) << r.reason();
+  if (!r.ok()) return run;
+  run.r = std::move(r).value();
+  std::unique_ptr<render::Renderer> cpu;
+  render::RendererOptions cpu_options;
+  cpu_options.cpu = true;
+  if (psnr) cpu = render::makeRenderer(cpu_options);
+  run.score = bench::scoreRegistration(run.c, run.r, run.offset_s, cpu.get());
+  std::printf("%s: %s\nerror %.3f/%.3f -> %.4f/%.4f deg", run.c.name.c_str(),
+              run.r.report.summary().c_str(), run.score.prior.mean_deg, run.score.prior.max_deg,
+              run.score.refined.mean_deg, run.score.refined.max_deg);
+  if (psnr)
+    std::printf(", PSNR %.2f -> %.2f dB (truth %.2f)", *run.score.psnr_prior_db,
+                *run.score.psnr_refined_db, *run.score.psnr_truth_db);
+  std::printf("\n");
+  return run;
+}
+
+#define UKFPANO_REQUIRE_SET8()                                          \
+  UKFPANO_REQUIRE_DATA(dataDir() / "worlds/jordan_pond_4096x2048.jpg"); \
+  UKFPANO_REQUIRE_DATA(imuFile(8));                                     \
+  UKFPANO_REQUIRE_DATA(viconFile(8))
+
+TEST(RegistrationSet8, SharedFixtureMeetsTheTargets) {
+  UKFPANO_REQUIRE_SET8();
+  UKFPANO_REQUIRE_DATA(dataDir() / "synthetic/cam8_jordan_pond_1hz.mat");
+  const Set8Run run = runSet8(std::nullopt, true);
+  EXPECT_EQ(run.r.report.frames_linked, 34u);
+  EXPECT_LE(run.score.refined.mean_deg, 0.06);  // the targets
+  EXPECT_LE(run.score.refined.max_deg, 0.25);
+  EXPECT_GE(*run.score.psnr_refined_db, 33.0);
+}
+
+/// Measured 2026-12-15 at 2048 x 1024: truth (Vicon) rotations 36.36 dB, UKF 25.09 dB, refined
+/// 35.52 dB. The target (40 dB) was set against a 46.7 dB figure for the Vicon rotations
+/// that this renderer and measurement do not reproduce (docs/registration.md); what is asserted
+/// is the distance to the truth's own panorama.
+constexpr double kTenHertzPsnrBelowTruthDb = 1.2;
+
+TEST(RegistrationSet8, TenHertzMeetsTheTargetsThroughTheStuckGyroAndUnderNoiseAndBlur) {
+  UKFPANO_REQUIRE_SET8();
+  const Set8Run run = runSet8(10.0, true);
+  EXPECT_GE(run.r.report.frames_linked, run.c.frames.count() - 2);
+  EXPECT_LE(run.score.refined.mean_deg, 0.04);  // the targets
+  EXPECT_LE(run.score.refined.max_deg, 0.15);
+  EXPECT_GE(*run.score.psnr_refined_db, *run.score.psnr_truth_db - kTenHertzPsnrBelowTruthDb);
+  EXPECT_GE(*run.score.psnr_refined_db, *run.score.psnr_prior_db + 10.0);
+  // Every frame inside the IMU's gyro faults (set 8: 29.5-32.4 s, all three axes stuck).
+  ASSERT_EQ(run.score.refined.error_deg.size(), run.r.frame_times.size());
+  std::size_t in_fault = 0;
+  for (std::size_t k = 0; k < run.r.frame_times.size(); ++k)
+    for (const FaultInterval& f : run.c.faults)
+      if (run.r.frame_times[k] >= f.t_start && run.r.frame_times[k] <= f.t_end) {
+        ++in_fault;
+        EXPECT_LE(run.score.refined.error_deg[k], 0.2) << "frame " << k;
+        break;
+      }
+  EXPECT_GT(in_fault, 20u);
+  EXPECT_GT(run.r.report.frames_in_gyro_faults.size(), 20u);
+
+  // The same frames with Gaussian noise (sigma 5 levels) and a 3-px motion blur.
+  const Set8Run degraded = runSet8(10.0, false, 5.0, 3);
+  EXPECT_NEAR(degraded.score.refined.mean_deg, run.score.refined.mean_deg, 0.01);
+}
+
+}  // namespace
+}  // namespace ukfpano::test
