@@ -7,6 +7,9 @@ learned calibration), each peer's gain tuned on sets 1-9 by grid search, every e
 by `ukfpano evaluate` (the same rules as ukfpano's own figures).
 Rendering: OpenCV's spherical warper + feather blender and Hugin's nona against
 `ukfpano render`, same frames, same rotations, same output size, PSNR against the world.
+Registration: OpenCV's stitching pipeline (cv2.Stitcher, and cv2.detail given the true focal
+length) on the 1 Hz fixture and on 10 Hz `ukfpano synth` frames, rotation error against Vicon
+after one best global rotation, next to `ukfpano bench refine` when its JSON is given.
 """
 import argparse
 import datetime
@@ -26,7 +29,7 @@ SETS = range(1, 10)
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # Options whose value is a path (relative ones are relative to the working directory).
 PATH_OPTIONS = {"--ukfpano", "--data", "--work", "--out", "--bench-estimate-json",
-                "--bench-render-json"}
+                "--bench-render-json", "--bench-refine-json"}
 
 
 def run(cmd, **kw):
@@ -247,18 +250,37 @@ def estimation(args, scorer, log):
 # ---------------------------------------------------------------- rendering peers
 W, H = 2048, 1024
 F, CX, CY = 160 / np.tan(np.radians(30)), 159.5, 119.5
+# ukfpano axes (x forward, y left, z up) -> OpenCV (x right, y down, z forward).
+C_CV = np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]], float)   # cam_ours = C_CV cam_cv
+W_CV = np.array([[0, -1, 0], [0, 0, -1], [1, 0, 0]], float)  # world_cv = W_CV world_ours
 
 
-def fixture_frames(data):
-    m = sio.loadmat(os.path.join(data, "synthetic/cam8_jordan_pond_1hz.mat"))
+def to_cv(R):
+    """R_world_cam (ukfpano axes) -> OpenCV's camera rotation (cam_cv -> world_cv)."""
+    return W_CV @ R @ C_CV
+
+
+def from_cv(Rcv):
+    """The inverse of to_cv: OpenCV's camera rotation -> R_world_cam in ukfpano axes."""
+    return W_CV.T @ np.asarray(Rcv, float) @ C_CV.T
+
+
+def camera_frames(data, cam_file, offset_s):
+    """Frames (RGB) of a camN.mat file and Vicon set 8's R_world_cam at their capture times
+    (the frame stamped ts was taken at Vicon time ts - offset_s)."""
+    m = sio.loadmat(cam_file)
     cam, ts = m["cam"], m["ts"].ravel()
     v = sio.loadmat(os.path.join(data, "ese650/vicon/viconRot8.mat"))
     rots, vts = v["rots"], v["ts"].ravel()
     ok = np.isfinite(rots).all(axis=(0, 1))
     slerp = Slerp(vts[ok], Rotation.from_matrix(np.moveaxis(rots[:, :, ok], 2, 0)))
-    R = slerp(ts - 0.120).as_matrix()  # R_world_cam at capture time
+    R = slerp(ts - offset_s).as_matrix()  # R_world_cam at capture time
     frames = [np.ascontiguousarray(cam[:, :, :, k]) for k in range(cam.shape[3])]  # RGB
     return frames, R
+
+
+def fixture_frames(data):
+    return camera_frames(data, os.path.join(data, "synthetic/cam8_jordan_pond_1hz.mat"), 0.120)
 
 
 def psnr(img_bgr, covered, world_bgr):
@@ -269,9 +291,6 @@ def psnr(img_bgr, covered, world_bgr):
 
 def opencv_stitch(frames, R):
     import cv2
-    # ukfpano axes (x forward, y left, z up) -> OpenCV (x right, y down, z forward).
-    C = np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]], float)   # cam_ours = C cam_cv
-    Wm = np.array([[0, -1, 0], [0, 0, -1], [1, 0, 0]], float)  # world_cv = Wm world_ours
     K = np.array([[F, 0, CX], [0, F, CY], [0, 0, 1]], np.float32)
     t0 = time.perf_counter()
     warper = cv2.PyRotationWarper("spherical", W / (2 * np.pi))
@@ -279,7 +298,7 @@ def opencv_stitch(frames, R):
     blender.prepare((-W // 2, 0, W, H))
     mask = np.full(frames[0].shape[:2], 255, np.uint8)
     for img, Rk in zip(frames, R):
-        Rcv = (Wm @ Rk @ C).astype(np.float32)
+        Rcv = to_cv(Rk).astype(np.float32)
         bgr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
         corner, warped = warper.warp(bgr, K, Rcv, cv2.INTER_LINEAR, cv2.BORDER_REFLECT)
         _, wmask = warper.warp(mask, K, Rcv, cv2.INTER_NEAREST, cv2.BORDER_CONSTANT)
@@ -360,6 +379,198 @@ def rendering(args, log):
     return rows
 
 
+# ---------------------------------------------------------------- registration peers
+REG_TIMEOUT_S = 600
+REG_THREADS = 2
+# Frame sets: (name as `ukfpano bench refine` reports it, label in the doc).
+REG_SETS = [("fixture_1hz", "1 Hz fixture"), ("synth_10hz", "10 Hz synth")]
+
+
+def check_axes(R):
+    """The conversion as OpenCV reads it: from_cv inverts to_cv, and OpenCV's spherical warper,
+    given to_cv(R), sends the principal point to the panorama position of body +x and a pixel
+    above it to that of body +z (README panorama convention: u = -azimuth, v = pi/2 -
+    elevation at scale 1). Raises when either fails."""
+    import cv2
+    back = max(np.abs(from_cv(to_cv(Rk)) - Rk).max() for Rk in R)
+    warper = cv2.PyRotationWarper("spherical", 1.0)
+    K = np.array([[F, 0, CX], [0, F, CY], [0, 0, 1]], np.float32)
+    worst = 0.0
+    for Rk in R:
+        for pixel, ray in (((CX, CY), (F, 0, 0)), ((CX, CY - 100), (F, 0, 100))):
+            d = Rk @ (np.array(ray) / np.linalg.norm(ray))
+            u, v = warper.warpPoint(pixel, K, to_cv(Rk).astype(np.float32))
+            du = (u + np.arctan2(d[1], d[0]) + np.pi) % (2 * np.pi) - np.pi
+            worst = max(worst, abs(du), abs(v - (np.pi / 2 - np.arcsin(np.clip(d[2], -1, 1)))))
+    if back > 1e-12 or worst > 1e-4:
+        raise RuntimeError("axis conversion check failed: round trip %.3g, warper %.3g rad" %
+                           (back, worst))
+    return back, worst
+
+
+def gauge_free(R_est, R_true):
+    """Geodesic errors (deg) of R_est_k against G R_true_k after the one best global rotation G
+    (nearest rotation to sum_k R_est_k R_true_k^T)."""
+    U, _, Vt = np.linalg.svd(sum(a @ b.T for a, b in zip(R_est, R_true)))
+    G = U @ np.diag([1, 1, np.linalg.det(U @ Vt)]) @ Vt
+    e = [np.degrees(np.arccos(np.clip((np.trace(a.T @ G @ b) - 1) / 2, -1, 1)))
+         for a, b in zip(R_est, R_true)]
+    return float(np.mean(e)), float(np.max(e))
+
+
+def register_stitcher(imgs):
+    """cv2.Stitcher, PANORAMA mode, default settings (ORB, focal estimated, wave correction);
+    registration only (estimateTransform), no compositing."""
+    import cv2
+    st = cv2.Stitcher.create(cv2.Stitcher_PANORAMA)
+    t0 = time.perf_counter()
+    status = st.estimateTransform(imgs)
+    secs = time.perf_counter() - t0
+    if status != cv2.Stitcher_OK:
+        raise RuntimeError("estimateTransform returned status %d" % status)
+    cams = st.cameras()
+    assert len(cams) == len(np.ravel(st.component()))
+    return {"indices": [int(i) for i in np.ravel(st.component())], "seconds": secs,
+            "R_cv": [np.asarray(c.R, float).tolist() for c in cams],
+            "note": "estimated focal %.1f px (truth %.1f)" % (
+                np.median([c.focal for c in cams]) / st.workScale(), F)}
+
+
+def register_detail(imgs, adjuster, range_width=None):
+    """cv2.detail given the true focal length: SIFT, best-of-2-nearest matching (all pairs, or
+    the range matcher), largest connected set, homography estimate from the true K, bundle
+    adjustment ("ray" or "reproj") with a refinement mask that leaves only the rotations free.
+    BundleAdjusterRay ignores the mask (it always refines the focal length); the reprojection
+    adjuster honours it."""
+    import cv2
+    t0 = time.perf_counter()
+    sift = cv2.SIFT_create()
+    feats = [cv2.detail.computeImageFeatures2(sift, im) for im in imgs]
+    matcher = (cv2.detail_BestOf2NearestMatcher(False, 0.3) if range_width is None else
+               cv2.detail_BestOf2NearestRangeMatcher(range_width, False, 0.3))
+    p = matcher.apply2(feats)
+    matcher.collectGarbage()
+    # leaveBiggestComponent reports the kept set; the Python lists themselves stay whole, so
+    # they are cut down here the way the C++ function cuts its own.
+    n = len(imgs)
+    idx = [int(i) for i in np.ravel(cv2.detail.leaveBiggestComponent(feats, p, 1.0))]
+    sub_f, sub_p = [], []
+    for a, i in enumerate(idx):
+        feats[i].img_idx = a
+        sub_f.append(feats[i])
+        for b, j in enumerate(idx):
+            m = p[i * n + j]
+            m.src_img_idx, m.dst_img_idx = a, b
+            sub_p.append(m)
+    cams = []
+    for _ in idx:
+        c = cv2.detail.CameraParams()
+        c.focal, c.ppx, c.ppy, c.aspect = F, CX, CY, 1.0
+        c.R, c.t = np.eye(3), np.zeros((3, 1))  # the binding leaves them empty
+        cams.append(c)
+    ok, cams = cv2.detail_HomographyBasedEstimator(True).apply(sub_f, sub_p, cams)
+    if not ok:
+        raise RuntimeError("HomographyBasedEstimator failed")
+    for c in cams:
+        c.R = c.R.astype(np.float32)
+    ba = {"ray": cv2.detail_BundleAdjusterRay,
+          "reproj": cv2.detail_BundleAdjusterReproj}[adjuster]()
+    ba.setConfThresh(1.0)
+    ba.setRefinementMask(np.zeros((3, 3), np.uint8))  # rotations only: the focal stays F
+    ok, cams = ba.apply(sub_f, sub_p, cams)
+    secs = time.perf_counter() - t0
+    if not ok:
+        raise RuntimeError("%s bundle adjustment failed" % adjuster)
+    focal = [c.focal for c in cams]
+    if adjuster == "reproj" and max(abs(f - F) for f in focal) > 1e-6:
+        raise RuntimeError("the adjuster changed the focal length (median %.3f px)" %
+                           np.median(focal))
+    return {"indices": idx, "seconds": secs,
+            "R_cv": [np.asarray(c.R, float).tolist() for c in cams],
+            "note": "%s matcher; focal %s" % (
+                "all-pairs" if range_width is None else "range %d" % range_width,
+                "fixed at %.1f px" % F if adjuster == "reproj" else
+                "refined to %.1f px (median; %.1f-%.1f)" % (np.median(focal), min(focal),
+                                                           max(focal)))}
+
+
+def _capped_child(conn, fn, imgs, kw):
+    import cv2
+    cv2.setNumThreads(REG_THREADS)
+    try:
+        conn.send(fn(imgs, **kw))
+    except Exception as e:  # reported in the table, not raised
+        conn.send({"error": "%s: %s" % (type(e).__name__, e)})
+    conn.close()
+
+
+def run_capped(fn, imgs, **kw):
+    """fn(imgs, **kw) in a forked child (frames already in memory there), killed after
+    REG_TIMEOUT_S; returns its result, or {"error": why}."""
+    import multiprocessing as mp
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_capped_child, args=(child, fn, imgs, kw))
+    proc.start()
+    child.close()
+    try:
+        if parent.poll(REG_TIMEOUT_S):
+            out = parent.recv()
+        else:
+            proc.kill()
+            out = {"error": "did not finish in %d s" % REG_TIMEOUT_S}
+    except EOFError:
+        out = None
+    proc.join()
+    return out if out is not None else {"error": "crashed (exit code %s)" % proc.exitcode}
+
+
+def synth_frames(args, log):
+    """10 Hz frames of Vicon set 8 in the Jordan Pond world by `ukfpano synth` (stamped on the
+    Vicon clock), written to the work folder."""
+    out = os.path.join(args.work, "synth8_10hz.mat")
+    cmd = [args.ukfpano, "synth", "--vicon", os.path.join(args.data, "ese650/vicon/viconRot8.mat"),
+           "--world", os.path.join(args.data, "worlds/jordan_pond_4096x2048.jpg"), "--rate", "10",
+           "--out", out]
+    try:
+        run(cmd)
+    except subprocess.CalledProcessError as e:
+        log("synth on Vulkan failed (%s); CPU renderer" % e.stderr.strip().splitlines()[-1:])
+        run(cmd + ["--cpu"])
+    return camera_frames(args.data, out, 0.0)
+
+
+def registration(args, log):
+    import cv2
+    sets = {"fixture_1hz": fixture_frames(args.data), "synth_10hz": synth_frames(args, log)}
+    for frames, R in sets.values():
+        check_axes(R)
+    peers_ = [("cv2.Stitcher (PANORAMA, default settings)", register_stitcher, {}, {}),
+              ("cv2.detail, true focal, BundleAdjusterRay", register_detail,
+               {"adjuster": "ray"}, {"synth_10hz": {"range_width": 10}}),
+              ("cv2.detail, focal fixed, BundleAdjusterReproj", register_detail,
+               {"adjuster": "reproj"}, {"synth_10hz": {"range_width": 10}})]
+    rows = []
+    for name, _ in REG_SETS:
+        frames, R = sets[name]
+        imgs = [cv2.cvtColor(f, cv2.COLOR_RGB2BGR) for f in frames]
+        for tool, fn, kw, per_set in peers_:
+            out = run_capped(fn, imgs, **dict(kw, **per_set.get(name, {})))
+            row = {"set": name, "tool": tool, "frames": len(frames)}
+            if "error" in out:
+                row["status"] = out["error"]
+                log("  %-11s %-55s %s" % (name, tool, out["error"]))
+            else:
+                R_est = [from_cv(Rc) for Rc in out["R_cv"]]
+                mean, worst = gauge_free(R_est, [R[i] for i in out["indices"]])
+                row.update(registered=len(out["indices"]), seconds=out["seconds"], mean_deg=mean,
+                           max_deg=worst, note=out["note"])
+                log("  %-11s %-55s %d/%d frames, %.1f s, %.3f / %.3f deg" % (
+                    name, tool, row["registered"], row["frames"], out["seconds"], mean, worst))
+            rows.append(row)
+    return rows
+
+
 # ---------------------------------------------------------------- report
 def bench_tables(estimate, render):
     L = ["", "## ukfpano bench estimate", "",
@@ -395,6 +606,67 @@ def bench_tables(estimate, render):
     return L
 
 
+def registration_tables(reg, refine=None):
+    labels = dict(REG_SETS)
+    frames = {r["set"]: r["frames"] for r in reg}
+    L = ["", "## Image registration (Vicon set 8, Jordan Pond, pinhole 320x240)", "",
+         "Per-frame camera rotations from the frames themselves, on the shared fixture "
+         "(`cam8_jordan_pond_1hz.mat`, %s frames at 1 Hz) and on `ukfpano synth` frames of the "
+         "same world and motion at 10 Hz (%s frames, Vicon clock), made in this run. Peers: "
+         "OpenCV's `cv2.Stitcher` (PANORAMA mode, default settings: ORB features, focal length "
+         "estimated, wave correction) and its `cv2.detail` pipeline given the true focal length "
+         "(SIFT, best-of-2-nearest matching, confidence 0.3, on all pairs at 1 Hz and with the "
+         "range matcher, 10 frames, at 10 Hz; largest connected set; homography-based estimate "
+         "from the true K; bundle adjustment with a refinement mask that leaves only the "
+         "rotations free). OpenCV's ray adjuster ignores that mask and refines the focal length "
+         "anyway, so the pipeline is listed with it and with the reprojection adjuster, which "
+         "honours the mask. Each peer runs in-process on frames already in memory, %d OpenCV "
+         "threads, capped at %d s; its time covers registration only (features, matching, "
+         "estimation, adjustment), not compositing. Error: geodesic angle against Vicon at each "
+         "frame's capture time after the one best global rotation (the peers know neither "
+         "gravity nor heading), mean and max over the registered frames." % (
+             frames.get("fixture_1hz", "?"), frames.get("synth_10hz", "?"), REG_THREADS,
+             REG_TIMEOUT_S)]
+    ours = {}
+    if refine:
+        L += ["", "ukfpano: `ukfpano bench refine` (the IMU's UKF estimate as the prior, refined "
+              "from the frames), %s thread%s, on %s; errors as that command reports them. Its "
+              "prior row is the UKF alone." % (refine.get("threads", "?"),
+                                              "" if refine.get("threads") == 1 else "s",
+                                              refine.get("device", "?"))]
+        ours = {r["name"]: r for r in refine["results"]}
+    L += ["", "| frame set | tool | time | frames registered | mean error | max error | notes |",
+          "| --- | --- | --- | --- | --- | --- | --- |"]
+    names = [n for n, _ in REG_SETS] + [n for n in ours if n not in labels]
+    for name in names:
+        label = labels.get(name, name)
+        r = ours.get(name)
+        if r:
+            e, st = r["error_deg"], r.get("stages_s", {})
+            L.append("| %s | ukfpano prior (UKF, IMU only) | - | %d / %d | %.3f deg | %.3f deg | "
+                     "no images |" % (label, r["frames"], r["frames"], e["prior_mean"],
+                                      e["prior_max"]))
+            notes = ["%s %.2f s" % (k, v) for k, v in st.items()]
+            if "pairs_verified" in r:
+                notes.append("%d of %d pairs verified" % (r["pairs_verified"], r["pairs_tried"]))
+            if "psnr_db" in r:
+                notes.append("PSNR %.1f -> %.1f dB" % (r["psnr_db"]["prior"],
+                                                       r["psnr_db"]["refined"]))
+            L.append("| %s | ukfpano bench refine (IMU prior + images) | %.2f s | %d / %d | "
+                     "%.3f deg | %.3f deg | %s |" % (label, r["total_s"], r["frames_registered"],
+                                                    r["frames"], e["mean"], e["max"],
+                                                    "; ".join(notes)))
+        for p in (p for p in reg if p["set"] == name):
+            if "status" in p:
+                L.append("| %s | %s | %s | - of %d | - | - | |" % (label, p["tool"], p["status"],
+                                                                 p["frames"]))
+            else:
+                L.append("| %s | %s | %.1f s | %d / %d | %.3f deg | %.3f deg | %s |" % (
+                    label, p["tool"], p["seconds"], p["registered"], p["frames"], p["mean_deg"],
+                    p["max_deg"], p["note"]))
+    return L
+
+
 def portable_path(path):
     """A path as a committed doc may show it: relative to the repository root when it lies
     inside the repository or in a folder beside it (../shared/data), else `<work>/NAME`, since
@@ -420,7 +692,7 @@ def portable_command(argv):
     return shlex.join(out)
 
 
-def markdown(est, ren, args, estimate=None, render=None):
+def markdown(est, ren, args, estimate=None, render=None, reg=None, refine=None):
     L = ["# Benchmarks", "",
          "Generated by `bench/peers/run.sh` on %s (%s, %d CPUs, %s). Commands: `%s`." % (
              datetime.date.today().isoformat(), platform.processor() or platform.machine(),
@@ -461,6 +733,8 @@ def markdown(est, ren, args, estimate=None, render=None):
               ren[1]["seconds"] / ren[0]["seconds"],
               "%.2f" % (ren[2]["seconds"] / ren[0]["seconds"]) if len(ren) > 2 else "-",
               args.render_summary)]
+    if reg:
+        L += registration_tables(reg, refine)
     if estimate and render:
         L += bench_tables(estimate, render)
     return "\n".join(L) + "\n"
@@ -478,6 +752,9 @@ def main():
                     help="reuse WORK/results.json instead of running the peers again")
     ap.add_argument("--bench-estimate-json", help="output of `ukfpano bench estimate --json`")
     ap.add_argument("--bench-render-json", help="output of `ukfpano bench render --matrix --json`")
+    ap.add_argument("--bench-refine-json",
+                    help="output of `ukfpano bench refine --json` (without it the registration "
+                         "table lists the peers only)")
     args = ap.parse_args()
     os.makedirs(args.work, exist_ok=True)
     log = lambda s: print(s, file=sys.stderr, flush=True)
@@ -486,14 +763,21 @@ def main():
     if args.from_results:
         with open(results) as f:
             saved = json.load(f)
-        est, ren = saved["estimation"], saved["rendering"]
+        est, ren, reg = saved["estimation"], saved["rendering"], saved.get("registration")
+        if reg is None:  # results.json of a run before the registration peers
+            log("registration peers (not in %s)" % results)
+            saved["registration"] = reg = registration(args, log)
+            with open(results, "w") as f:
+                json.dump(saved, f, indent=2)
     else:
         log("rendering peers")
         ren = rendering(args, log)
+        log("registration peers")
+        reg = registration(args, log)
         log("estimation peers")
         est = estimation(args, scorer, log)
         with open(results, "w") as f:
-            json.dump({"estimation": est, "rendering": ren}, f, indent=2)
+            json.dump({"estimation": est, "rendering": ren, "registration": reg}, f, indent=2)
 
     def bench(path, cmd):
         if path:
@@ -506,8 +790,12 @@ def main():
                      [args.ukfpano, "bench", "estimate", "--json", "--ese650",
                       os.path.join(args.data, "ese650")])
     render = bench(args.bench_render_json, [args.ukfpano, "bench", "render", "--matrix", "--json"])
+    refine = None
+    if args.bench_refine_json:
+        with open(args.bench_refine_json) as f:
+            refine = json.load(f)
     with open(args.out, "w") as f:
-        f.write(markdown(est, ren, args, estimate, render))
+        f.write(markdown(est, ren, args, estimate, render, reg, refine))
     log("wrote %s" % args.out)
 
 

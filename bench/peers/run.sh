@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Peers benchmark: estimation (imufusion, ahrs, filterpy) and stitching (OpenCV, Hugin nona)
-# against ukfpano on the same inputs, in one go; regenerates docs/benchmarks.md.
+# Peers benchmark: estimation (imufusion, ahrs, filterpy), stitching (OpenCV, Hugin nona) and
+# image registration (OpenCV's stitching pipeline) against ukfpano on the same inputs, in one
+# go; regenerates docs/benchmarks.md.
 #   bench/peers/run.sh            # full run (grid-tuned gains; several minutes)
 #   bench/peers/run.sh --quick    # one gain per peer
 # Creates its own virtualenv (PEERS_VENV, default bench/peers/.venv) from PyPI, installs
@@ -36,5 +37,12 @@ r = d["results"][0]
 print("1000 frames into 4096x2048 feather in %.2f s (%.0f M samples/s), %.1fx the CPU reference, roofline %.2f s, on %s." % (
     r["gpu"]["median_s"], r["gpu"]["samples_per_s"] / 1e6, r["cpu_reference"]["gpu_speedup"],
     r["roofline"]["median_s"], d["device"]))')
+# Image registration: ukfpano's row comes from `bench refine`, where this build has it.
+refine=()
+if "$build/apps/ukfpano" bench --help | grep -E '^ +refine ' >/dev/null; then
+  mkdir -p "$work"
+  "$build/apps/ukfpano" bench refine --json > "$work/refine.json"
+  refine=(--bench-refine-json "$work/refine.json")
+fi
 "$venv/bin/python" "$root/bench/peers/peers.py" --ukfpano "$build/apps/ukfpano" --data "$data" \
-  --work "$work" --out "$root/docs/benchmarks.md" --render-summary "$summary" "$@"
+  --work "$work" --out "$root/docs/benchmarks.md" --render-summary "$summary" "${refine[@]}" "$@"
