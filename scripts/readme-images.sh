@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates the README's images from the project's own demo (no input files):
-#   docs/images/demo-panorama.png  the panorama stitched with the UKF's rotations
+#   docs/images/demo-panorama.png  the panorama stitched with the refined UKF rotations
 #   docs/images/demo-rpy.png       roll, pitch, yaw: truth, gyro only, UKF
 # Usage: scripts/readme-images.sh   (builds first if needed, via scripts/setup.sh)
 set -euo pipefail

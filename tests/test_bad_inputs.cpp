@@ -423,6 +423,12 @@ std::vector<CommandInput> commandInputs() {
       {"synth --cpu --out {OUT} --world {world.png}" + vicon, "--vicon", Kind::kViconMat, "c.mat"},
       {"align --cam {cam.mat} --rotations {rot.csv}", "--cam", Kind::kCamMat, ""},
       {"align --cam {cam.mat} --rotations {rot.csv}", "--rotations", Kind::kRotationCsv, ""},
+      {"refine --out {OUT} --cam {cam.mat} --rotations {rot.csv} --time-offset 0", "--cam",
+       Kind::kCamMat, "refined.csv"},
+      {"refine --out {OUT} --cam {cam.mat} --rotations {rot.csv} --time-offset 0", "--rotations",
+       Kind::kRotationCsv, "refined.csv"},
+      {"refine --out {OUT} --cam {cam.mat} --time-offset 0" + imu, "--imu", Kind::kImuMat,
+       "refined.csv"},
   };
 }
 

@@ -75,13 +75,13 @@ TEST(GaugeFreeErrors, RemovesOneGlobalRotationAndNothingElse) {
   EXPECT_NEAR(gaugeFreeErrors(estimate, truth).max_deg, 0.01 / kDeg, 0.01 / kDeg * 0.1);
 }
 
-/// A pan of 150 deg with a nod, 100 Hz, and frames of `world` along it at 5 Hz.
+/// A pan of 150 deg with a nod, 100 Hz, and frames of `world` along it at rate_hz.
 struct PanScene {
   RotationLog truth;
   FrameStack frames;
 };
 
-PanScene panScene(const Rgba8Image& world) {
+PanScene panScene(const Rgba8Image& world, double rate_hz = 5.0) {
   PanScene s;
   for (int i = 0; i <= 1200; ++i) {
     const double t = 0.01 * i;
@@ -94,10 +94,13 @@ PanScene panScene(const Rgba8Image& world) {
   job.camera = render::defaultPinhole();
   job.world = &world;
   job.supersample = 2;
-  sim::addFramesAlong(job, s.truth, 5.0, 0.0);
+  sim::addFramesAlong(job, s.truth, rate_hz, 0.0);
   s.frames = sim::synthesizeCpu(job);
   return s;
 }
+
+/// A few frames of a small world: enough for the checks that refuse before any matching.
+PanScene smallScene() { return panScene(sim::proceduralWorld(512), 0.5); }
 
 /// The truth turned by a smooth drift (up to ~1.5 deg) plus 0.3 deg of jitter per sample: what
 /// a UKF gets wrong, consecutive frames disagreeing.
@@ -158,7 +161,7 @@ TEST(Registration, RefinesAPerturbedPriorOnTheBuiltInWorld) {
 }
 
 TEST(Registration, IsDeterministicForAnyThreadCount) {
-  const PanScene s = panScene(builtInWorld());
+  const PanScene s = panScene(builtInWorld(), 2.0);
   const RotationLog prior = perturbed(s.truth, 6);
   RegistrationOptions one, two;
   one.threads = 1;
@@ -174,7 +177,7 @@ TEST(Registration, IsDeterministicForAnyThreadCount) {
 TEST(Registration, TexturelessWorldLeavesEveryFrameOnThePriorAndSaysSo) {
   Rgba8Image grey(512, 256);
   for (std::size_t i = 0; i < grey.pixels.size(); ++i) grey.pixels[i] = i % 4 == 3 ? 255 : 128;
-  const PanScene s = panScene(grey);
+  const PanScene s = panScene(grey, 2.0);
   const RotationLog prior = perturbed(s.truth, 7);
   const auto r = refineRotations(s.frames, render::defaultPinhole(), prior, 0.0);
   ASSERT_TRUE(r.ok()) << r.reason();
@@ -222,7 +225,7 @@ TEST(Registration, ZoomingFramesAreReportedAsRotationInconsistent) {
 }
 
 TEST(Registration, RefusesACameraModelForAnotherFrameSize) {
-  const PanScene s = panScene(builtInWorld());
+  const PanScene s = smallScene();
   render::CameraModel wrong = render::defaultPinhole();
   wrong.width = 640;
   const auto r = refineRotations(s.frames, wrong, s.truth, 0.0);
@@ -231,7 +234,7 @@ TEST(Registration, RefusesACameraModelForAnotherFrameSize) {
 }
 
 TEST(Registration, RefusesAPriorThatDoesNotCoverTheFrames) {
-  const PanScene s = panScene(builtInWorld());
+  const PanScene s = smallScene();
   const auto r = refineRotations(s.frames, render::defaultPinhole(), s.truth, 100.0);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.reason().find("cover 0 of"), std::string::npos) << r.reason();
