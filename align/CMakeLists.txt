@@ -7,7 +7,9 @@ ukfpano_library(align
   src/features.cpp
   src/rotation_ransac.cpp
   src/rotation_solve.cpp
+  src/pair_links.cpp
   src/registration.cpp
+  src/registration_report.cpp
 )
 target_link_libraries(ukfpano_align PUBLIC ukfpano::filter ukfpano::render
   PRIVATE Ceres::ceres ukfpano::opencv)

@@ -68,7 +68,7 @@ int runRun(const RunArgs& a) {
       io::writeTextAtomically(a.report, j.dump(2) + "\n");
     }
     if (a.parallax == "drop" && !registration->report.inconsistent_spans.empty())
-      frames = withoutInconsistentSpans(frames, *registration);
+      frames = align::withoutInconsistentSpans(frames, registration->report);
     stages.push_back({"refine", t.seconds()});
   }
   const RotationLog& rotations = registration ? registration->rotations : ukf;

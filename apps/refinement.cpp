@@ -83,20 +83,4 @@ void printRegistration(std::FILE* out, const align::Registration& r) {
                  s.first_frame, s.first_frame + s.frames - 1, s.t_start, s.t_end);
 }
 
-FrameStack withoutInconsistentSpans(const FrameStack& frames, const align::Registration& r) {
-  std::vector<bool> drop(frames.count(), false);
-  for (const align::InconsistentSpan& s : r.report.inconsistent_spans)
-    for (std::size_t k = s.first_frame; k < s.first_frame + s.frames && k < drop.size(); ++k)
-      drop[k] = true;
-  FrameStack out;
-  out.width = frames.width;
-  out.height = frames.height;
-  for (std::size_t k = 0; k < frames.count(); ++k) {
-    if (drop[k]) continue;
-    out.ts.push_back(frames.ts[k]);
-    out.rgba.insert(out.rgba.end(), frames.frame(k), frames.frame(k) + frames.frameBytes());
-  }
-  return out;
-}
-
 }  // namespace ukfpano::app

@@ -22,7 +22,4 @@ nlohmann::json reportJson(const align::Registration& r);
 /// frames and the rotation-inconsistent spans (parallax or moving objects), if any.
 void printRegistration(std::FILE* out, const align::Registration& r);
 
-/// The frames of `frames` outside the rotation-inconsistent spans.
-FrameStack withoutInconsistentSpans(const FrameStack& frames, const align::Registration& r);
-
 }  // namespace ukfpano::app

@@ -222,6 +222,13 @@ TEST(Registration, ZoomingFramesAreReportedAsRotationInconsistent) {
   std::size_t in_spans = 0;
   for (const align::InconsistentSpan& sp : r->report.inconsistent_spans) in_spans += sp.frames;
   EXPECT_GE(in_spans, 10u) << r->report.summary();
+  const FrameStack kept = align::withoutInconsistentSpans(frames, r->report);  // --parallax drop
+  ASSERT_EQ(kept.count(), frames.count() - in_spans);
+  ASSERT_EQ(kept.rgba.size(), kept.count() * frames.frameBytes());
+  for (const align::InconsistentSpan& sp : r->report.inconsistent_spans)
+    for (double t : kept.ts)
+      EXPECT_FALSE(t >= frames.ts[sp.first_frame] &&
+                   t <= frames.ts[sp.first_frame + sp.frames - 1]);
 }
 
 TEST(Registration, RefusesACameraModelForAnotherFrameSize) {

@@ -142,4 +142,7 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
                                      const std::vector<FaultInterval>& gyro_faults = {},
                                      const RegistrationOptions& options = {});
 
+/// The frames outside the report's rotation-inconsistent spans (`run --parallax drop`).
+FrameStack withoutInconsistentSpans(const FrameStack& frames, const RegistrationReport& report);
+
 }  // namespace ukfpano::align
