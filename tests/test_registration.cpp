@@ -13,6 +13,7 @@
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/filter/interpolation.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::test {
 namespace {
@@ -256,23 +257,35 @@ struct Set8Run {
   bench::RegistrationScore score = {};
 };
 
-/// Offset estimated from the frames and the UKF, then refined; scored with the CPU reference
-/// renderer (PSNR at 2048 x 1024) when `psnr`.
-Set8Run runSet8(std::optional<double> rate_hz, bool psnr, double noise_sigma = 0, int blur_px = 0) {
-  Set8Run run{bench::set8Case(dataDir(), rate_hz)};
-  if (noise_sigma > 0) bench::degradeFrames(run.c.frames, noise_sigma, blur_px, 11);
-  const auto offset = align::estimateTimeOffset(run.c.frames, run.c.camera, run.c.prior);
-  EXPECT_TRUE(offset.ok()) << offset.reason();
-  run.offset_s = offset.ok() ? offset->offset_s : 0.0;
+/// The renderer for the PSNR panoramas: Vulkan where there is a device (lavapipe in CI), else
+/// the CPU reference (the same math).
+std::unique_ptr<render::Renderer> psnrRenderer() {
+  try {
+    return render::makeRenderer({});
+  } catch (const render::NoVulkanDevice&) {
+    render::RendererOptions cpu;
+    cpu.cpu = true;
+    return render::makeRenderer(cpu);
+  }
+}
+
+/// The offset estimated from the frames and the UKF (unless given), then refined; scored,
+/// with PSNR at 2048 x 1024 when `psnr`.
+Set8Run runSet8(bench::RegistrationCase c, bool psnr, std::optional<double> offset_s = {}) {
+  Set8Run run{std::move(c)};
+  if (offset_s) {
+    run.offset_s = *offset_s;
+  } else {
+    const auto offset = align::estimateTimeOffset(run.c.frames, run.c.camera, run.c.prior);
+    EXPECT_TRUE(offset.ok()) << offset.reason();
+    run.offset_s = offset.ok() ? offset->offset_s : 0.0;
+  }
   auto r = refineRotations(run.c.frames, run.c.camera, run.c.prior, run.offset_s, run.c.faults);
   EXPECT_TRUE(r.ok()) << r.reason();
   if (!r.ok()) return run;
   run.r = std::move(r).value();
-  std::unique_ptr<render::Renderer> cpu;
-  render::RendererOptions cpu_options;
-  cpu_options.cpu = true;
-  if (psnr) cpu = render::makeRenderer(cpu_options);
-  run.score = bench::scoreRegistration(run.c, run.r, run.offset_s, cpu.get());
+  const std::unique_ptr<render::Renderer> renderer = psnr ? psnrRenderer() : nullptr;
+  run.score = bench::scoreRegistration(run.c, run.r, run.offset_s, renderer.get());
   std::printf("%s: %s\nerror %.3f/%.3f -> %.4f/%.4f deg", run.c.name.c_str(),
               run.r.report.summary().c_str(), run.score.prior.mean_deg, run.score.prior.max_deg,
               run.score.refined.mean_deg, run.score.refined.max_deg);
@@ -291,7 +304,7 @@ Set8Run runSet8(std::optional<double> rate_hz, bool psnr, double noise_sigma = 0
 TEST(RegistrationSet8, SharedFixtureMeetsTheTargets) {
   UKFPANO_REQUIRE_SET8();
   UKFPANO_REQUIRE_DATA(dataDir() / "synthetic/cam8_jordan_pond_1hz.mat");
-  const Set8Run run = runSet8(std::nullopt, true);
+  const Set8Run run = runSet8(bench::set8Case(dataDir(), std::nullopt), true);
   EXPECT_EQ(run.r.report.frames_linked, 34u);
   EXPECT_LE(run.score.refined.mean_deg, 0.06);  // the targets
   EXPECT_LE(run.score.refined.max_deg, 0.25);
@@ -306,7 +319,9 @@ constexpr double kTenHertzPsnrBelowTruthDb = 1.2;
 
 TEST(RegistrationSet8, TenHertzMeetsTheTargetsThroughTheStuckGyroAndUnderNoiseAndBlur) {
   UKFPANO_REQUIRE_SET8();
-  const Set8Run run = runSet8(10.0, true);
+  const bench::RegistrationCase c = bench::set8Case(dataDir(), 10.0);
+  bench::RegistrationCase degraded_case = c;
+  const Set8Run run = runSet8(c, true);
   EXPECT_GE(run.r.report.frames_linked, run.c.frames.count() - 2);
   EXPECT_LE(run.score.refined.mean_deg, 0.04);  // the targets
   EXPECT_LE(run.score.refined.max_deg, 0.15);
@@ -325,8 +340,9 @@ TEST(RegistrationSet8, TenHertzMeetsTheTargetsThroughTheStuckGyroAndUnderNoiseAn
   EXPECT_GT(in_fault, 20u);
   EXPECT_GT(run.r.report.frames_in_gyro_faults.size(), 20u);
 
-  // The same frames with Gaussian noise (sigma 5 levels) and a 3-px motion blur.
-  const Set8Run degraded = runSet8(10.0, false, 5.0, 3);
+  // The same frames with Gaussian noise (sigma 5 levels) and a 3-px motion blur, the same offset.
+  bench::degradeFrames(degraded_case.frames, 5.0, 3, 11);
+  const Set8Run degraded = runSet8(std::move(degraded_case), false, run.offset_s);
   EXPECT_NEAR(degraded.score.refined.mean_deg, run.score.refined.mean_deg, 0.01);
 }
 
