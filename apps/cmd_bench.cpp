@@ -139,7 +139,8 @@ Action addBenchCommand(CLI::App& app) {
       ->check(CLI::Range(0.1, 100.0));
   ref->add_flag("--no-fixture", a->no_fixture, "skip the shared 1 Hz fixture");
   ref->add_flag("--no-psnr", a->no_psnr, "skip the panoramas (errors and times only)");
-  ref->add_option("--threads", a->refine.threads, "worker threads (0: one per core)");
+  ref->add_option("--threads", a->refine.threads, "worker threads (0: one per core)")
+      ->check(CLI::Range(0u, 256u));
   ref->add_flag("--cpu", a->refine.renderer.cpu, "CPU reference renderer for the PSNR panoramas");
   ref->add_option("--images", a->refine.images_dir,
                   "write the panoramas (truth, UKF, refined rotations) and crops here");

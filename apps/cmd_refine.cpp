@@ -61,7 +61,8 @@ Action addRefineCommand(CLI::App& app) {
       ->check(timeOffsetValidator);
   c->add_option("--features", a->features, "feature detector: orb (default), akaze or sift")
       ->check(CLI::IsMember({"orb", "akaze", "sift"}));
-  c->add_option("--threads", a->threads, "worker threads (0: one per core)");
+  c->add_option("--threads", a->threads, "worker threads (0: one per core)")
+      ->check(CLI::Range(0u, 256u));
   a->camera.addOptions(*c);
   return [a] { return runRefine(*a); };
 }
