@@ -81,11 +81,13 @@ ukfpano_tests(test_alignment LABELS unit dataset slow
 
 ukfpano_test(test_registration LIBS ukfpano::align ukfpano::sim ukfpano_bench)
 ukfpano_tests(test_registration LABELS unit FILTER "-RegistrationSet8.*")
-ukfpano_tests(test_registration LABELS unit dataset FILTER "RegistrationSet8.SharedFixture*")
+ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.SharedFixture*")
 ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.TenHertz*")
 ukfpano_test(test_cli LIBS PkgConfig::MATIO_TESTS)
 add_dependencies(test_cli ukfpano)
-ukfpano_tests(test_cli LABELS cli FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
+ukfpano_tests(test_cli LABELS cli
+  FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy:Cli.DemoRunsWithoutInputFiles")
+ukfpano_tests(test_cli LABELS cli slow FILTER "Cli.DemoRunsWithoutInputFiles")
 ukfpano_tests(test_cli LABELS cli dataset FILTER "Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
 ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim
   PkgConfig::MATIO_TESTS)
@@ -93,7 +95,8 @@ add_dependencies(test_cli_render ukfpano)
 ukfpano_tests(test_cli_render LABELS cli gpu
   FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RefineWrites*")
 ukfpano_tests(test_cli_render LABELS cli gpu dataset
-  FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RefineWrites*")
+  FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama")
+ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.RefineWrites*")
 ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
   FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")
 ukfpano_test(test_bad_inputs LIBS ukfpano::media PkgConfig::MATIO_TESTS)

@@ -64,6 +64,18 @@ TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
   EXPECT_TRUE(fs::exists(path("m.json")));
 }
 
+// The demo at 2 frames per second and 512 wide: the same pipeline at a fifth of the work, for
+// the sanitizer stage (the full demo is labelled slow). Measured: UKF 25.2 dB, refined 36.9 dB.
+TEST_F(Cli, DemoRunsAtALowFrameRate) {
+  const CliRun r = runCli("demo --frame-rate 2 --width 512 --out-dir " + path("demo"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir_ / "demo" / "metrics.json");
+  const auto metrics = nlohmann::json::parse(in);
+  const auto& psnr = metrics["panorama"]["psnr_vs_world_db"];
+  EXPECT_GT(psnr["refined"].get<double>(), psnr["ukf"].get<double>() + 8.0);
+  EXPECT_EQ(metrics["registration"]["frames_linked"].get<int>(), 120);
+}
+
 TEST_F(Cli, DemoRunsWithoutInputFiles) {
   const CliRun r = runCli("demo --out-dir " + path("demo"));
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -630,10 +630,13 @@ def registration_tables(reg, refine=None):
     ours = {}
     if refine:
         L += ["", "ukfpano: `ukfpano bench refine` (the IMU's UKF estimate as the prior, refined "
-              "from the frames), %s thread%s, on %s; errors as that command reports them. Its "
-              "prior row is the UKF alone." % (refine.get("threads", "?"),
-                                              "" if refine.get("threads") == 1 else "s",
-                                              refine.get("device", "?"))]
+              "from the frames), %s thread%s; its time is the registration (pairs, detection, "
+              "matching, verification, the solve), like the peers'; the camera clock offset, "
+              "estimated from the frames and the UKF before it, is in the notes. PSNR: 2048x1024 "
+              "feather panoramas against the world after removing the one global rotation "
+              "(rendered on %s). Errors as that command reports them. Its prior row is the UKF "
+              "alone." % (refine.get("threads", "?"), "" if refine.get("threads") == 1 else "s",
+                          refine.get("renderer", "?"))]
         ours = {r["name"]: r for r in refine["results"]}
     L += ["", "| frame set | tool | time | frames registered | mean error | max error | notes |",
           "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -646,14 +649,16 @@ def registration_tables(reg, refine=None):
             L.append("| %s | ukfpano prior (UKF, IMU only) | - | %d / %d | %.3f deg | %.3f deg | "
                      "no images |" % (label, r["frames"], r["frames"], e["prior_mean"],
                                       e["prior_max"]))
-            notes = ["%s %.2f s" % (k, v) for k, v in st.items()]
+            notes = ["%s %.2f s" % (k.replace("_", " "), st[k])
+                     for k in ("pairs", "detect", "match", "verify", "solve", "time_offset")
+                     if k in st]
             if "pairs_verified" in r:
                 notes.append("%d of %d pairs verified" % (r["pairs_verified"], r["pairs_tried"]))
             if "psnr_db" in r:
-                notes.append("PSNR %.1f -> %.1f dB" % (r["psnr_db"]["prior"],
-                                                       r["psnr_db"]["refined"]))
+                notes.append("PSNR %.1f -> %.1f dB (Vicon rotations %.1f dB)" % (
+                    r["psnr_db"]["prior"], r["psnr_db"]["refined"], r["psnr_db"]["truth"]))
             L.append("| %s | ukfpano bench refine (IMU prior + images) | %.2f s | %d / %d | "
-                     "%.3f deg | %.3f deg | %s |" % (label, r["total_s"], r["frames_registered"],
+                     "%.3f deg | %.3f deg | %s |" % (label, r.get("refine_s", r["total_s"]), r["frames_registered"],
                                                     r["frames"], e["mean"], e["max"],
                                                     "; ".join(notes)))
         for p in (p for p in reg if p["set"] == name):
@@ -779,17 +784,22 @@ def main():
         with open(results, "w") as f:
             json.dump({"estimation": est, "rendering": ren, "registration": reg}, f, indent=2)
 
-    def bench(path, cmd):
+    def bench(path, cmd, saved_name):
+        """The JSON of a bench command: from `path`, else run (and kept in WORK for reruns)."""
         if path:
             with open(path) as f:
                 return json.load(f)
         log("running: " + " ".join(cmd))
-        return json.loads(run(cmd).stdout)
+        out = run(cmd).stdout
+        with open(os.path.join(args.work, saved_name), "w") as f:
+            f.write(out)
+        return json.loads(out)
 
     estimate = bench(args.bench_estimate_json,
                      [args.ukfpano, "bench", "estimate", "--json", "--ese650",
-                      os.path.join(args.data, "ese650")])
-    render = bench(args.bench_render_json, [args.ukfpano, "bench", "render", "--matrix", "--json"])
+                      os.path.join(args.data, "ese650")], "estimate.json")
+    render = bench(args.bench_render_json, [args.ukfpano, "bench", "render", "--matrix", "--json"],
+                   "matrix.json")
     refine = None
     if args.bench_refine_json:
         with open(args.bench_refine_json) as f:
