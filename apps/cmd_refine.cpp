@@ -6,7 +6,6 @@
 #include "inputs.hpp"
 #include "refinement.hpp"
 #include "render_setup.hpp"
-#include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/csv.hpp"
 
@@ -34,11 +33,7 @@ int runRefine(const RefineArgs& a) {
   o.threads = a.threads;
   const align::Registration r = refineWithProgress(frames, camera, prior, offset, faults, o);
   io::writeRotationCsv(a.out, r.rotations);
-  if (!a.report.empty()) {
-    nlohmann::json j = reportJson(r);
-    j["time_offset_s"] = offset;
-    io::writeTextAtomically(a.report, j.dump(2) + "\n");
-  }
+  writeReport(a.report, r, offset);
   printRegistration(stdout, r);
   std::printf("wrote %s (%zu rotations)%s%s\n", a.out.c_str(), r.rotations.size(),
               a.report.empty() ? "" : " and ", a.report.c_str());

@@ -8,7 +8,6 @@
 #include "rpy_plot.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/evaluation.hpp"
-#include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
@@ -62,11 +61,7 @@ int runRun(const RunArgs& a) {
   if (a.refine == "on") {
     t.restart();
     registration = refineWithProgress(frames, camera, ukf, offset, imu.faults);
-    if (!a.report.empty()) {
-      nlohmann::json j = reportJson(*registration);
-      j["time_offset_s"] = offset;
-      io::writeTextAtomically(a.report, j.dump(2) + "\n");
-    }
+    writeReport(a.report, *registration, offset);
     if (a.parallax == "drop" && !registration->report.inconsistent_spans.empty())
       frames = align::withoutInconsistentSpans(frames, registration->report);
     stages.push_back({"refine", t.seconds()});

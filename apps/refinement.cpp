@@ -4,6 +4,7 @@
 
 #include "alignment.hpp"
 #include "ukfpano/core/stopwatch.hpp"
+#include "ukfpano/io/atomic_file.hpp"
 
 namespace ukfpano::app {
 
@@ -63,6 +64,13 @@ nlohmann::json reportJson(const align::Registration& r) {
             {"match", p.stages.match_s},
             {"verify", p.stages.verify_s},
             {"solve", p.stages.solve_s}}}};
+}
+
+void writeReport(const std::string& path, const align::Registration& r, double time_offset_s) {
+  if (path.empty()) return;
+  nlohmann::json j = reportJson(r);
+  j["time_offset_s"] = time_offset_s;
+  io::writeTextAtomically(path, j.dump(2) + "\n");
 }
 
 void printRegistration(std::FILE* out, const align::Registration& r) {

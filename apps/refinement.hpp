@@ -2,6 +2,7 @@
 /// Image registration for the commands (refine, run, demo): progress on stderr, the report as
 /// JSON and as lines.
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "ukfpano/align/registration.hpp"
 
@@ -17,6 +18,10 @@ align::Registration refineWithProgress(const FrameStack& frames, const render::C
 /// The report file: counts, residuals, stage times, the frames left on the prior and why, the
 /// rotation-inconsistent spans.
 nlohmann::json reportJson(const align::Registration& r);
+
+/// The report JSON with the time offset used, written atomically to `path` (nothing when empty):
+/// `refine --report` and `run --report`.
+void writeReport(const std::string& path, const align::Registration& r, double time_offset_s);
 
 /// What registration did, for a command's summary: the report's one line, then the unlinked
 /// frames and the rotation-inconsistent spans (parallax or moving objects), if any.
