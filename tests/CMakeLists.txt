@@ -17,6 +17,9 @@ function(ukfpano_test name)
     UKFPANO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
   ukfpano_warnings(${name})
+  # The programs' own code is set-up and checks; the libraries under test keep the preset's
+  # optimisation. -O1 builds them in about two thirds of -O3's time (CI builds every test).
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
 endfunction()
 
 # ukfpano_tests(NAME LABELS label... [FILTER gtest-filter]): the tests of program NAME that
@@ -32,18 +35,22 @@ function(ukfpano_tests name)
   if(T_FILTER)
     set(filter "${T_FILTER}")
   endif()
-  # gtest_discover_tests' PROPERTIES cannot carry a list (LABELS a;b), so the labels are set
-  # by a ctest include file run after the discovered tests are defined.
-  # Named by a hash of the filter: long filters would make file names past the OS limit.
-  string(SHA1 filter_hash "${filter}")
-  string(SUBSTRING "${filter_hash}" 0 12 filter_hash)
-  set(group "${name}_${filter_hash}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${filter}" TEST_LIST ${group})
-  list(JOIN T_LABELS " " labels)
-  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${group}_labels.cmake)
-  file(WRITE ${labels_file}
-    "foreach(t IN LISTS ${group})\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\nendforeach()\n")
-  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
+  # One discovery per program (each run of a program under the sanitizers costs about a
+  # second of build time); a ctest include file, run after the discovered tests are defined,
+  # labels the tests that match each group's filter (tests/gtest_filter_groups.cmake).
+  # gtest_discover_tests' PROPERTIES could not carry a list of labels (LABELS a;b) anyway.
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  get_property(discovered GLOBAL PROPERTY UKFPANO_DISCOVERED)
+  if(NOT name IN_LIST discovered)
+    set_property(GLOBAL APPEND PROPERTY UKFPANO_DISCOVERED ${name})
+    # NO_PRETTY_VALUES: the parameters are named by the tests; their printed bytes (padding
+    # included) would make the test names differ from build to build.
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES TEST_LIST ${name}_tests)
+    file(WRITE ${labels_file} "include(${CMAKE_CURRENT_SOURCE_DIR}/gtest_filter_groups.cmake)\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
+  endif()
+  file(APPEND ${labels_file}
+    "ukfpano_label_group(\"\${${name}_tests}\" \"${filter}\" \"${T_LABELS}\")\n")
 endfunction()
 
 ukfpano_test(test_core)

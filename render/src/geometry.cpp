@@ -11,12 +11,7 @@
 namespace ukfpano::render {
 namespace {
 constexpr float kPi = 3.14159265358979f;
-/// Directions this close to the image plane are treated as behind a pinhole camera: their
-/// projection would overflow float long before it could land on the frame.
-constexpr float kMinForward = 1e-6f;
-/// Below this distance from the optical axis (normalised units) the lens formulas take their
-/// limit on the axis instead of dividing by the distance.
-constexpr float kMinRadius = 1e-12f;
+using detail::kMinRadius;
 /// Newton's step divides by at least this slope of the distortion (the slope is 0 at the
 /// limit, where the step is clamped anyway).
 constexpr float kMinSlope = 1e-3f;
@@ -225,40 +220,6 @@ glm::vec2 equirectPixel(glm::vec3 d, int width, int height) {
   const float e = std::asin(std::clamp(d.z, -1.0f, 1.0f));
   return {(0.5f - a / (2.0f * kPi)) * static_cast<float>(width) - 0.5f,
           (0.5f - e / kPi) * static_cast<float>(height) - 0.5f};
-}
-
-std::optional<glm::vec2> projectToCamera(const CameraModel& cam, glm::vec3 d) {
-  const std::array<float, 5>& k = cam.distortion;
-  if (cam.kind == CameraKind::kFisheye) {
-    // theta from atan2, not atan(r / d_x): valid beyond 90 deg off-axis.
-    const float r = std::sqrt(d.y * d.y + d.z * d.z);
-    const float theta = std::atan2(r, d.x);
-    if (!(theta <= cam.limit)) return std::nullopt;
-    const float t2 = theta * theta;
-    const float s = (r > kMinRadius ? theta / r : 1.0f / d.x) *
-                    (1.0f + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
-    return glm::vec2(cam.cx - cam.fx * (s * d.y), cam.cy - cam.fy * (s * d.z));
-  }
-  if (!(d.x > kMinForward)) return std::nullopt;
-  if (cam.kind == CameraKind::kPinhole) {
-    const float inv = 1.0f / d.x;
-    return glm::vec2(cam.cx - cam.fx * (d.y * inv), cam.cy - cam.fy * (d.z * inv));
-  }
-  if (cam.kind == CameraKind::kRadTan) {
-    // OpenCV's normalised coordinates: x right (-y of ours), y down (-z of ours).
-    const float inv = 1.0f / d.x;
-    const float x = -(d.y * inv), y = -(d.z * inv);
-    const float r2 = x * x + y * y;
-    if (!(r2 <= cam.limit)) return std::nullopt;
-    const float radial = 1.0f + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
-    const float xy = x * y;
-    const float xd = x * radial + 2.0f * k[2] * xy + k[3] * (r2 + 2.0f * x * x);
-    const float yd = y * radial + k[2] * (r2 + 2.0f * y * y) + 2.0f * k[3] * xy;
-    return glm::vec2(cam.cx + cam.fx * xd, cam.cy + cam.fy * yd);
-  }
-  const float az = std::atan2(d.y, d.x);
-  const float el = std::asin(std::clamp(d.z, -1.0f, 1.0f));
-  return glm::vec2(cam.cx - cam.fx * az, cam.cy - cam.fy * el);
 }
 
 glm::vec3 cameraRay(const CameraModel& cam, float u, float v) {

@@ -14,12 +14,23 @@
 ///
 /// Everything here is float, written to match the shader operation for operation, so that the
 /// CPU reference and the GPU agree to rounding.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <glm/glm.hpp>
 #include <optional>
 #include <string>
 
 namespace ukfpano::render {
+
+namespace detail {
+/// Directions this close to the image plane are treated as behind a pinhole camera: their
+/// projection would overflow float long before it could land on the frame.
+inline constexpr float kMinForward = 1e-6f;
+/// Below this distance from the optical axis (normalised units) the lens formulas take their
+/// limit on the axis instead of dividing by the distance.
+inline constexpr float kMinRadius = 1e-12f;
+}  // namespace detail
 
 enum class Projection : unsigned { kEquirect = 0, kCylindrical = 1 };
 /// Also shaders/geometry.glsl's kCamera specialization constant (same values).
@@ -111,7 +122,42 @@ glm::vec2 equirectPixel(glm::vec3 d, int width, int height);
 /// projection stops: behind the camera (d_x <= 1e-6) for pinhole, equiangular and radtan;
 /// beyond the lens limit for fisheye (theta > limit, which may be past 90 deg) and radtan. The
 /// frame covers u in [-0.5, w - 0.5], v in [-0.5, h - 0.5].
-std::optional<glm::vec2> projectToCamera(const CameraModel& cam, glm::vec3 d_cam);
+/// Inline: the per-pixel inner loop of the CPU renderer, synth and the registration.
+inline std::optional<glm::vec2> projectToCamera(const CameraModel& cam, glm::vec3 d) {
+  using detail::kMinForward;
+  using detail::kMinRadius;
+  const std::array<float, 5>& k = cam.distortion;
+  if (cam.kind == CameraKind::kFisheye) {
+    // theta from atan2, not atan(r / d_x): valid beyond 90 deg off-axis.
+    const float r = std::sqrt(d.y * d.y + d.z * d.z);
+    const float theta = std::atan2(r, d.x);
+    if (!(theta <= cam.limit)) return std::nullopt;
+    const float t2 = theta * theta;
+    const float s = (r > kMinRadius ? theta / r : 1.0f / d.x) *
+                    (1.0f + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
+    return glm::vec2(cam.cx - cam.fx * (s * d.y), cam.cy - cam.fy * (s * d.z));
+  }
+  if (!(d.x > kMinForward)) return std::nullopt;
+  if (cam.kind == CameraKind::kPinhole) {
+    const float inv = 1.0f / d.x;
+    return glm::vec2(cam.cx - cam.fx * (d.y * inv), cam.cy - cam.fy * (d.z * inv));
+  }
+  if (cam.kind == CameraKind::kRadTan) {
+    // OpenCV's normalised coordinates: x right (-y of ours), y down (-z of ours).
+    const float inv = 1.0f / d.x;
+    const float x = -(d.y * inv), y = -(d.z * inv);
+    const float r2 = x * x + y * y;
+    if (!(r2 <= cam.limit)) return std::nullopt;
+    const float radial = 1.0f + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+    const float xy = x * y;
+    const float xd = x * radial + 2.0f * k[2] * xy + k[3] * (r2 + 2.0f * x * x);
+    const float yd = y * radial + k[2] * (r2 + 2.0f * y * y) + 2.0f * k[3] * xy;
+    return glm::vec2(cam.cx + cam.fx * xd, cam.cy + cam.fy * yd);
+  }
+  const float az = std::atan2(d.y, d.x);
+  const float el = std::asin(std::clamp(d.z, -1.0f, 1.0f));
+  return glm::vec2(cam.cx - cam.fx * az, cam.cy - cam.fy * el);
+}
 
 /// Unit camera-frame direction of camera pixel (u, v): the inverse of projectToCamera (for
 /// the lens models kUndistortIterations Newton steps, the angle clamped to the limit).
