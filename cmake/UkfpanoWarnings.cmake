@@ -2,7 +2,8 @@
 # one way a folder declares its library.
 #   UKFPANO_SANITIZE  e.g. "address,undefined" (the asan preset): every ukfpano target is
 #                     compiled with it, and everything linking one is linked with it.
-#   UKFPANO_FUZZ      coverage instrumentation for libFuzzer (scripts/fuzz.sh, clang only).
+#   UKFPANO_FUZZ      also the libFuzzer targets of tests/fuzz (scripts/fuzz.sh, clang only),
+#                     with the libraries they reach instrumented for coverage there.
 set(UKFPANO_SANITIZE "" CACHE STRING "sanitizers for every ukfpano target, e.g. address,undefined")
 option(UKFPANO_FUZZ "build the libFuzzer targets in tests/fuzz (clang)" OFF)
 
@@ -17,9 +18,6 @@ function(ukfpano_warnings target)
     target_compile_options(${target} PRIVATE -fsanitize=${UKFPANO_SANITIZE}
       -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
     target_link_options(${target} PUBLIC -fsanitize=${UKFPANO_SANITIZE})
-  endif()
-  if(UKFPANO_FUZZ)
-    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

@@ -1,23 +1,24 @@
 #!/usr/bin/env bash
 # libFuzzer on the file loaders (.mat, CSV, .gcsv, EuRoC, images, calibration/parameter JSON,
-# GoPro MP4 telemetry), built with clang, ASan and UBSan by the `fuzz` preset in build-fuzz,
+# GoPro MP4 telemetry), built with clang, ASan and UBSan in build-asan (the `asan` configure
+# preset, whose build preset `fuzz` builds only them; the sanitizer stage has built them already),
 # starting from the committed seed corpus tests/fuzz/corpus/<target>. Each target runs a fixed
 # number of inputs, about SECONDS (default 40: five targets two at a time, about 100 s in
 # all) worth on 2 vCPUs, with a fixed seed (UKFPANO_FUZZ_SEED, default 1): the same inputs on
 # every machine, so a finding reproduces instead of flickering; 3 x SECONDS caps the time.
-# New inputs go to build-fuzz/corpus, crash inputs to build-fuzz/findings; any finding fails
+# New inputs go to build-asan/corpus, crash inputs to build-asan/findings; any finding fails
 # the script (add it as a regression test).
 #   scripts/fuzz.sh [SECONDS]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-40}
-build=$root/build-fuzz
+build=$root/build-asan
 UKFPANO_EXTRA_PACKAGES="clang libclang-rt-14-dev" "$root/scripts/setup.sh" --packages-only
 targets=(fuzz_mat fuzz_csv fuzz_image fuzz_json fuzz_mp4)
 # Inputs per second measured on the 2-vCPU CI machine, two targets at a time, rounded down
 # (fuzz_mp4 and fuzz_csv with the .gcsv and EuRoC readers: docs/robustness.md).
 declare -A rate=([fuzz_mat]=800 [fuzz_csv]=800 [fuzz_image]=400 [fuzz_json]=1000 [fuzz_mp4]=300)
-(cd "$root" && cmake --preset fuzz >/dev/null && cmake --build --preset fuzz --parallel "$(nproc)")
+(cd "$root" && cmake --preset asan >/dev/null && cmake --build --preset fuzz --parallel "$(nproc)")
 mkdir -p "$build/findings"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -3,9 +3,9 @@
 # each a CMake preset (CMakePresets.json):
 #   1. release: every C++ file as clang-format writes it (.clang-format), the build with
 #      warnings as errors, the whole suite (labels: unit, cli, gpu, dataset, slow, install);
-#   2. asan: the suite under ASan + UBSan (scripts/sanitize.sh), less the slow and install
-#      tests, which ran in stage 1;
-#   3. fuzz: each libFuzzer target for a fixed input count (scripts/fuzz.sh, clang).
+#   2. asan: the suite under ASan + UBSan, built with clang together with the libFuzzer
+#      targets (scripts/sanitize.sh), less the slow and install tests, which ran in stage 1;
+#   3. fuzz: each libFuzzer target of stage 2's build for a fixed input count (scripts/fuzz.sh).
 #   scripts/test.sh [CTEST ARGS]             # all three stages (CTEST ARGS go to stage 1)
 #   UKFPANO_QUICK=1 scripts/test.sh          # stage 1 only
 #   UKFPANO_FUZZ_SECONDS=300 scripts/test.sh # fuzz longer (default 40; 0: no fuzz stage)
@@ -15,7 +15,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 fuzz_seconds=${UKFPANO_FUZZ_SECONDS:-40}
 extra="clang-format"
-if [ "${UKFPANO_QUICK:-0}" != 1 ] && [ "$fuzz_seconds" != 0 ]; then
+if [ "${UKFPANO_QUICK:-0}" != 1 ]; then
   extra="$extra clang libclang-rt-14-dev"
 fi
 UKFPANO_EXTRA_PACKAGES="$extra" scripts/setup.sh --packages-only

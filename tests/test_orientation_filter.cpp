@@ -9,8 +9,6 @@ namespace {
 
 using test::IsNear;
 
-constexpr double kDeg = M_PI / 180.0;
-
 /// Geodesic mean error of the streaming filter against the simulated truth (seed 7). Measured
 /// 0.434 deg (2026-12-15); 15 % margin (was 5 deg).
 constexpr double kStreamingGeodesicMeanDeg = 0.5;

@@ -1,9 +1,13 @@
-# libFuzzer targets (clang): scripts/fuzz.sh configures a separate build with UKFPANO_FUZZ=ON,
-# which also compiles the ukfpano libraries with coverage instrumentation
-# (cmake/UkfpanoWarnings.cmake).
+# libFuzzer targets (clang), built with the suite by the asan preset (UKFPANO_FUZZ=ON) and run
+# by scripts/fuzz.sh. The libraries they reach are compiled with coverage instrumentation, which
+# guides the fuzzer; the suite's other code is not, so the sanitizer stage's tests do not pay
+# for it.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "UKFPANO_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
+foreach(library IN ITEMS ukfpano_filter ukfpano_io ukfpano_media)
+  target_compile_options(${library} PRIVATE -fsanitize=fuzzer-no-link)
+endforeach()
 function(ukfpano_fuzz_target name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN})
