@@ -9,6 +9,7 @@ ukfpano_library(align
   src/rotation_solve.cpp
   src/lens.cpp
   src/coarse_focal.cpp
+  src/calibration_frames.cpp
   src/pair_links.cpp
   src/registration.cpp
   src/registration_report.cpp

@@ -15,8 +15,9 @@ class AlignmentRefused : public std::runtime_error {
 };
 
 /// The offset, printed with its uncertainty on stderr; throws AlignmentRefused.
-/// When the frame-based estimate refuses and `gyro_offset_s` (the gyro-against-images offset
-/// of the IMU-to-camera estimate) is given, that one is used instead, with a line saying so.
+/// When `gyro_offset_s` (the gyro-against-images offset of the IMU-to-camera estimate) is
+/// given, the frame-based search covers 0.3 s either side of it (at most search_s), and when
+/// that estimate refuses, the gyro offset is used instead, with a line saying so.
 double autoTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
                       const RotationLog& log, double search_s = 1.0,
                       std::optional<double> gyro_offset_s = std::nullopt);

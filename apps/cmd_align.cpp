@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -10,16 +11,28 @@
 
 namespace ukfpano::app {
 
+namespace {
+
+/// With the gyro-against-images offset known, the frame-based search covers this much either
+/// side of it (that offset is good to a few milliseconds; 0.3 s keeps room for the uniqueness
+/// check, which compares minima more than 0.1 s apart).
+constexpr double kSearchAroundGyroOffsetS = 0.3;
+
+}  // namespace
+
 double autoTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
                       const RotationLog& log, double search_s,
                       std::optional<double> gyro_offset_s) {
   const Stopwatch elapsed;
-  const auto r = align::estimateTimeOffset(frames, camera, log, {.search_s = search_s});
+  const auto r = align::estimateTimeOffset(
+      frames, camera, log,
+      {.search_s = gyro_offset_s ? std::min(search_s, kSearchAroundGyroOffsetS) : search_s,
+       .centre_s = gyro_offset_s.value_or(0.0)});
   if (!r && gyro_offset_s) {
     std::fprintf(stderr,
-                 "time offset: the frame-based estimate refused (%s); using the gyro-against-"
-                 "images offset %+.4f s\n",
-                 r.reason().c_str(), *gyro_offset_s);
+                 "time offset: the frame-based estimate refused (%s, %.1f s); using the "
+                 "gyro-against-images offset %+.4f s\n",
+                 r.reason().c_str(), elapsed.seconds(), *gyro_offset_s);
     return *gyro_offset_s;
   }
   if (!r) throw AlignmentRefused("cannot estimate the camera time offset: " + r.reason());

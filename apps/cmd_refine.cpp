@@ -27,7 +27,8 @@ int runRefine(const RefineArgs& a) {
   const FrameStack frames = loadCameraFrames(a.cam);
   const render::CameraModel camera =
       a.calibrate_lens.empty() ? a.camera.model(frames.width, frames.height, a.cam)
-                               : calibrationStart(a.camera, frames.width, frames.height, a.cam);
+                               : calibrationStart(a.camera, frames.width, frames.height, a.cam,
+                                                  *align::parseLensFamily(a.calibrate_lens));
   std::vector<FaultInterval> faults;
   std::optional<double> gyro_offset_s;
   const RotationLog prior = a.source.load(&faults, &frames, &camera, &gyro_offset_s);
@@ -40,10 +41,10 @@ int runRefine(const RefineArgs& a) {
   if (!a.calibrate_lens.empty()) o.calibrate = align::parseLensFamily(a.calibrate_lens);
   const align::Registration r = refineWithProgress(frames, camera, prior, offset, faults, o);
   io::writeRotationCsv(a.out, r.rotations);
-  if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, cameraModel(*r.report.lens));
+  if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, align::lensCameraModel(*r.report.lens));
   // Both seam figures through the lens the frames were registered with.
-  const SeamCheck seams =
-      checkSeams(frames, r.report.lens ? cameraModel(*r.report.lens) : camera, prior, r, offset);
+  const SeamCheck seams = checkSeams(
+      frames, r.report.lens ? align::lensCameraModel(*r.report.lens) : camera, prior, r, offset);
   writeReport(a.report, r, offset, seams);
   printRegistration(stdout, r);
   printSeams(stdout, seams);
@@ -71,7 +72,7 @@ Action addRefineCommand(CLI::App& app) {
       ->check(timeOffsetValidator);
   c->add_option("--features", a->features, "feature detector: orb (default), akaze or sift")
       ->check(CLI::IsMember({"orb", "akaze", "sift"}));
-  addLensCalibrationOptions(*c, a->calibrate_lens, a->lens_out);
+  addLensCalibrationOptions(*c, a->calibrate_lens, a->lens_out, true);
   c->add_option("--threads", a->threads, "worker threads (0: one per core)")
       ->check(CLI::Range(0u, 256u));
   a->camera.addOptions(*c);

@@ -50,6 +50,10 @@ int runRun(const RunArgs& a) {
   FrameStack frames = loadCameraFrames(a.cam);
   const std::optional<align::LensFamily> calibrate =
       lensToCalibrate(a.calibrate_lens, a.camera, frames.width, frames.height);
+  if (!calibrate && !a.lens_out.empty())
+    throw io::InputError(a.lens_out,
+                         "--lens-out writes a self-calibrated lens, but the lens is given (--lens "
+                         "or --fx --fy --cx --cy): nothing to calibrate");
   if (calibrate && a.refine == "off")
     throw io::InputError(a.cam, "no lens for " + std::to_string(frames.width) + " x " +
                                     std::to_string(frames.height) +
@@ -61,9 +65,9 @@ int runRun(const RunArgs& a) {
                  "registration (give --lens FILE or --fx --fy --cx --cy to skip)\n",
                  frames.width, frames.height);
   // While calibrating, the starting model; the calibrated lens replaces it after refine.
-  render::CameraModel camera = calibrate
-                                   ? calibrationStart(a.camera, frames.width, frames.height, a.cam)
-                                   : a.camera.model(frames.width, frames.height, a.cam);
+  render::CameraModel camera =
+      calibrate ? calibrationStart(a.camera, frames.width, frames.height, a.cam, *calibrate)
+                : a.camera.model(frames.width, frames.height, a.cam);
   stages.push_back({"load", t.seconds()});
 
   // Into the camera frame before anything filters it: every later stage assumes that frame.
@@ -99,7 +103,7 @@ int runRun(const RunArgs& a) {
                              "; give the lens: --lens FILE or --fx --fy --cx --cy");
     }
     if (registration->report.lens) {
-      camera = cameraModel(*registration->report.lens);
+      camera = align::lensCameraModel(*registration->report.lens);
       if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, camera);
     }
     seams = checkSeams(frames, camera, ukf, *registration, offset);
@@ -212,7 +216,7 @@ Action addRunCommand(CLI::App& app) {
   c->add_option("--blend", a->blend, "feather (default) or latest")
       ->check(CLI::IsMember({"latest", "feather"}));
   a->camera.addOptions(*c);
-  addLensCalibrationOptions(*c, a->calibrate_lens, a->lens_out);
+  addLensCalibrationOptions(*c, a->calibrate_lens, a->lens_out, false);
   a->backend.addOptions(*c);
   return [a] { return runRun(*a); };
 }

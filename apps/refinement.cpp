@@ -81,6 +81,9 @@ nlohmann::json reportJson(const align::Registration& r) {
                  {"coarse_focal_px", e.coarse_focal_px},
                  {"optical_axis_turn_deg", e.turn_deg},
                  {"rounds", e.rounds},
+                 {"frames", e.frames},
+                 {"t_start_s", e.t_start},
+                 {"t_end_s", e.t_end},
                  {"coarse_focal_s", p.stages.calibrate_s}};
   }
   return j;

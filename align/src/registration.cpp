@@ -6,6 +6,7 @@
 #include <numeric>
 #include <thread>
 
+#include "calibration_frames.hpp"
 #include "coarse_focal.hpp"
 #include "features.hpp"
 #include "frame_pairs.hpp"
@@ -29,6 +30,8 @@ constexpr int kRejectionRounds = 2;
 constexpr double kRejectionMedians = 3.0;
 /// The relative prior's sigma is relative_sigma_deg per sqrt of this frame spacing.
 constexpr double kRelativeSigmaSpacingS = 0.1;
+/// Rotation-inconsistent spans take in runs of up to this many other frames between them.
+constexpr std::size_t kMaxBridgedFrames = 2;
 
 bool gyroFaultBetween(const std::vector<FaultInterval>& faults, double t0, double t1) {
   return std::any_of(faults.begin(), faults.end(), [&](const FaultInterval& f) {
@@ -111,20 +114,25 @@ Result<detail::SolveOutput> solveRejecting(detail::SolveInput& in, std::vector<P
   }
 }
 
-/// The spans of time-consecutive frames whose pairs with many matches mostly fit no rotation.
+/// The spans of time-consecutive frames whose pairs with many matches mostly fit no rotation;
+/// runs of at most kMaxBridgedFrames other frames between two such frames belong to the span
+/// (a frame of a forward flight whose few conclusive pairs happened to fit a rotation does not
+/// split the flight in two).
 std::vector<InconsistentSpan> inconsistentSpans(const std::vector<double>& t,
                                                 const std::vector<std::size_t>& index,
                                                 const std::vector<int>& inconsistent,
                                                 const std::vector<int>& conclusive) {
   std::vector<InconsistentSpan> spans;
+  std::size_t last = 0;  // position in t of the last inconsistent frame of spans.back()
   for (std::size_t k = 0; k < t.size(); ++k) {
     if (!(conclusive[k] > 0 && 2 * inconsistent[k] > conclusive[k])) continue;
-    if (!spans.empty() && spans.back().first_frame + spans.back().frames == index[k]) {
+    if (!spans.empty() && k - last <= kMaxBridgedFrames + 1 && index[k] - index[last] == k - last) {
       spans.back().t_end = t[k];
-      ++spans.back().frames;
+      spans.back().frames = index[k] - spans.back().first_frame + 1;
     } else {
       spans.push_back({t[k], t[k], index[k], 1});
     }
+    last = k;
   }
   return spans;
 }
@@ -257,12 +265,12 @@ RotationLog correctedLog(const RotationLog& prior, const std::vector<double>& fr
   return out;
 }
 
-}  // namespace
-
-Result<Registration> refineRotations(const FrameStack& frames, const render::CameraModel& camera,
-                                     const RotationLog& prior, double time_offset_s,
-                                     const std::vector<FaultInterval>& gyro_faults,
-                                     const RegistrationOptions& o) {
+/// Registration of every frame with a prior, in one pass (calibrating on all of them when
+/// RegistrationOptions::calibrate is set).
+Result<Registration> registerFrames(const FrameStack& frames, const render::CameraModel& camera,
+                                    const RotationLog& prior, double time_offset_s,
+                                    const std::vector<FaultInterval>& gyro_faults,
+                                    const RegistrationOptions& o) {
   if (camera.width != frames.width || camera.height != frames.height)
     return Failure{"the camera model is for " + std::to_string(camera.width) + " x " +
                    std::to_string(camera.height) + " frames but the frames are " +
@@ -312,6 +320,9 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
                      " deg needed: the motion does not constrain the focal length)"};
     rep.lens = LensEstimate{};
     rep.lens->turn_deg = turn_deg;
+    rep.lens->frames = n;
+    rep.lens->t_start = out.frame_times.front();
+    rep.lens->t_end = out.frame_times.back();
   }
 
   std::vector<bool> overlapping;
@@ -412,6 +423,55 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
   }
   rep.mean_correction_deg = sum_deg / double(n);
   out.rotations = correctedLog(prior, out.frame_times, correction);
+  return out;
+}
+
+FrameStack subset(const FrameStack& frames, const std::vector<std::size_t>& keep) {
+  FrameStack out;
+  out.width = frames.width;
+  out.height = frames.height;
+  for (std::size_t k : keep) {
+    out.ts.push_back(frames.ts[k]);
+    out.rgba.insert(out.rgba.end(), frames.frame(k), frames.frame(k) + frames.frameBytes());
+  }
+  return out;
+}
+
+}  // namespace
+
+render::CameraModel lensCameraModel(const LensEstimate& lens) {
+  const bool fisheye = lens.family == LensFamily::kFisheye;
+  return render::makeLens(fisheye ? render::CameraKind::kFisheye : render::CameraKind::kRadTan,
+                          lens.width, lens.height, float(lens.focal_px), float(lens.focal_px),
+                          float(lens.cx), float(lens.cy), {float(lens.k1), 0, 0, 0, 0});
+}
+
+Result<Registration> refineRotations(const FrameStack& frames, const render::CameraModel& camera,
+                                     const RotationLog& prior, double time_offset_s,
+                                     const std::vector<FaultInterval>& gyro_faults,
+                                     const RegistrationOptions& o) {
+  if (!o.calibrate || o.hold_lens)
+    return registerFrames(frames, camera, prior, time_offset_s, gyro_faults, o);
+  const std::optional<std::vector<std::size_t>> turning =
+      detail::turningFrames(frames.ts, prior, time_offset_s, o);
+  if (!turning) return registerFrames(frames, camera, prior, time_offset_s, gyro_faults, o);
+  // The lens from the frames where the prior turns, then every frame through that lens.
+  Result<Registration> calibrated =
+      registerFrames(subset(frames, *turning), camera, prior, time_offset_s, gyro_faults, o);
+  if (!calibrated)
+    return Failure{calibrated.reason() + " (calibrating on the " + std::to_string(turning->size()) +
+                   " of " + std::to_string(frames.count()) +
+                   " frames where the prior turns at least " +
+                   fixed(100 * o.calibration_min_rate_of_peak, 0) + " % of its fastest)"};
+  const LensEstimate lens = *calibrated->report.lens;
+  RegistrationOptions through_lens = o;
+  through_lens.calibrate.reset();
+  Result<Registration> all = registerFrames(frames, lensCameraModel(lens), prior, time_offset_s,
+                                            gyro_faults, through_lens);
+  if (!all) return all;
+  Registration out = std::move(all).value();
+  out.report.lens = lens;
+  out.report.stages.calibrate_s = calibrated->report.stages.calibrate_s;
   return out;
 }
 

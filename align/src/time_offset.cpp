@@ -22,6 +22,7 @@ using render::toMat3;
 
 constexpr double kCoarseStep = 0.020, kFineStep = 0.002, kFineHalfWidth = 0.030;
 constexpr double kUniquenessWindow = 0.1;  ///< "another minimum" lies further away than this
+constexpr double kMinConfidence = 0.02;    ///< less: no distinct minimum
 constexpr double kMinOverlap = 0.10;       ///< of the grid; less counts as uncorrelated
 constexpr int kGroups = 8;
 
@@ -131,7 +132,7 @@ double mean(const std::vector<float>& v) {
 }
 
 std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
-                              const TimeOffsetOptions& o) {
+                              const TimeOffsetOptions& o, double centre) {
   // Only frames with a rotation at every candidate offset: a pair that lost a frame at some
   // offsets would make the cost reward offsets that keep frames inside the log.
   std::vector<std::optional<glm::vec3>> axis(frames.count());
@@ -139,11 +140,12 @@ std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
   for (std::size_t k = 0; k < frames.count(); ++k) {
     bool usable = true;
     for (int i = 0; i <= steps && usable; i += 5)  // every 10 ms: finer than any gap bound
-      usable = interpolateRotation(log, frames.ts[k] + o.search_s + kFineHalfWidth - i * kFineStep,
-                                   o.max_gap_s)
-                   .has_value();
+      usable =
+          interpolateRotation(
+              log, frames.ts[k] - centre + o.search_s + kFineHalfWidth - i * kFineStep, o.max_gap_s)
+              .has_value();
     if (!usable) continue;
-    if (auto q = interpolateRotation(log, frames.ts[k], o.max_gap_s))
+    if (auto q = interpolateRotation(log, frames.ts[k] - centre, o.max_gap_s))
       axis[k] = toMat3(*q) * glm::vec3(1, 0, 0);
   }
   const float cos_max = std::cos(glm::radians(float(o.max_pair_angle_deg)));
@@ -164,7 +166,8 @@ std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
 Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraModel& camera,
                                       const RotationLog& rotations, const TimeOffsetOptions& o) {
   TimeOffset r;
-  const std::vector<Pair> pairs = choosePairs(frames, rotations, o);
+  const double centre = kCoarseStep * std::round(o.centre_s / kCoarseStep);
+  const std::vector<Pair> pairs = choosePairs(frames, rotations, o, centre);
   r.pairs = pairs.size();
   if (pairs.size() < 8)
     return Failure{"only " + std::to_string(pairs.size()) +
@@ -176,16 +179,25 @@ Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraMode
 
   const int n_coarse = int(std::floor(2 * o.search_s / kCoarseStep + 1e-9)) + 1;
   std::vector<double> coarse_cost(static_cast<std::size_t>(n_coarse));
+  const double first = centre - o.search_s;
   for (int k = 0; k < n_coarse; ++k)
-    coarse_cost[std::size_t(k)] = mean(problem.costs(coarse, pairs, -o.search_s + k * kCoarseStep));
+    coarse_cost[std::size_t(k)] = mean(problem.costs(coarse, pairs, first + k * kCoarseStep));
   const std::size_t best =
       std::size_t(std::min_element(coarse_cost.begin(), coarse_cost.end()) - coarse_cost.begin());
-  const double best_coarse = -o.search_s + double(best) * kCoarseStep;
+  const double best_coarse = first + double(best) * kCoarseStep;
   double other = 1e9;
   for (int k = 0; k < n_coarse; ++k)
-    if (std::abs(-o.search_s + k * kCoarseStep - best_coarse) > kUniquenessWindow)
+    if (std::abs(first + k * kCoarseStep - best_coarse) > kUniquenessWindow)
       other = std::min(other, coarse_cost[std::size_t(k)]);
   r.confidence = other < 1e9 ? std::clamp(1.0 - coarse_cost[best] / other, 0.0, 1.0) : 0.0;
+  // Refused on the coarse pass alone: the fine pass (the larger level) would not change these.
+  if (r.confidence < kMinConfidence)
+    return Failure{"the motion does not constrain the offset (no distinct minimum, confidence " +
+                   std::to_string(r.confidence) + ")"};
+  if (best == 0 || best + 1 == coarse_cost.size())
+    return Failure{"the best offset lies at the edge of the search range (" +
+                   std::to_string(first) + " to " + std::to_string(centre + o.search_s) +
+                   " s): widen it with --search"};
 
   // Fine search around the coarse minimum; per-pair costs kept for the group estimates.
   const int n_fine = int(std::lround(2 * kFineHalfWidth / kFineStep)) + 1;
@@ -211,12 +223,6 @@ Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraMode
   r.uncertainty_s = std::sqrt(var / (kGroups - 1)) / std::sqrt(double(kGroups));
   r.evaluations = problem.evaluations;
 
-  if (r.confidence < 0.02)
-    return Failure{"the motion does not constrain the offset (no distinct minimum, confidence " +
-                   std::to_string(r.confidence) + ")"};
-  if (best == 0 || best + 1 == coarse_cost.size())
-    return Failure{"the best offset lies at the edge of the search range (+-" +
-                   std::to_string(o.search_s) + " s): widen it with --search"};
   if (r.uncertainty_s > 0.05)
     return Failure{"the estimate is too uncertain (" + std::to_string(r.uncertainty_s) + " s)"};
   return r;

@@ -109,6 +109,15 @@ struct RegistrationOptions {
   /// the tests compare the calibrated rotations with).
   double calibration_start_k1 = 0;
   bool hold_lens = false;
+  /// The lens is calibrated on the frames where the prior turns at least this fraction of its
+  /// fastest (turn rates over windows of calibration_rate_window_s), the rotations then
+  /// registered on every frame through it: a recording that flies forward and pans for a moment
+  /// (the shared GoPro recording) constrains the focal length through the pan alone, and its
+  /// flight, whose frames fit no rotation and whose prior turns by the gyro's residual bias,
+  /// would pull it away (docs/registration.md#lens-self-calibration). When every frame turns
+  /// that fast, all take part in one pass.
+  double calibration_min_rate_of_peak = 0.25;
+  double calibration_rate_window_s = 1.0;
   // Rotation log of the prior.
   double max_gap_s = 0.1;  ///< prior gaps not bridged (as in matchFrames)
   unsigned threads = 0;    ///< 0: one per core
@@ -147,7 +156,17 @@ struct LensEstimate {
   double coarse_focal_px = 0;  ///< from the prior's rotations and the pixel motion alone
   double turn_deg = 0;         ///< the largest angle between two frames' optical axes (prior)
   int rounds = 0;              ///< link-and-solve rounds
+  /// The frames it was calibrated on (RegistrationOptions::calibration_min_rate_of_peak) and
+  /// their capture-time span on the prior's clock: every frame with a prior, or those where the
+  /// prior turns.
+  std::size_t frames = 0;
+  double t_start = 0, t_end = 0;
 };
+
+/// The estimate as a camera model (fisheye or radtan, fx = fy = f, distortion k1 and zeros):
+/// what the frames are registered and rendered through, and what media::writeLensFile writes
+/// for --lens.
+render::CameraModel lensCameraModel(const LensEstimate& lens);
 
 struct RegistrationReport {
   std::size_t frames = 0;  ///< frames with a prior rotation (taking part)

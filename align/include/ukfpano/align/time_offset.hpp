@@ -20,7 +20,12 @@
 namespace ukfpano::align {
 
 struct TimeOffsetOptions {
-  double search_s = 1.0;        ///< offsets in [-search_s, +search_s]
+  double search_s = 1.0;  ///< offsets in [centre_s - search_s, centre_s + search_s]
+  /// The middle of the search, rounded to the coarse step (20 ms), so the candidate offsets are
+  /// those of a search about 0 that covers them: an offset known roughly beforehand (the
+  /// gyro-against-images offset of align::estimateImuToCamera) bounds the search to its
+  /// neighbourhood.
+  double centre_s = 0.0;
   double max_gap_s = 0.1;       ///< rotation-log gaps not bridged (as in matchFrames)
   double min_pair_dt_s = 0.25;  ///< pairs closer in time carry little signal
   double max_pair_angle_deg = 35.0;
@@ -38,6 +43,7 @@ struct TimeOffset {
 
 /// The offset, or why the frames and rotations do not determine it (too few overlapping pairs,
 /// motion that does not constrain it, a minimum at the edge of the search range, too uncertain).
+/// The first two gates are checked after the coarse pass, so a refusal costs no fine pass.
 Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
                                       const RotationLog& rotations,
                                       const TimeOffsetOptions& o = {});
