@@ -456,29 +456,59 @@ TEST_F(CliRender, BandedOutputIsTheSameImage) {
   expectNoTemporaries();
 }
 
-/// Karma end to end (docs/real-recordings.md): one MP4 as both the IMU and the frames, a
-/// fisheye of the focal length measured on its final pan, the clocks taken as the MP4's one
-/// timeline. Measured 2026-12-15: a strip 100 deg wide, seams 22.9 dB with the UKF's rotations
-/// and 24.2 dB refined over 351 pairs.
+/// Karma end to end (docs/real-recordings.md): one MP4 as both the IMU and the frames, no lens
+/// (self-calibrated from the final pan), the clocks taken as the MP4's one timeline.
+/// Measured 2026-12-15: f 571.7 px (fisheye), a strip 100 deg wide, seams 22.9 -> 24.0 dB over
+/// 352 pairs (through the given 580 px lens: 24.2 dB).
 constexpr double kKarmaMinStripDeg = 85.0, kKarmaMaxStripDeg = 120.0;
 constexpr std::size_t kKarmaMinSeamPairs = 300;
+/// The focal length measured independently on the final pan (data README: about 580 px/rad at
+/// the image centre, from 84 px over 8.3 deg) and how far the self-calibrated one may be from
+/// it (that measurement is itself good to a few per cent).
+constexpr double kKarmaPanFocalPx = 580.0, kKarmaMaxFocalError = 0.05;
+/// The refined seams at least this (dB): the given 580 px lens reaches 24.2 dB, the UKF's
+/// rotations 22.9.
+constexpr double kKarmaMinRefinedSeamsDb = 23.5;
+/// The forward flight (data README: the camera held steady for 11 s, then the pan): a
+/// rotation-inconsistent span must cover at least this part of it (s, on the MP4 timeline).
+constexpr double kKarmaFlightStartS = 1.0, kKarmaFlightEndS = 11.0;
 
-TEST_F(CliRender, KarmaRunStitchesTheWholePanAndRegistrationImprovesTheSeams) {
+TEST_F(CliRender, KarmaRunSelfCalibratesTheLensFindsTheFlightAndStitchesThePan) {
   const fs::path mp4 = test::dataDir() / "real/gopro_karma/karma.mp4";
   UKFPANO_REQUIRE_DATA(mp4);
-  media::writeLensFile(path("karma.yml"), render::makeLens(render::CameraKind::kFisheye, 854, 480,
-                                                           580.0f, 580.0f, 426.5f, 239.5f, {}));
   const CliRun r =
-      runCli("run --imu " + mp4.string() + " --cam " + mp4.string() + " --lens " +
-             path("karma.yml") + " --time-offset 0 --blend latest --width 1024 --out " +
-             path("karma.png") + " --report " + path("report.json"));
+      runCli("run --imu " + mp4.string() + " --cam " + mp4.string() +
+             " --time-offset 0 --blend latest --width 1024 --out " + path("karma.png") +
+             " --report " + path("report.json") + " --lens-out " + path("karma.yml"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("imu-to-cam: estimated"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("refine: lens fisheye 854 x 480: f "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("seams: frames 10 apart"), std::string::npos) << r.output;
   std::ifstream in(path("report.json"));
-  const auto seams = nlohmann::json::parse(in)["seams"];
+  const auto report = nlohmann::json::parse(in);
+
+  // The lens: from the pan alone, near the focal length measured on it, and the file --lens
+  // reads.
+  const auto& lens = report["lens"];
+  ASSERT_TRUE(lens.is_object()) << report.dump();
+  const double focal_px = lens["focal_px"].get<double>();
+  EXPECT_LT(std::abs(focal_px / kKarmaPanFocalPx - 1), kKarmaMaxFocalError) << lens.dump();
+  EXPECT_GT(lens["t_start_s"].get<double>(), kKarmaFlightEndS) << lens.dump();
+  const render::CameraModel written = media::readLensFile(path("karma.yml"));
+  EXPECT_EQ(written.kind, render::CameraKind::kFisheye);
+  EXPECT_FLOAT_EQ(written.fx, float(focal_px));
+
+  // The forward flight found as a span whose matches fit no rotation.
+  bool flight_found = false;
+  for (const auto& span : report["rotation_inconsistent_spans"])
+    flight_found |= span["t_start_s"].get<double>() <= kKarmaFlightStartS &&
+                    span["t_end_s"].get<double>() >= kKarmaFlightEndS;
+  EXPECT_TRUE(flight_found) << report["rotation_inconsistent_spans"].dump();
+
+  const auto& seams = report["seams"];
   ASSERT_TRUE(seams["prior"].is_object() && seams["refined"].is_object()) << seams.dump();
   EXPECT_GT(seams["refined"]["psnr_db"].get<double>(), seams["prior"]["psnr_db"].get<double>());
+  EXPECT_GT(seams["refined"]["psnr_db"].get<double>(), kKarmaMinRefinedSeamsDb);
   EXPECT_GE(seams["refined"]["pairs"].get<std::size_t>(), kKarmaMinSeamPairs);
   const Rgba8Image pano = media::readImage(path("karma.png"));
   int first = pano.width, last = -1;
@@ -486,8 +516,10 @@ TEST_F(CliRender, KarmaRunStitchesTheWholePanAndRegistrationImprovesTheSeams) {
     for (int x = 0; x < pano.width; ++x)
       if (pano.at(x, y)[3]) first = std::min(first, x), last = std::max(last, x);
   const double strip_deg = 360.0 * (last - first + 1) / pano.width;
-  std::printf("karma: strip %.1f deg wide, seams %.1f -> %.1f dB\n", strip_deg,
-              seams["prior"]["psnr_db"].get<double>(), seams["refined"]["psnr_db"].get<double>());
+  std::printf("karma: f %.1f px, strip %.1f deg wide, seams %.1f -> %.1f dB, spans %s\n", focal_px,
+              strip_deg, seams["prior"]["psnr_db"].get<double>(),
+              seams["refined"]["psnr_db"].get<double>(),
+              report["rotation_inconsistent_spans"].dump().c_str());
   EXPECT_GT(strip_deg, kKarmaMinStripDeg);
   EXPECT_LT(strip_deg, kKarmaMaxStripDeg);
 }

@@ -2,10 +2,17 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <numeric>
 
 #include "ukfpano/filter/interpolation.hpp"
 
 namespace ukfpano::align::detail {
+namespace {
+
+/// Fewer turning frames than this: calibrate on every frame (their refusal says why).
+constexpr std::size_t kMinTurningFrames = 3;
+
+}  // namespace
 
 std::vector<double> priorTurnRates(const std::vector<double>& ts, const RotationLog& prior,
                                    double time_offset_s, const RegistrationOptions& o) {
@@ -28,18 +35,27 @@ std::optional<std::vector<std::size_t>> turningFrames(const std::vector<double>&
                                                       const RotationLog& prior,
                                                       double time_offset_s,
                                                       const RegistrationOptions& o) {
+  // Time order: the turn is a run of frames consecutive in capture time.
+  std::vector<std::size_t> order(ts.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return ts[a] < ts[b]; });
   const std::vector<double> rate = priorTurnRates(ts, prior, time_offset_s, o);
-  const double peak = rate.empty() ? 0.0 : *std::max_element(rate.begin(), rate.end());
-  if (!(peak > 0)) return std::nullopt;
-  std::vector<std::size_t> turning;
-  bool all = true;
-  for (std::size_t k = 0; k < ts.size(); ++k) {
-    if (rate[k] >= o.calibration_min_rate_of_peak * peak)
-      turning.push_back(k);
-    else if (interpolateRotation(prior, ts[k] - time_offset_s, o.max_gap_s))
-      all = false;
+  std::size_t with_prior = 0, peak = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    with_prior += interpolateRotation(prior, ts[order[k]] - time_offset_s, o.max_gap_s) ? 1 : 0;
+    if (rate[order[k]] > rate[order[peak]]) peak = k;
   }
-  if (all) return std::nullopt;
+  if (order.empty() || !(rate[order[peak]] > 0)) return std::nullopt;
+  const double bound = o.calibration_min_rate_of_peak * rate[order[peak]];
+  std::size_t first = peak, last = peak;
+  while (first > 0 && rate[order[first - 1]] >= bound) --first;
+  while (last + 1 < order.size() && rate[order[last + 1]] >= bound) ++last;
+  const std::size_t count = last - first + 1;
+  if (count == with_prior || count < kMinTurningFrames) return std::nullopt;
+  std::vector<std::size_t> turning(order.begin() + std::ptrdiff_t(first),
+                                   order.begin() + std::ptrdiff_t(last + 1));
+  std::sort(turning.begin(), turning.end());
   return turning;
 }
 
