@@ -458,8 +458,9 @@ TEST_F(CliRender, BandedOutputIsTheSameImage) {
 
 /// Karma end to end (docs/real-recordings.md): one MP4 as both the IMU and the frames, no lens
 /// (self-calibrated from the final pan), the clocks taken as the MP4's one timeline.
-/// Measured 2026-12-15: f 571.7 px (fisheye), a strip 100 deg wide, seams 22.9 -> 24.0 dB over
-/// 352 pairs (through the given 580 px lens: 24.2 dB).
+/// Measured 2026-12-15: f 583.9 px (fisheye, from the 18 frames of the pan), a strip 102 deg
+/// wide, seams 22.9 -> 24.2 dB over 351 pairs (the same through the given 580 px lens), one
+/// rotation-inconsistent span, 0.90-12.05 s.
 constexpr double kKarmaMinStripDeg = 85.0, kKarmaMaxStripDeg = 120.0;
 constexpr std::size_t kKarmaMinSeamPairs = 300;
 /// The focal length measured independently on the final pan (data README: about 580 px/rad at
