@@ -138,13 +138,13 @@ ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim
   PkgConfig::MATIO_TESTS)
 add_dependencies(test_cli_render ukfpano)
 ukfpano_tests(test_cli_render LABELS cli gpu
-  FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RefineWrites*:CliRender.AlignFindsTheAxesOfAnImuMountedTurned:CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen:CliRender.Karma*")
+  FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven:CliRender.RefineWrites*:CliRender.AlignFindsTheAxesOfAnImuMountedTurned:CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen:CliRender.Karma*")
 ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.Karma*")
 ukfpano_tests(test_cli_render LABELS cli dataset slow
   FILTER "CliRender.AlignFindsTheAxesOfAnImuMountedTurned")
 ukfpano_tests(test_cli_render LABELS cli slow FILTER "CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen")
 ukfpano_tests(test_cli_render LABELS cli gpu dataset
-  FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama")
+  FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven")
 ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.RefineWrites*")
 ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
   FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")

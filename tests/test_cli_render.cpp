@@ -202,6 +202,21 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
 /// set 8 (printed to 0.1 ms). Measured 4.2 ms (+0.1242 s, 2026-12-15); 14 % margin (was 10 ms).
 constexpr double kRunOffsetErrorS = 0.0048;
 
+/// `run --lens-out` writes a self-calibrated lens; with the lens given (here the default
+/// model of 320 x 240 frames) there is none to write: one line, exit 2, no output.
+TEST_F(CliRender, RunRefusesLensOutWhenTheLensIsGiven) {
+  const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
+  UKFPANO_REQUIRE_DATA(fixture);
+  UKFPANO_REQUIRE_DATA(test::imuFile(8));
+  const CliRun r =
+      runCli("run --imu " + test::imuFile(8).string() + " --cam " + fixture.string() +
+             " --time-offset 0.12 --lens-out " + path("lens.yml") + " --out " + path("p.jpg"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("nothing to calibrate"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("p.jpg")));
+  EXPECT_FALSE(fs::exists(path("lens.yml")));
+}
+
 TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
   UKFPANO_REQUIRE_DATA(fixture);
