@@ -471,7 +471,15 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
   if (!all) return all;
   Registration out = std::move(all).value();
   out.report.lens = lens;
-  out.report.stages.calibrate_s = calibrated->report.stages.calibrate_s;
+  // The stages count both passes.
+  RegistrationReport::Stages& st = out.report.stages;
+  const RegistrationReport::Stages& cal = calibrated->report.stages;
+  st.pairs_s += cal.pairs_s;
+  st.detect_s += cal.detect_s;
+  st.match_s += cal.match_s;
+  st.verify_s += cal.verify_s;
+  st.solve_s += cal.solve_s;
+  st.calibrate_s = cal.calibrate_s;
   return out;
 }
 
