@@ -47,8 +47,9 @@ double renderAndScore(FrameStack frames, const CameraModel& camera, const Rotati
 /// panorama's 326 px/rad where their feather weight is high (the pinhole resolves 277 px/rad at
 /// its centre, 312 on average over its frame). Measured 35.64 (pinhole), 37.21 (fisheye) and
 /// 37.37 dB (radtan) (2026-12-15). At the pinhole's f = 277 px (fisheye 640 x 480) and f = 260
-/// px (radtan) they measured 33.97 and 33.67 dB: a lens that compresses its periphery loses
-/// there what the pinhole gains, so those frames are not the pinhole's equal.
+/// px (radtan) they measured 33.97 and 33.67 dB: the fisheye mostly because it covers twice the
+/// panorama (35.49 dB over the pinhole's pixels), the radtan lens because it resolves 261 px/rad
+/// against the pinhole's 300 (docs/rendering.md, the round-trip table).
 class SynthRoundTrip : public ::testing::TestWithParam<CameraKind> {};
 
 TEST_P(SynthRoundTrip, ThenRenderMatchesTheWorld) {

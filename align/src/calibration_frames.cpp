@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "ukfpano/filter/interpolation.hpp"
@@ -11,6 +12,7 @@ namespace {
 
 /// Fewer turning frames than this: calibrate on every frame (their refusal says why).
 constexpr std::size_t kMinTurningFrames = 3;
+constexpr double kRad = 3.14159265358979323846 / 180.0;
 
 }  // namespace
 
@@ -56,6 +58,18 @@ std::optional<std::vector<std::size_t>> turningFrames(const std::vector<double>&
   std::vector<std::size_t> turning(order.begin() + std::ptrdiff_t(first),
                                    order.begin() + std::ptrdiff_t(last + 1));
   std::sort(turning.begin(), turning.end());
+  // A run that turns the optical axis too little to calibrate on is the prior's noise, not a
+  // turn (a slow pan's rates scatter with the prior's jitter): then every frame.
+  std::vector<Eigen::Vector3d> axes;
+  for (std::size_t k : turning)
+    if (const auto q = interpolateRotation(prior, ts[k] - time_offset_s, o.max_gap_s))
+      axes.push_back(q->toRotationMatrix().col(0));
+  double min_cos = 1.0;
+  for (std::size_t i = 0; i < axes.size(); ++i)
+    for (std::size_t j = i + 1; j < axes.size(); ++j)
+      min_cos = std::min(min_cos, axes[i].dot(axes[j]));
+  if (std::acos(std::clamp(min_cos, -1.0, 1.0)) < o.calibration_min_turn_deg * kRad)
+    return std::nullopt;
   return turning;
 }
 

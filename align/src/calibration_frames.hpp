@@ -21,7 +21,9 @@ std::vector<double> priorTurnRates(const std::vector<double>& ts, const Rotation
 /// The indices (increasing) of the turn: the run of frames consecutive in capture time around
 /// the fastest-turning one whose turn rates are at least calibration_min_rate_of_peak times
 /// its. nullopt when that run is every frame with a prior (the motion is one turn: calibrate
-/// on all of them) or shorter than 3 frames. One run, not every frame that turns that fast: a
+/// on all of them), shorter than 3 frames, or turns the optical axis by less than
+/// calibration_min_turn_deg (the rates' scatter, not a turn: the whole recording's refusal or
+/// estimate then says what the motion gives). One run, not every frame that turns that fast: a
 /// filter settling at the start of a recording turns its prior too (the shared GoPro
 /// recording's UKF: 8 deg/s in its first 0.2 s, against the pan's 32).
 std::optional<std::vector<std::size_t>> turningFrames(const std::vector<double>& ts,
