@@ -27,7 +27,8 @@ double autoTimeOffset(const FrameStack& frames, const render::CameraModel& camer
   const auto r = align::estimateTimeOffset(
       frames, camera, log,
       {.search_s = gyro_offset_s ? std::min(search_s, kSearchAroundGyroOffsetS) : search_s,
-       .centre_s = gyro_offset_s.value_or(0.0)});
+       .centre_s = gyro_offset_s.value_or(0.0),
+       .centre_is_estimate = gyro_offset_s.has_value()});
   if (!r && gyro_offset_s) {
     std::fprintf(stderr,
                  "time offset: the frame-based estimate refused (%s, %.1f s); using the "

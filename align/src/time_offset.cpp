@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <optional>
+#include <string>
 
 #include "parabolic_minimum.hpp"
 #include "ukfpano/core/parallel.hpp"
@@ -23,7 +25,11 @@ using render::toMat3;
 constexpr double kCoarseStep = 0.020, kFineStep = 0.002, kFineHalfWidth = 0.030;
 constexpr double kUniquenessWindow = 0.1;  ///< "another minimum" lies further away than this
 constexpr double kMinConfidence = 0.02;    ///< less: no distinct minimum
-constexpr double kMinOverlap = 0.10;       ///< of the grid; less counts as uncorrelated
+/// With TimeOffsetOptions::centre_is_estimate, the offsets this far and twice as far either side
+/// of the centre that it must fit better than (s; a multiple of kCoarseStep, beyond
+/// kUniquenessWindow).
+constexpr double kQuickCheckS = 0.12;
+constexpr double kMinOverlap = 0.10;  ///< of the grid; less counts as uncorrelated
 constexpr int kGroups = 8;
 
 /// A grey pyramid level of every frame, with the camera model scaled to it.
@@ -94,6 +100,12 @@ float pairCost(const Level& L, std::size_t i, std::size_t j, const glm::mat3& R_
   const double va = saa - sa * sa / n, vb = sbb - sb * sb / n, cov = sab - sa * sb / n;
   if (va < 1e-3 * n || vb < 1e-3 * n) return 1.0f;
   return float(1.0 - cov / std::sqrt(va * vb));
+}
+
+std::string fixed(double v, int digits) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
 }
 
 struct Pair {
@@ -178,10 +190,28 @@ Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraMode
   const Level coarse = makeLevel(frames, camera, 4), fine = makeLevel(frames, camera, 2);
 
   const int n_coarse = int(std::floor(2 * o.search_s / kCoarseStep + 1e-9)) + 1;
-  std::vector<double> coarse_cost(static_cast<std::size_t>(n_coarse));
+  std::vector<double> coarse_cost(static_cast<std::size_t>(n_coarse), -1.0);
   const double first = centre - o.search_s;
-  for (int k = 0; k < n_coarse; ++k)
-    coarse_cost[std::size_t(k)] = mean(problem.costs(coarse, pairs, first + k * kCoarseStep));
+  const auto coarseAt = [&](int k) {
+    double& c = coarse_cost[std::size_t(k)];
+    if (c < 0) c = mean(problem.costs(coarse, pairs, first + k * kCoarseStep));
+    return c;
+  };
+  if (o.centre_is_estimate) {
+    // The centre should be near the minimum: refuse at once when it fits no better than offsets
+    // kQuickCheckS and twice that away (the confidence of any minimum there would be as low).
+    const int mid = n_coarse / 2, step = int(std::lround(kQuickCheckS / kCoarseStep));
+    double away = 1e9;
+    for (int k : {mid - 2 * step, mid - step, mid + step, mid + 2 * step})
+      if (k >= 0 && k < n_coarse) away = std::min(away, coarseAt(k));
+    const double quick = away < 1e9 ? 1.0 - coarseAt(mid) / away : 1.0;
+    if (quick < kMinConfidence)
+      return Failure{"the motion does not constrain the offset (the cost at " + fixed(centre, 3) +
+                     " s is no lower than " + fixed(kQuickCheckS, 2) + " and " +
+                     fixed(2 * kQuickCheckS, 2) + " s from it: confidence " +
+                     fixed(std::max(quick, 0.0), 3) + ")"};
+  }
+  for (int k = 0; k < n_coarse; ++k) coarseAt(k);
   const std::size_t best =
       std::size_t(std::min_element(coarse_cost.begin(), coarse_cost.end()) - coarse_cost.begin());
   const double best_coarse = first + double(best) * kCoarseStep;

@@ -26,6 +26,10 @@ struct TimeOffsetOptions {
   /// gyro-against-images offset of align::estimateImuToCamera) bounds the search to its
   /// neighbourhood.
   double centre_s = 0.0;
+  /// The centre is an estimate of the offset (not merely the middle of the range): refused
+  /// after 5 coarse evaluations when it fits no better than offsets 0.12 and 0.24 s from it,
+  /// as a flat cost does (docs/alignment.md).
+  bool centre_is_estimate = false;
   double max_gap_s = 0.1;       ///< rotation-log gaps not bridged (as in matchFrames)
   double min_pair_dt_s = 0.25;  ///< pairs closer in time carry little signal
   double max_pair_angle_deg = 35.0;
