@@ -61,6 +61,12 @@ TEST(TimeAlignment, RecoversKnownOffsetsOnViconSets) {
   }
 }
 
+/// How far off the estimate a centred search starts from is (s), and how close its result
+/// must come to the full search's: the same minimum (the grids coincide; the pairs differ a
+/// little, since a narrower search leaves fewer frames near the log's ends out). Measured
+/// 2.3 us apart.
+constexpr double kRoughEstimateErrorS = 0.013, kSameMinimumS = 1e-3;
+
 TEST(TimeAlignment, FindsTheSharedFixtureOffset) {
   const auto fixture = dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
   UKFPANO_REQUIRE_DATA(fixture);
@@ -69,6 +75,14 @@ TEST(TimeAlignment, FindsTheSharedFixtureOffset) {
       estimateTimeOffset(frames, defaultPinhole(), io::loadVicon(viconFile(8)).rotations);
   ASSERT_TRUE(r.ok()) << r.reason();
   EXPECT_NEAR(r->offset_s, 0.120, fixture_offset::kMaxErrorS);
+  // Searched about an estimate of it a few milliseconds off (as the gyro-against-images offset
+  // is: docs/alignment.md), the same minimum, from fewer evaluations.
+  const auto centred = estimateTimeOffset(
+      frames, defaultPinhole(), io::loadVicon(viconFile(8)).rotations,
+      {.search_s = 0.3, .centre_s = 0.120 + kRoughEstimateErrorS, .centre_is_estimate = true});
+  ASSERT_TRUE(centred.ok()) << centred.reason();
+  EXPECT_NEAR(centred->offset_s, r->offset_s, kSameMinimumS);
+  EXPECT_LT(centred->evaluations, r->evaluations);
 }
 
 TEST(TimeAlignment, RefusesWhenTheCameraDoesNotMove) {
@@ -83,6 +97,12 @@ TEST(TimeAlignment, RefusesWhenTheCameraDoesNotMove) {
   const auto r = estimateTimeOffset(frames, defaultPinhole(), still);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.reason().find("does not constrain"), std::string::npos) << r.reason();
+  // About an estimate: refused from the five evaluations around it.
+  const auto centred = estimateTimeOffset(frames, defaultPinhole(), still,
+                                          {.search_s = 0.3, .centre_is_estimate = true});
+  ASSERT_FALSE(centred.ok());
+  EXPECT_NE(centred.reason().find("is no lower than 0.12 and 0.24 s from it"), std::string::npos)
+      << centred.reason();
 }
 
 TEST(TimeAlignment, RefusesWithTooFewFrames) {
