@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <optional>
+#include <string>
 
 #include "parabolic_minimum.hpp"
 #include "ukfpano/core/parallel.hpp"
@@ -22,7 +24,12 @@ using render::toMat3;
 
 constexpr double kCoarseStep = 0.020, kFineStep = 0.002, kFineHalfWidth = 0.030;
 constexpr double kUniquenessWindow = 0.1;  ///< "another minimum" lies further away than this
-constexpr double kMinOverlap = 0.10;       ///< of the grid; less counts as uncorrelated
+constexpr double kMinConfidence = 0.02;    ///< less: no distinct minimum
+/// With TimeOffsetOptions::centre_is_estimate, the offsets this far and twice as far either side
+/// of the centre that it must fit better than (s; a multiple of kCoarseStep, beyond
+/// kUniquenessWindow).
+constexpr double kQuickCheckS = 0.12;
+constexpr double kMinOverlap = 0.10;  ///< of the grid; less counts as uncorrelated
 constexpr int kGroups = 8;
 
 /// A grey pyramid level of every frame, with the camera model scaled to it.
@@ -95,6 +102,12 @@ float pairCost(const Level& L, std::size_t i, std::size_t j, const glm::mat3& R_
   return float(1.0 - cov / std::sqrt(va * vb));
 }
 
+std::string fixed(double v, int digits) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
 struct Pair {
   std::uint32_t i, j;
 };
@@ -131,7 +144,7 @@ double mean(const std::vector<float>& v) {
 }
 
 std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
-                              const TimeOffsetOptions& o) {
+                              const TimeOffsetOptions& o, double centre) {
   // Only frames with a rotation at every candidate offset: a pair that lost a frame at some
   // offsets would make the cost reward offsets that keep frames inside the log.
   std::vector<std::optional<glm::vec3>> axis(frames.count());
@@ -139,11 +152,12 @@ std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
   for (std::size_t k = 0; k < frames.count(); ++k) {
     bool usable = true;
     for (int i = 0; i <= steps && usable; i += 5)  // every 10 ms: finer than any gap bound
-      usable = interpolateRotation(log, frames.ts[k] + o.search_s + kFineHalfWidth - i * kFineStep,
-                                   o.max_gap_s)
-                   .has_value();
+      usable =
+          interpolateRotation(
+              log, frames.ts[k] - centre + o.search_s + kFineHalfWidth - i * kFineStep, o.max_gap_s)
+              .has_value();
     if (!usable) continue;
-    if (auto q = interpolateRotation(log, frames.ts[k], o.max_gap_s))
+    if (auto q = interpolateRotation(log, frames.ts[k] - centre, o.max_gap_s))
       axis[k] = toMat3(*q) * glm::vec3(1, 0, 0);
   }
   const float cos_max = std::cos(glm::radians(float(o.max_pair_angle_deg)));
@@ -164,7 +178,8 @@ std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
 Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraModel& camera,
                                       const RotationLog& rotations, const TimeOffsetOptions& o) {
   TimeOffset r;
-  const std::vector<Pair> pairs = choosePairs(frames, rotations, o);
+  const double centre = kCoarseStep * std::round(o.centre_s / kCoarseStep);
+  const std::vector<Pair> pairs = choosePairs(frames, rotations, o, centre);
   r.pairs = pairs.size();
   if (pairs.size() < 8)
     return Failure{"only " + std::to_string(pairs.size()) +
@@ -175,17 +190,44 @@ Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraMode
   const Level coarse = makeLevel(frames, camera, 4), fine = makeLevel(frames, camera, 2);
 
   const int n_coarse = int(std::floor(2 * o.search_s / kCoarseStep + 1e-9)) + 1;
-  std::vector<double> coarse_cost(static_cast<std::size_t>(n_coarse));
-  for (int k = 0; k < n_coarse; ++k)
-    coarse_cost[std::size_t(k)] = mean(problem.costs(coarse, pairs, -o.search_s + k * kCoarseStep));
+  std::vector<double> coarse_cost(static_cast<std::size_t>(n_coarse), -1.0);
+  const double first = centre - o.search_s;
+  const auto coarseAt = [&](int k) {
+    double& c = coarse_cost[std::size_t(k)];
+    if (c < 0) c = mean(problem.costs(coarse, pairs, first + k * kCoarseStep));
+    return c;
+  };
+  if (o.centre_is_estimate) {
+    // The centre should be near the minimum: refuse at once when it fits no better than offsets
+    // kQuickCheckS and twice that away (the confidence of any minimum there would be as low).
+    const int mid = n_coarse / 2, step = int(std::lround(kQuickCheckS / kCoarseStep));
+    double away = 1e9;
+    for (int k : {mid - 2 * step, mid - step, mid + step, mid + 2 * step})
+      if (k >= 0 && k < n_coarse) away = std::min(away, coarseAt(k));
+    const double quick = away < 1e9 ? 1.0 - coarseAt(mid) / away : 1.0;
+    if (quick < kMinConfidence)
+      return Failure{"the motion does not constrain the offset (the cost at " + fixed(centre, 3) +
+                     " s is no lower than " + fixed(kQuickCheckS, 2) + " and " +
+                     fixed(2 * kQuickCheckS, 2) + " s from it: confidence " +
+                     fixed(std::max(quick, 0.0), 3) + ")"};
+  }
+  for (int k = 0; k < n_coarse; ++k) coarseAt(k);
   const std::size_t best =
       std::size_t(std::min_element(coarse_cost.begin(), coarse_cost.end()) - coarse_cost.begin());
-  const double best_coarse = -o.search_s + double(best) * kCoarseStep;
+  const double best_coarse = first + double(best) * kCoarseStep;
   double other = 1e9;
   for (int k = 0; k < n_coarse; ++k)
-    if (std::abs(-o.search_s + k * kCoarseStep - best_coarse) > kUniquenessWindow)
+    if (std::abs(first + k * kCoarseStep - best_coarse) > kUniquenessWindow)
       other = std::min(other, coarse_cost[std::size_t(k)]);
   r.confidence = other < 1e9 ? std::clamp(1.0 - coarse_cost[best] / other, 0.0, 1.0) : 0.0;
+  // Refused on the coarse pass alone: the fine pass (the larger level) would not change these.
+  if (r.confidence < kMinConfidence)
+    return Failure{"the motion does not constrain the offset (no distinct minimum, confidence " +
+                   std::to_string(r.confidence) + ")"};
+  if (best == 0 || best + 1 == coarse_cost.size())
+    return Failure{"the best offset lies at the edge of the search range (" +
+                   std::to_string(first) + " to " + std::to_string(centre + o.search_s) +
+                   " s): widen it with --search"};
 
   // Fine search around the coarse minimum; per-pair costs kept for the group estimates.
   const int n_fine = int(std::lround(2 * kFineHalfWidth / kFineStep)) + 1;
@@ -211,12 +253,6 @@ Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraMode
   r.uncertainty_s = std::sqrt(var / (kGroups - 1)) / std::sqrt(double(kGroups));
   r.evaluations = problem.evaluations;
 
-  if (r.confidence < 0.02)
-    return Failure{"the motion does not constrain the offset (no distinct minimum, confidence " +
-                   std::to_string(r.confidence) + ")"};
-  if (best == 0 || best + 1 == coarse_cost.size())
-    return Failure{"the best offset lies at the edge of the search range (+-" +
-                   std::to_string(o.search_s) + " s): widen it with --search"};
   if (r.uncertainty_s > 0.05)
     return Failure{"the estimate is too uncertain (" + std::to_string(r.uncertainty_s) + " s)"};
   return r;
