@@ -85,8 +85,10 @@ inline std::vector<glm::mat3> hardOrientations(int random_count, unsigned seed =
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> yaw(-180 * d, 180 * d), pitch(-85 * d, 85 * d),
       roll(-40 * d, 40 * d);
-  for (int i = 0; i < random_count; ++i)
-    R.push_back(rotationFromYawPitchRoll(yaw(rng), pitch(rng), roll(rng)));
+  for (int i = 0; i < random_count; ++i) {
+    const float r = roll(rng), p = pitch(rng), y = yaw(rng);  // last first: see test::draw3
+    R.push_back(rotationFromYawPitchRoll(y, p, r));
+  }
   return R;
 }
 

@@ -242,9 +242,8 @@ ImuLog biasedLiveStream() {
   for (int k = 0; k < 4800; ++k) {
     const double t = k / 400.0;
     ImuSample s{.t = t};
-    const Vec3 gyro(0.014 + gyro_noise(rng), 0.014 + gyro_noise(rng),
-                    0.3 * std::cos(0.5 * t) + gyro_noise(rng));
-    const Vec3 accel(accel_noise(rng), accel_noise(rng), 1.0 + accel_noise(rng));
+    const Vec3 gyro = Vec3(0.014, 0.014, 0.3 * std::cos(0.5 * t)) + test::draw3(gyro_noise, rng);
+    const Vec3 accel = test::draw3(accel_noise, rng) + Vec3::UnitZ();
     for (int i = 0; i < 3; ++i) {
       s.gyro_rad_s[i] = quantise(gyro[i], kGyroStep);
       s.accel_g[i] = quantise(accel[i], kAccelStep);

@@ -39,12 +39,13 @@ struct Motion {
   Reading step(double dt) {
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     std::normal_distribution<double> n(0.0, 1.0);
-    if (u(rng) > 0.96) rate = Vec3(u(rng), u(rng), u(rng)) * max_rate;  // a new rate now and then
+    if (u(rng) > 0.96) rate = test::draw3(u, rng) * max_rate;  // a new rate now and then
     q = (q * expMap(rate * dt)).normalized();
     t += dt;
-    Vec3 gyro = rate + gyro_sigma * Vec3(n(rng), n(rng), n(rng));
-    Vec3 accel = q.conjugate() * Vec3::UnitZ() + linear_g * Vec3(n(rng), n(rng), n(rng)) +
-                 accel_sigma * Vec3(n(rng), n(rng), n(rng));
+    Vec3 gyro = rate + gyro_sigma * test::draw3(n, rng);
+    const Vec3 accel_noise = test::draw3(n, rng);  // drawn before the linear acceleration
+    const Vec3 linear = test::draw3(n, rng);
+    Vec3 accel = q.conjugate() * Vec3::UnitZ() + linear_g * linear + accel_sigma * accel_noise;
     gyro = gyro.cwiseMax(-gyro_clip).cwiseMin(gyro_clip);
     accel = accel.cwiseMax(-accel_clip).cwiseMin(accel_clip);
     return {t, gyro, accel};

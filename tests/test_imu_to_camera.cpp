@@ -77,7 +77,7 @@ Scene makeScene(const SceneSpec& s) {
     const double t = k * 0.005;
     out.gyro.push_back({.t = t,
                         .gyro_rad_s = s.R_cam_imu.transpose() * cameraRate(t, s.axes) +
-                                      s.bias_rad_s + Vec3(noise(rng), noise(rng), noise(rng))});
+                                      s.bias_rad_s + test::draw3(noise, rng)});
   }
   // Frames captured from 1.5 s to duration - 1.5 s (the offset search needs gyro around them).
   for (double t = 1.5; t <= s.duration_s - 1.5; t += 1.0 / s.frame_rate_hz)

@@ -11,14 +11,15 @@ namespace tol = test::tol;
 
 Vec3 randomAxis(std::mt19937& rng) {
   std::normal_distribution<double> n(0, 1);
-  return Vec3(n(rng), n(rng), n(rng)).normalized();
+  return test::draw3(n, rng).normalized();
 }
 
 TEST(Quaternion, ExpLogRoundTripOverAllAngles) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> angle(0.0, std::numbers::pi - 1e-6);
   for (int i = 0; i < 2000; ++i) {
-    const Vec3 d = randomAxis(rng) * angle(rng);
+    const double a = angle(rng);  // before the axis: see test::draw3
+    const Vec3 d = randomAxis(rng) * a;
     EXPECT_TRUE(IsNear(logMap(expMap(d)), d, 1e-9)) << "angle " << d.norm();
     EXPECT_NEAR(expMap(d).norm(), 1.0, tol::kRoundOff);
   }

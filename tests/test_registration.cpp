@@ -34,8 +34,10 @@ Rays randomRays(int n, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g;
   Rays r;
-  for (int k = 0; k < n; ++k)
-    r.push_back(Vec3(1.0 + std::abs(g(rng)), g(rng), g(rng)).normalized());
+  for (int k = 0; k < n; ++k) {
+    const double z = g(rng), y = g(rng), x = 1.0 + std::abs(g(rng));  // see test::draw3
+    r.push_back(Vec3(x, y, z).normalized());
+  }
   return r;
 }
 
@@ -113,7 +115,7 @@ RotationLog perturbed(const RotationLog& truth, unsigned seed) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double t = p.t[i];
     const Vec3 drift = kDeg * Vec3(std::sin(0.5 * t), std::cos(0.3 * t), 0.1 * t);
-    const Vec3 jitter = i % 10 == 0 ? Vec3(g(rng), g(rng), g(rng)) : Vec3::Zero();
+    const Vec3 jitter = i % 10 == 0 ? test::draw3(g, rng) : Vec3::Zero();
     p.q_world_body[i] = expMap(drift + jitter) * truth.q_world_body[i];
   }
   return p;

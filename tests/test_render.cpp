@@ -161,7 +161,9 @@ TEST(Geometry, LensModelsAreOpenCvsInOurAxes) {
     double worst = 0;
     int on_frame = 0;
     for (int i = 0; i < 2000; ++i) {
-      const glm::dvec3 d = glm::normalize(glm::dvec3(1.0, angle(rng), 0.8 * angle(rng)));
+      const double z = 0.8 * angle(rng);  // last first: see test::draw3
+      const double y = angle(rng);
+      const glm::dvec3 d = glm::normalize(glm::dvec3(1.0, y, z));
       const auto uv = projectToCamera(cam, glm::vec3(d));
       if (!uv || !insideFrame(cam, *uv)) continue;
       ++on_frame;

@@ -69,7 +69,7 @@ Scene scene(const TestLens& lens, const std::function<Quat(double)>& q_at, doubl
     s.truth.q_world_body.push_back(q);
     s.truth.valid.push_back(true);
     const Vec3 drift = kDeg * Vec3(std::sin(0.5 * t), std::cos(0.3 * t), 0.1 * t);
-    const Vec3 jitter = i % 10 == 0 ? Vec3(g(rng), g(rng), g(rng)) : Vec3::Zero();
+    const Vec3 jitter = i % 10 == 0 ? test::draw3(g, rng) : Vec3::Zero();
     s.prior.t.push_back(t);
     s.prior.q_world_body.push_back(expMap(drift + jitter) * q);
     s.prior.valid.push_back(true);

@@ -32,6 +32,19 @@ constexpr double kMaxUncertaintyS = 5e-6;
 constexpr double kMinConfidence = 0.952;
 }  // namespace fixture_offset
 
+/// Three draws of `d` in a fixed order. C++ leaves unspecified the order in which function
+/// arguments (and the operands of + and *) are evaluated: `Vec3(d(rng), d(rng), d(rng))` gave
+/// GCC and clang different inputs from the same seed. Last component first, the order GCC
+/// evaluated them in when the tests' measured bounds were drawn; where a test draws more than
+/// one value in one expression it draws them in that order too (right to left).
+template <class Distribution, class Engine>
+Vec3 draw3(Distribution& d, Engine& rng) {
+  const double z = d(rng);
+  const double y = d(rng);
+  const double x = d(rng);
+  return {x, y, z};
+}
+
 inline ::testing::AssertionResult IsNear(const Quat& a, const Quat& b, double tolerance) {
   const double angle = angleBetween(a, b);
   if (angle <= tolerance) return ::testing::AssertionSuccess();
