@@ -13,6 +13,7 @@ add_executable(ukfpano
   render_setup.cpp
   cmd_render.cpp
   video_render.cpp
+  streamed_render.cpp
   cmd_align.cpp
   refinement.cpp
   lens_calibration.cpp

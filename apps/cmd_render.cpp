@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
+#include "streamed_render.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/image_file.hpp"
@@ -53,9 +54,24 @@ render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
   return p;
 }
 
+/// True when only the render pass needs the frames' pixels: no clock offset or IMU-to-camera
+/// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp).
+bool streams(const RenderArgs& a) {
+  const bool imu_to_cam_from_frames = !a.source.imu.empty() && a.source.imu_to_cam == "auto";
+  return a.time_offset != "auto" && a.video.path.empty() && !imu_to_cam_from_frames;
+}
+
 int runRender(const RenderArgs& a) {
   const render::PanoramaSpec pano = panoramaSpec(a);
   media::PanoramaFile out(a.out, pano);
+  if (streams(a))
+    return renderStreamed(a.cam, a.out, out, a.camera, a.source, a.backend,
+                          {.stitch = {.pano = pano,
+                                      .blend = *render::parseBlend(a.blend),
+                                      .time_offset_s = std::stod(a.time_offset),
+                                      .max_gap_s = a.max_gap_s},
+                           .sharpen = a.sharpen},
+                          a.bands);
   FrameStack frames = loadCameraFrames(a.cam);
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
   std::optional<double> gyro_offset_s;

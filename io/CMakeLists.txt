@@ -9,6 +9,7 @@ ukfpano_library(io
   src/mat_file.cpp
   src/mat_loader.cpp
   src/cam_file.cpp
+  src/cam_stream.cpp
   src/csv.cpp
   src/json_io.cpp
   src/mp4_boxes.cpp

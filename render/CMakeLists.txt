@@ -14,6 +14,7 @@ ukfpano_library(render
   src/gpu_renderer.cpp
   src/renderer.cpp
   src/stitch.cpp
+  src/stream_stitch.cpp
   src/panorama.cpp
   src/prefilter.cpp
 )

@@ -3,17 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cam_layout.hpp"
 #include "mat_file.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::io {
 
-FrameStack loadCameraFile(const std::filesystem::path& path) {
-  MatFile file = openMat(path);
-  MatVar cam = readVariable(file.get(), path, "cam");
-  FrameStack out;
-  out.ts = readTimestamps(file.get(), path);
+CamShape checkCamShape(const matvar_t* cam, const std::filesystem::path& path,
+                       std::size_t ts_count) {
   if (cam->class_type != MAT_C_UINT8)
     throw InputError(path.string(), "'cam' must be uint8 RGB frames, found class " +
                                         std::to_string(cam->class_type));
@@ -21,37 +19,49 @@ FrameStack loadCameraFile(const std::filesystem::path& path) {
   const bool ok_rank = cam->rank == 4 || cam->rank == 3;
   if (!ok_rank || cam->dims[2] != 3)
     throw InputError(path.string(),
-                     "'cam' must be H x W x 3 x K (RGB frames), found " + shapeOf(cam.get()));
-  const std::size_t h = cam->dims[0], w = cam->dims[1], k = cam->rank == 4 ? cam->dims[3] : 1;
-  if (h == 0 || w == 0 || h > 16384 || w > 16384)
-    throw InputError(path.string(), "'cam' frame size " + std::to_string(w) + " x " +
-                                        std::to_string(h) + " is out of range");
-  if (k != out.ts.size())
-    throw InputError(path.string(), "'cam' has " + std::to_string(k) + " frames but 'ts' has " +
-                                        std::to_string(out.ts.size()));
-  out.width = int(w);
-  out.height = int(h);
-  out.rgba.resize(k * h * w * 4);
-  const auto* src = static_cast<const std::uint8_t*>(cam->data);
-  // cam(row, col, ch, f) sits at row + h * (col + w * (ch + 3 * f)). Transposed in 32 x 32
-  // blocks so that both the column-major reads and the row-major writes stay in cache.
+                     "'cam' must be H x W x 3 x K (RGB frames), found " + shapeOf(cam));
+  const CamShape shape{
+      .height = cam->dims[0], .width = cam->dims[1], .frames = cam->rank == 4 ? cam->dims[3] : 1};
+  if (shape.height == 0 || shape.width == 0 || shape.height > 16384 || shape.width > 16384)
+    throw InputError(path.string(), "'cam' frame size " + std::to_string(shape.width) + " x " +
+                                        std::to_string(shape.height) + " is out of range");
+  if (shape.frames != ts_count)
+    throw InputError(path.string(), "'cam' has " + std::to_string(shape.frames) +
+                                        " frames but 'ts' has " + std::to_string(ts_count));
+  return shape;
+}
+
+void planarToRgba(const std::uint8_t* stored, const CamShape& shape, std::uint8_t* rgba) {
+  const std::size_t h = shape.height, w = shape.width;
+  // cam(row, col, ch) sits at row + h * (col + w * ch). Transposed in 32 x 32 blocks so that
+  // both the column-major reads and the row-major writes stay in cache.
   constexpr std::size_t kBlock = 32;
-  for (std::size_t f = 0; f < k; ++f) {
-    const std::uint8_t* planes[3] = {src + h * w * (3 * f), src + h * w * (3 * f + 1),
-                                     src + h * w * (3 * f + 2)};
-    std::uint8_t* dst = out.rgba.data() + f * h * w * 4;
-    for (std::size_t c0 = 0; c0 < w; c0 += kBlock)
-      for (std::size_t r0 = 0; r0 < h; r0 += kBlock)
-        for (std::size_t col = c0; col < std::min(w, c0 + kBlock); ++col)
-          for (std::size_t row = r0; row < std::min(h, r0 + kBlock); ++row) {
-            std::uint8_t* p = dst + (row * w + col) * 4;
-            const std::size_t i = row + h * col;
-            p[0] = planes[0][i];
-            p[1] = planes[1][i];
-            p[2] = planes[2][i];
-            p[3] = 255;
-          }
-  }
+  const std::uint8_t* planes[3] = {stored, stored + h * w, stored + 2 * h * w};
+  for (std::size_t c0 = 0; c0 < w; c0 += kBlock)
+    for (std::size_t r0 = 0; r0 < h; r0 += kBlock)
+      for (std::size_t col = c0; col < std::min(w, c0 + kBlock); ++col)
+        for (std::size_t row = r0; row < std::min(h, r0 + kBlock); ++row) {
+          std::uint8_t* p = rgba + (row * w + col) * 4;
+          const std::size_t i = row + h * col;
+          p[0] = planes[0][i];
+          p[1] = planes[1][i];
+          p[2] = planes[2][i];
+          p[3] = 255;
+        }
+}
+
+FrameStack loadCameraFile(const std::filesystem::path& path) {
+  MatFile file = openMat(path);
+  MatVar cam = readVariable(file.get(), path, "cam");
+  FrameStack out;
+  out.ts = readTimestamps(file.get(), path);
+  const CamShape shape = checkCamShape(cam.get(), path, out.ts.size());
+  out.width = int(shape.width);
+  out.height = int(shape.height);
+  out.rgba.resize(shape.frames * out.frameBytes());
+  const auto* src = static_cast<const std::uint8_t*>(cam->data);
+  for (std::size_t f = 0; f < shape.frames; ++f)
+    planarToRgba(src + f * shape.storedFrameBytes(), shape, out.frame(f));
   return out;
 }
 

@@ -11,31 +11,17 @@
 namespace ukfpano::media {
 namespace {
 
-/// The camera-file format is one compressed MATLAB variable, read whole (a streaming read
-/// of it is issue 16's); batches are cut from it.
+/// A camera file read as its `cam` variable inflates (io::CameraFileStream).
 class CameraFileReader final : public FrameReader {
  public:
-  explicit CameraFileReader(const std::filesystem::path& path)
-      : frames_(io::loadCameraFile(path)) {}
-  int width() const override { return frames_.width; }
-  int height() const override { return frames_.height; }
-  std::size_t declaredCount() const override { return frames_.count(); }
-
-  FrameStack next(std::size_t max_frames) override {
-    UKFPANO_ENSURE(max_frames > 0);
-    FrameStack batch;
-    batch.width = frames_.width;
-    batch.height = frames_.height;
-    const std::size_t n = std::min(max_frames, frames_.count() - next_);
-    batch.ts.assign(frames_.ts.begin() + next_, frames_.ts.begin() + next_ + n);
-    batch.rgba.assign(frames_.frame(next_), frames_.frame(next_) + n * frames_.frameBytes());
-    next_ += n;
-    return batch;
-  }
+  explicit CameraFileReader(const std::filesystem::path& path) : stream_(path) {}
+  int width() const override { return stream_.width(); }
+  int height() const override { return stream_.height(); }
+  std::size_t declaredCount() const override { return stream_.timestamps().size(); }
+  FrameStack next(std::size_t max_frames) override { return stream_.next(max_frames); }
 
  private:
-  FrameStack frames_;
-  std::size_t next_ = 0;
+  io::CameraFileStream stream_;
 };
 
 bool hasMatExtension(const std::filesystem::path& path) {

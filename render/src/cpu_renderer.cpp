@@ -1,6 +1,7 @@
 #include "ukfpano/render/cpu_renderer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 #include <thread>
@@ -35,48 +36,124 @@ glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv) 
   return glm::mix(top, bottom, t.y);
 }
 
-Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads,
-                     RenderStats* stats) {
-  ensureValid(job, region);
-  Stopwatch t0;
-  const TileBins bins = binFrames(job, region);
+namespace {
+
+/// Adds the frames listed for tile t to the running sums of each of its pixels: `sums(x, y)`
+/// gives the sum of region pixel (x, y). One order of float operations for the whole render
+/// and the accumulator, so both give the same bits.
+template <typename Sums>
+void accumulateTile(const CompositeJob& job, const Region& region, const TileBins& bins,
+                    const std::vector<glm::mat3>& R_cam_world, std::size_t t, Sums&& sums) {
+  const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
+  for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
+    for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
+      const glm::vec3 d = panoramaDirection(job.pano, float(region.x + x), float(region.y + y));
+      glm::vec4& acc = sums(x, y);
+      for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e) {
+        const std::uint32_t entry = bins.entries[e];
+        const auto uv = projectToCamera(job.camera, R_cam_world[entry] * d);
+        if (!uv || !insideFrame(job.camera, *uv)) continue;
+        const glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
+        if (job.blend == Blend::kLatest) {
+          acc = glm::vec4(glm::vec3(c), 1.0f);
+        } else {
+          const float w = featherWeight(job.camera, *uv);
+          acc += glm::vec4(glm::vec3(c) * w, w);
+        }
+      }
+    }
+}
+
+/// The output pixel of a sum; background (no frame) stays zero colour, alpha 0.
+void storePixel(const glm::vec4& acc, Blend blend, std::uint8_t* p) {
+  if (acc.w <= 0.0f) return;  // Rgba8Image starts zeroed
+  const glm::vec3 rgb = blend == Blend::kLatest ? glm::vec3(acc) : glm::vec3(acc) / acc.w;
+  p[0] = toUnorm8(rgb.r);
+  p[1] = toUnorm8(rgb.g);
+  p[2] = toUnorm8(rgb.b);
+  p[3] = 255;
+}
+
+std::vector<glm::mat3> camFromWorld(const CompositeJob& job) {
+  std::vector<glm::mat3> R_cam_world(job.size());
+  for (std::size_t k = 0; k < job.size(); ++k) R_cam_world[k] = glm::transpose(job.R_world_cam[k]);
+  return R_cam_world;
+}
+
+TileBins binWithStats(const CompositeJob& job, const Region& region, RenderStats* stats) {
+  const Stopwatch t0;
+  TileBins bins = binFrames(job, region);
   if (stats) {
     stats->bin_s += t0.seconds();
     stats->samples += binnedSamples(bins, region);
     ++stats->batches;
   }
-  t0.restart();
-  std::vector<glm::mat3> R_cam_world(job.size());
-  for (std::size_t k = 0; k < job.size(); ++k) R_cam_world[k] = glm::transpose(job.R_world_cam[k]);
+  return bins;
+}
+
+class CpuAccumulator final : public FrameAccumulator {
+ public:
+  CpuAccumulator(const CompositeJob& shape, const Region& region, unsigned threads,
+                 RenderStats* stats)
+      : shape_(shape),
+        region_(region),
+        threads_(threads),
+        stats_(stats),
+        sums_(std::size_t(region.width) * std::size_t(region.height), glm::vec4(0.0f)) {
+    ensureValidGeometry(shape.pano, shape.camera, region);
+  }
+
+  void add(const CompositeJob& batch) override {
+    ensureValid(batch, region_);
+    const TileBins bins = binWithStats(batch, region_, stats_);
+    const Stopwatch t0;
+    const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
+    parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
+      accumulateTile(batch, region_, bins, R_cam_world, t, [&](int x, int y) -> glm::vec4& {
+        return sums_[std::size_t(y) * std::size_t(region_.width) + std::size_t(x)];
+      });
+    });
+    if (stats_) stats_->gpu_s += t0.seconds();
+  }
+
+  Rgba8Image finish() override {
+    Rgba8Image out(region_.width, region_.height);
+    for (int y = 0; y < region_.height; ++y)
+      for (int x = 0; x < region_.width; ++x)
+        storePixel(sums_[std::size_t(y) * std::size_t(region_.width) + std::size_t(x)],
+                   shape_.blend, out.at(x, y));
+    return out;
+  }
+
+ private:
+  CompositeJob shape_;
+  Region region_;
+  unsigned threads_;
+  RenderStats* stats_;
+  std::vector<glm::vec4> sums_;
+};
+
+}  // namespace
+
+Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads,
+                     RenderStats* stats) {
+  ensureValid(job, region);
+  const TileBins bins = binWithStats(job, region, stats);
+  const Stopwatch t0;
+  const std::vector<glm::mat3> R_cam_world = camFromWorld(job);
   Rgba8Image out(region.width, region.height);
   parallelFor(bins.tileCount(), threads, [&](std::size_t t) {
+    // A tile's sums live only while its pixels are computed: no region-sized accumulator.
+    std::array<glm::vec4, std::size_t(kTileWidth) * kTileHeight> tile{};
     const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
+    auto sum = [&](int x, int y) -> glm::vec4& {
+      return tile[std::size_t(y - ty * kTileHeight) * kTileWidth +
+                  std::size_t(x - tx * kTileWidth)];
+    };
+    accumulateTile(job, region, bins, R_cam_world, t, sum);
     for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
-      for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
-        const glm::vec3 d = panoramaDirection(job.pano, float(region.x + x), float(region.y + y));
-        glm::vec4 acc(0.0f);
-        for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e) {
-          const std::uint32_t entry = bins.entries[e];
-          const auto uv = projectToCamera(job.camera, R_cam_world[entry] * d);
-          if (!uv || !insideFrame(job.camera, *uv)) continue;
-          const glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
-          if (job.blend == Blend::kLatest) {
-            acc = glm::vec4(glm::vec3(c), 1.0f);
-          } else {
-            const float w = featherWeight(job.camera, *uv);
-            acc += glm::vec4(glm::vec3(c) * w, w);
-          }
-        }
-        std::uint8_t* p = out.at(x, y);
-        if (acc.w > 0.0f) {
-          const glm::vec3 rgb =
-              job.blend == Blend::kLatest ? glm::vec3(acc) : glm::vec3(acc) / acc.w;
-          p[0] = toUnorm8(rgb.r);
-          p[1] = toUnorm8(rgb.g);
-          p[2] = toUnorm8(rgb.b);
-          p[3] = 255;
-        }  // else background: zero colour, alpha 0 (Rgba8Image starts zeroed)
-      }
+      for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x)
+        storePixel(sum(x, y), job.blend, out.at(x, y));
   });
   if (stats) stats->gpu_s += t0.seconds();
   return out;
@@ -87,6 +164,12 @@ CpuRenderer::CpuRenderer(unsigned threads)
 
 Rgba8Image CpuRenderer::render(const CompositeJob& job, const Region& region, RenderStats* stats) {
   return renderCpu(job, region, threads_, stats);
+}
+
+std::unique_ptr<FrameAccumulator> CpuRenderer::accumulate(const CompositeJob& shape,
+                                                          const Region& region, std::size_t,
+                                                          RenderStats* stats) {
+  return std::make_unique<CpuAccumulator>(shape, region, threads_, stats);
 }
 
 std::string CpuRenderer::description() const {

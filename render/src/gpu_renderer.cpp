@@ -35,27 +35,41 @@ struct GpuRenderer::Impl {
   /// Kept between renders of the same sizes: repeated and streaming renders then touch
   /// memory that is already mapped (on a CPU device the first touch of fresh memory costs as
   /// much as the copy itself).
-  struct Resources {
-    std::array<std::uint32_t, 6> key{};
+  struct Targets {
+    std::array<std::uint32_t, 3> key{};
     Image out, accum;
-    Buffer frames, rotations;
-    BufferViewHandle frames_view, rotations_view;
     Buffer readback;
   };
-  std::optional<Resources> cache;
+  struct FrameBuffers {
+    std::array<std::uint32_t, 3> key{};
+    Buffer frames, rotations;
+    BufferViewHandle frames_view, rotations_view;
+  };
+  std::optional<Targets> targets_cache;
+  std::optional<FrameBuffers> frames_cache;
+  bool accumulating = false;  ///< an accumulator is alive (they share the caches)
 
-  Resources& resources(std::uint32_t W, std::uint32_t H, bool accumulate, std::uint32_t fw,
-                       std::uint32_t fh, std::uint32_t batch) {
-    const std::array<std::uint32_t, 6> key = {W, H, accumulate, fw, fh, batch};
-    if (cache && cache->key == key) return *cache;
-    cache.reset();
-    Resources r;
+  Targets& targets(std::uint32_t W, std::uint32_t H, bool accumulate) {
+    const std::array<std::uint32_t, 3> key = {W, H, accumulate};
+    if (targets_cache && targets_cache->key == key) return *targets_cache;
+    targets_cache.reset();
+    Targets r;
     r.key = key;
     r.out = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, W, H, 1,
                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
     // A float accumulator only when frames come in several batches (16 bytes per pixel).
     r.accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, accumulate ? W : 1, accumulate ? H : 1,
                               1, VK_IMAGE_USAGE_STORAGE_BIT);
+    r.readback = ctx.createBuffer(VkDeviceSize(W) * H * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+    return targets_cache.emplace(std::move(r));
+  }
+
+  FrameBuffers& frameBuffers(std::uint32_t fw, std::uint32_t fh, std::uint32_t batch) {
+    const std::array<std::uint32_t, 3> key = {fw, fh, batch};
+    if (frames_cache && frames_cache->key == key) return *frames_cache;
+    frames_cache.reset();
+    FrameBuffers r;
+    r.key = key;
     // Frames live in a host-visible texel buffer that the shader reads directly: the upload is
     // one memcpy, with no buffer-to-image copy (on lavapipe that copy cost as much again).
     r.frames = ctx.createBuffer(VkDeviceSize(batch) * fw * fh * 4,
@@ -64,108 +78,176 @@ struct GpuRenderer::Impl {
     r.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
                                    VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     r.rotations_view = ctx.createBufferView(r.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
-    r.readback = ctx.createBuffer(VkDeviceSize(W) * H * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-    return cache.emplace(std::move(r));
+    return frames_cache.emplace(std::move(r));
   }
 
   Impl(const VulkanContext& c, GpuRenderOptions o)
       : ctx(c), options(o), stage({c.physicalDevice(), c.device(), c.queueFamily()}) {}
 
-  std::uint32_t batchSize(const CompositeJob& job) const {
+  /// Frames per dispatch: the frame budget, the device's limit, the option, and no more than
+  /// the frames expected (0: unknown).
+  std::uint32_t batchSize(const CameraModel& camera, std::size_t expected) const {
+    const std::uint64_t frame_bytes =
+        std::uint64_t(camera.width) * std::uint64_t(camera.height) * 4;
     const std::uint64_t by_budget =
-        std::max<std::uint64_t>(1, options.frame_budget_bytes / job.frames->frameBytes());
-    std::uint64_t n = std::min<std::uint64_t>(
-        by_budget, stage.maxFramesPerBatch(job.frames->width, job.frames->height));
+        std::max<std::uint64_t>(1, options.frame_budget_bytes / frame_bytes);
+    std::uint64_t n =
+        std::min<std::uint64_t>(by_budget, stage.maxFramesPerBatch(camera.width, camera.height));
     if (options.max_frames_per_batch) n = std::min<std::uint64_t>(n, options.max_frames_per_batch);
-    return std::uint32_t(std::max<std::uint64_t>(1, std::min<std::uint64_t>(n, job.size())));
-  }
-
-  Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats& stats) {
-    ensureValid(job, region);
-    UKFPANO_ENSURE(region.width <= int(ctx.limits().maxImageDimension2D) &&
-                   region.height <= int(ctx.limits().maxImageDimension2D));
-    Stopwatch t0;
-    const TileBins bins = binFrames(job, region);
-    stats.bin_s += t0.seconds();
-    stats.samples += binnedSamples(bins, region);
-    Rgba8Image result(region.width, region.height);
-    if (job.size() == 0) return result;
-
-    const std::uint32_t batch = batchSize(job);
-    const std::uint32_t batches = std::uint32_t((job.size() + batch - 1) / batch);
-    const FrameStack& frames = *job.frames;
-    const auto W = std::uint32_t(region.width), H = std::uint32_t(region.height);
-
-    Resources& res = resources(W, H, batches > 1, std::uint32_t(frames.width),
-                               std::uint32_t(frames.height), batch);
-    Image& out = res.out;
-    Image& accum = res.accum;
-    Buffer& rotations = res.rotations;
-    BufferViewHandle& rotations_view = res.rotations_view;
-    Buffer& readback = res.readback;
-    const StageParams params{job.pano, job.camera, job.blend, region};
-    const auto tiles_y = std::uint32_t(bins.tiles_y);
-    // With a progress callback, about ten submissions per batch instead of one.
-    const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;
-
-    for (std::uint32_t b = 0; b < batches; ++b) {
-      t0.restart();
-      const std::uint32_t begin = b * batch;
-      const std::uint32_t count = std::min<std::uint32_t>(batch, std::uint32_t(job.size()) - begin);
-      auto* dst = static_cast<std::uint8_t*>(res.frames.mapped);
-      for (std::uint32_t i = 0; i < count; ++i)
-        std::memcpy(dst + std::size_t(i) * frames.frameBytes(),
-                    frames.frame(job.frame_index[begin + i]), frames.frameBytes());
-      const std::vector<glm::vec4> rot =
-          packRotations(std::span(job.R_world_cam).subspan(begin, count));
-      std::memcpy(rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
-      const std::vector<std::uint32_t> lists = tileLists(bins, begin, begin + count);
-      Buffer tiles = ctx.createBuffer(lists.size() * sizeof(std::uint32_t),
-                                      VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
-      std::memcpy(tiles.mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
-      BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
-      stats.upload_s += t0.seconds();
-
-      const CompositeStage::Bindings bindings =
-          stage.bind({res.frames_view.get(), rotations_view.get(), tiles_view.get(),
-                      accum.view.get(), out.view.get()});
-      const bool last = b + 1 == batches;
-      const std::uint32_t flags =
-          (b > 0 ? kLoadAccumulator : 0u) | (last ? kStoreOutput : kStoreAccumulator);
-
-      t0.restart();
-      for (std::uint32_t row0 = 0; row0 < tiles_y; row0 += chunk_rows) {
-        const std::uint32_t rows = std::min(chunk_rows, tiles_y - row0);
-        const bool first_chunk = row0 == 0, last_chunk = row0 + rows == tiles_y;
-        ctx.submitAndWait([&](VkCommandBuffer cmd) {
-          if (b == 0 && first_chunk) {
-            for (VkImage img : {out.image.get(), accum.image.get()})
-              imageBarrier(cmd, img, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
-                           VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0,
-                           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                           VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
-          }
-          if (options.roofline)
-            stage.recordRoofline(cmd, bindings, params, {0, 0, row0, rows});
-          else
-            stage.record(cmd, bindings, params, flags, begin, {0, 0, row0, rows});
-          if (!last_chunk) return;  // later chunks write other pixels: no dependency
-          if (last)
-            recordReadback(cmd, out.image.get(), out.extent, readback.buffer.get());
-          else
-            recordComputeToCompute(cmd);
-        });
-        if (options.progress) options.progress(b * tiles_y + row0 + rows, batches * tiles_y);
-      }
-      stats.gpu_s += t0.seconds();
-      ++stats.batches;
-    }
-    t0.restart();
-    std::memcpy(result.pixels.data(), readback.mapped, result.pixels.size());
-    stats.readback_s += t0.seconds();
-    return result;
+    if (expected) n = std::min<std::uint64_t>(n, expected);
+    return std::uint32_t(std::max<std::uint64_t>(1, n));
   }
 };
+
+namespace {
+
+/// Frames gathered into the renderer's batch buffer; a full buffer is dispatched when the next
+/// frame arrives (as a middle batch: sums kept in the float accumulator), the last one at
+/// finish() (sums normalised into the output), so a render that fits one batch needs no
+/// accumulator.
+class GpuAccumulator final : public FrameAccumulator {
+ public:
+  GpuAccumulator(GpuRenderer::Impl& gpu, const CompositeJob& shape, const Region& region,
+                 std::size_t expected_frames, RenderStats* stats)
+      : gpu_(gpu),
+        shape_(shape),
+        region_(region),
+        stats_(stats ? stats : &local_stats_),
+        capacity_(gpu.batchSize(shape.camera, expected_frames)),
+        expected_batches_(expected_frames ? (expected_frames + capacity_ - 1) / capacity_ : 0) {
+    ensureValidGeometry(shape.pano, shape.camera, region);
+    UKFPANO_ENSURE(region.width <= int(gpu.ctx.limits().maxImageDimension2D) &&
+                   region.height <= int(gpu.ctx.limits().maxImageDimension2D));
+    UKFPANO_ENSURE(!gpu.accumulating);
+    gpu_.accumulating = true;
+    shape_.frames = nullptr;
+    shape_.frame_index.clear();
+    shape_.R_world_cam.clear();
+    buffers_ = &gpu.frameBuffers(std::uint32_t(shape.camera.width),
+                                 std::uint32_t(shape.camera.height), capacity_);
+  }
+  ~GpuAccumulator() override { gpu_.accumulating = false; }
+  GpuAccumulator(const GpuAccumulator&) = delete;
+  GpuAccumulator& operator=(const GpuAccumulator&) = delete;
+
+  void add(const CompositeJob& batch) override {
+    ensureValid(batch, region_);
+    const Stopwatch t0;
+    const FrameStack& frames = *batch.frames;
+    auto* dst = static_cast<std::uint8_t*>(buffers_->frames.mapped);
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (pending_.size() == capacity_) {
+        stats_->upload_s += t0.seconds();
+        dispatch(false);
+      }
+      std::memcpy(dst + pending_.size() * frames.frameBytes(), frames.frame(batch.frame_index[i]),
+                  frames.frameBytes());
+      pending_.push_back(batch.R_world_cam[i]);
+    }
+    stats_->upload_s += t0.seconds();
+  }
+
+  Rgba8Image finish() override {
+    Rgba8Image result(region_.width, region_.height);
+    if (batches_ == 0 && pending_.empty()) {
+      // No frame: nothing to dispatch, the background (binning still counted, as before).
+      const Stopwatch t0;
+      binFrames(shape_, region_);
+      stats_->bin_s += t0.seconds();
+      return result;
+    }
+    dispatch(true);
+    const Stopwatch t0;
+    std::memcpy(result.pixels.data(), targets_->readback.mapped, result.pixels.size());
+    stats_->readback_s += t0.seconds();
+    return result;
+  }
+
+ private:
+  void dispatch(bool last) {
+    const VulkanContext& ctx = gpu_.ctx;
+    Stopwatch t0;
+    CompositeJob sub = shape_;
+    sub.R_world_cam = std::move(pending_);
+    pending_.clear();
+    sub.frame_index.resize(sub.R_world_cam.size());
+    const TileBins bins = binFrames(sub, region_);
+    stats_->bin_s += t0.seconds();
+    stats_->samples += binnedSamples(bins, region_);
+
+    t0.restart();
+    const auto count = std::uint32_t(sub.R_world_cam.size());
+    const auto W = std::uint32_t(region_.width), H = std::uint32_t(region_.height);
+    const bool first = batches_ == 0;
+    if (first) targets_ = &gpu_.targets(W, H, !last);
+    const std::vector<glm::vec4> rot = packRotations(sub.R_world_cam);
+    std::memcpy(buffers_->rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
+    const std::vector<std::uint32_t> lists = tileLists(bins, 0, count);
+    Buffer tiles = ctx.createBuffer(lists.size() * sizeof(std::uint32_t),
+                                    VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+    std::memcpy(tiles.mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
+    BufferViewHandle tiles_view = ctx.createBufferView(tiles, VK_FORMAT_R32_UINT);
+    stats_->upload_s += t0.seconds();
+
+    Image& out = targets_->out;
+    Image& accum = targets_->accum;
+    const CompositeStage::Bindings bindings =
+        gpu_.stage.bind({buffers_->frames_view.get(), buffers_->rotations_view.get(),
+                         tiles_view.get(), accum.view.get(), out.view.get()});
+    // Middle batches leave tiles they do not touch as they are: the accumulator holds them.
+    const std::uint32_t flags = (first ? 0u : kLoadAccumulator) |
+                                (last ? kStoreOutput : kStoreAccumulator) |
+                                (!first && !last ? kSkipEmptyTiles : 0u);
+    const StageParams params{shape_.pano, shape_.camera, shape_.blend, region_};
+    const auto tiles_y = std::uint32_t(bins.tiles_y);
+    const GpuRenderOptions& options = gpu_.options;
+    // With a progress callback, about ten submissions per batch instead of one.
+    const std::uint32_t chunk_rows = options.progress ? std::max(1u, (tiles_y + 9) / 10) : tiles_y;
+    const std::size_t total_batches = std::max<std::size_t>(expected_batches_, batches_ + 1);
+
+    t0.restart();
+    for (std::uint32_t row0 = 0; row0 < tiles_y; row0 += chunk_rows) {
+      const std::uint32_t rows = std::min(chunk_rows, tiles_y - row0);
+      const bool first_chunk = row0 == 0, last_chunk = row0 + rows == tiles_y;
+      ctx.submitAndWait([&](VkCommandBuffer cmd) {
+        if (first && first_chunk) {
+          for (VkImage img : {out.image.get(), accum.image.get()})
+            imageBarrier(cmd, img, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
+                         VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
+        }
+        if (options.roofline)
+          gpu_.stage.recordRoofline(cmd, bindings, params, {0, 0, row0, rows});
+        else
+          gpu_.stage.record(cmd, bindings, params, flags, 0, {0, 0, row0, rows});
+        if (!last_chunk) return;  // later chunks write other pixels: no dependency
+        if (last)
+          recordReadback(cmd, out.image.get(), out.extent, targets_->readback.buffer.get());
+        else
+          recordComputeToCompute(cmd);
+      });
+      if (options.progress)
+        options.progress(batches_ * tiles_y + row0 + rows, total_batches * tiles_y);
+    }
+    stats_->gpu_s += t0.seconds();
+    ++stats_->batches;
+    ++batches_;
+  }
+
+  GpuRenderer::Impl& gpu_;
+  CompositeJob shape_;  ///< pano, camera, blend; no frames
+  Region region_;
+  RenderStats local_stats_;
+  RenderStats* stats_;
+  std::uint32_t capacity_;
+  std::size_t expected_batches_;
+  GpuRenderer::Impl::FrameBuffers* buffers_ = nullptr;
+  GpuRenderer::Impl::Targets* targets_ = nullptr;
+  std::vector<glm::mat3> pending_;  ///< rotations of the frames in the batch buffer
+  std::size_t batches_ = 0;         ///< dispatched so far
+};
+
+}  // namespace
 
 GpuRenderer::GpuRenderer(const VulkanContext& context, GpuRenderOptions options)
     : impl_(std::make_unique<Impl>(context, options)) {}
@@ -175,10 +257,18 @@ std::string GpuRenderer::description() const { return "Vulkan on " + impl_->ctx.
 
 const VulkanContext* GpuRenderer::context() const { return &impl_->ctx; }
 
+std::unique_ptr<FrameAccumulator> GpuRenderer::accumulate(const CompositeJob& shape,
+                                                          const Region& region,
+                                                          std::size_t expected_frames,
+                                                          RenderStats* stats) {
+  return std::make_unique<GpuAccumulator>(*impl_, shape, region, expected_frames, stats);
+}
+
 Rgba8Image GpuRenderer::render(const CompositeJob& job, const Region& region, RenderStats* stats) {
-  RenderStats local;
-  Rgba8Image out = impl_->render(job, region, stats ? *stats : local);
-  return out;
+  ensureValid(job, region);
+  const std::unique_ptr<FrameAccumulator> acc = accumulate(job, region, job.size(), stats);
+  acc->add(job);
+  return acc->finish();
 }
 
 }  // namespace ukfpano::render

@@ -17,6 +17,11 @@ class HeadlessGpuRenderer final : public Renderer {
   Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats) override {
     return gpu_.render(job, region, stats);
   }
+  std::unique_ptr<FrameAccumulator> accumulate(const CompositeJob& shape, const Region& region,
+                                               std::size_t expected_frames,
+                                               RenderStats* stats) override {
+    return gpu_.accumulate(shape, region, expected_frames, stats);
+  }
   std::string description() const override { return gpu_.description(); }
   const VulkanContext* context() const override { return &context_; }
 

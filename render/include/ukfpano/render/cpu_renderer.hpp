@@ -20,6 +20,11 @@ class CpuRenderer final : public Renderer {
   explicit CpuRenderer(unsigned threads = 0);
   Rgba8Image render(const CompositeJob& job, const Region& region,
                     RenderStats* stats = nullptr) override;
+  /// A float accumulator of the region (16 bytes per pixel), the same per-pixel sums in the
+  /// same order as renderCpu.
+  std::unique_ptr<FrameAccumulator> accumulate(const CompositeJob& shape, const Region& region,
+                                               std::size_t expected_frames = 0,
+                                               RenderStats* stats = nullptr) override;
   std::string description() const override;
 
  private:

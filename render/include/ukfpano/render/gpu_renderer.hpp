@@ -36,11 +36,17 @@ class GpuRenderer final : public Renderer {
   /// Renders `region` (at most 16384 on a side) of the job's panorama.
   Rgba8Image render(const CompositeJob& job, const Region& region,
                     RenderStats* stats = nullptr) override;
+  /// Frames are gathered into the batch buffer (sized by the frame budget) and dispatched when
+  /// it is full or at finish(); only one accumulator of a renderer may be alive at a time.
+  std::unique_ptr<FrameAccumulator> accumulate(const CompositeJob& shape, const Region& region,
+                                               std::size_t expected_frames = 0,
+                                               RenderStats* stats = nullptr) override;
   std::string description() const override;
   const VulkanContext* context() const override;
 
+  struct Impl;  ///< gpu_renderer.cpp (its accumulators share the renderer's buffers)
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

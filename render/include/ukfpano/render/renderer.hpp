@@ -14,12 +14,32 @@ namespace ukfpano::render {
 
 class VulkanContext;
 
+/// One region of a panorama composited from frames that arrive batch by batch (streaming:
+/// each batch can be dropped once add() returns). The result is bit for bit the renderer's
+/// render() of one job holding every batch's entries in order (tested).
+class FrameAccumulator {
+ public:
+  virtual ~FrameAccumulator() = default;
+  /// Composites the entries of `batch` after those of every earlier batch. Its pano, camera
+  /// and blend are those the accumulator was made for; batch.frames may be freed on return.
+  virtual void add(const CompositeJob& batch) = 0;
+  /// The region (alpha 0 where no frame landed); called once, after the last add().
+  virtual Rgba8Image finish() = 0;
+};
+
 class Renderer {
  public:
   virtual ~Renderer() = default;
   /// Renders `region` (at most kMaxPanoramaSide on a side) of the job's panorama.
   virtual Rgba8Image render(const CompositeJob& job, const Region& region,
                             RenderStats* stats = nullptr) = 0;
+  /// An accumulator for `region` of panoramas like `shape` (its pano, camera and blend; its
+  /// frames and entries are ignored). expected_frames (0: unknown) sizes the buffers and the
+  /// progress total; stats, when given, must outlive the accumulator.
+  virtual std::unique_ptr<FrameAccumulator> accumulate(const CompositeJob& shape,
+                                                       const Region& region,
+                                                       std::size_t expected_frames = 0,
+                                                       RenderStats* stats = nullptr) = 0;
   /// For logs: "Vulkan on <device>" or "CPU reference (<n> threads)".
   virtual std::string description() const = 0;
   /// The device this renderer runs on, for work that shares it (streaming, synthesis);

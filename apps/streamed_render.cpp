@@ -1,0 +1,64 @@
+#include "streamed_render.hpp"
+
+#include <cstdio>
+#include <memory>
+
+#include "inputs.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/frame_source.hpp"
+
+namespace ukfpano::app {
+
+int renderStreamed(const std::string& cam, const std::string& out_path, media::PanoramaFile& out,
+                   const CameraOptions& camera_options, const RotationSource& source,
+                   const BackendOptions& backend, render::StreamOptions options,
+                   const render::BandOptions& bands) {
+  // The first pass reads from the reader opened here (its size gives the camera model); a
+  // banded render's later passes open the input again.
+  std::shared_ptr<media::FrameReader> first = media::openFrames(cam);
+  const render::CameraModel camera = camera_options.model(first->width(), first->height(), cam);
+  const RotationLog log = source.load(nullptr, nullptr, &camera, nullptr);
+  options.expected_frames = first->declaredCount();
+  ProgressLine progress;
+  options.progress = [&](std::size_t read, std::size_t expected) { progress(read, expected); };
+  const render::OpenFrameBatches open = [&]() -> render::FrameBatches {
+    std::shared_ptr<media::FrameReader> reader =
+        first ? std::exchange(first, nullptr) : media::openFrames(cam);
+    return [reader] { return reader->next(media::kFrameBatch); };
+  };
+  const std::unique_ptr<render::Renderer> renderer = openRenderer(backend);
+  progress.restart();
+  const render::StreamedStitch r = render::stitchStreamed(
+      *renderer, open, camera, log, options, out, bands,
+      [&](int band, int count, int y0, int height) {
+        progress.restart();
+        std::fprintf(stderr, "render: band %d/%d (rows %d-%d of %d)\n", band + 1, count, y0,
+                     y0 + height - 1, options.stitch.pano.height);
+      });
+  std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", r.frames_read, cam.c_str(),
+               r.used);
+  if (r.outside_range + r.in_gap > 0)
+    std::fprintf(stderr,
+                 "; skipped %zu outside the rotation time range [%.3f, %.3f] s and %zu "
+                 "in tracking gaps (time offset %+.3f s)",
+                 r.outside_range, log.t.front(), log.t.back(), r.in_gap,
+                 options.stitch.time_offset_s);
+  std::fprintf(stderr, "\n");
+  if (r.used == 0)
+    throw io::InputError(cam, "no frame has a rotation: frame times [" +
+                                  std::to_string(r.first_ts) + ", " + std::to_string(r.last_ts) +
+                                  "] s minus the time offset miss the rotation log");
+  out.commit();
+  const render::PanoramaSpec& pano = options.stitch.pano;
+  const render::StreamTimes& t = r.times;
+  std::printf(
+      "wrote %s: %d x %d %s, %s blend, %zu frames, %.1f %% covered; streamed in %.2f s (busy: "
+      "read %.2f s, prefilter %.2f s, composite %.2f s, write %.2f s; %.0f M pixel-frame "
+      "samples/s rendering)\n",
+      out_path.c_str(), pano.width, pano.height, render::toString(pano.projection),
+      render::toString(options.stitch.blend), r.used, 100.0 * r.covered, t.wall_s, t.read_s,
+      t.prefilter_s, t.composite_s, t.write_s, double(r.stats.samples) / r.stats.total_s() / 1e6);
+  return kExitOk;
+}
+
+}  // namespace ukfpano::app
