@@ -5,6 +5,7 @@
 /// case must give one error line naming the file, exit code 2, and no output file.
 #include <unistd.h>
 
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <opencv2/videoio.hpp>
@@ -187,6 +188,27 @@ std::string readAll(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+/// A camera file of kCorruptFrames noise frames (incompressible, so the compressed `cam` is
+/// about their size) whose compressed data is zeroed over kCorruptBytes from its middle, well
+/// past the 64 KiB that opening the file inflates. writeCameraFile writes `cam` first, so its
+/// element starts at byte 128 with an 8-byte tag.
+void writeCorruptCamMat(const fs::path& p) {
+  constexpr std::size_t kCorruptFrames = 6, kCorruptBytes = 4096;
+  FrameStack cam;
+  cam.width = 320;
+  cam.height = 240;
+  for (std::size_t k = 0; k < kCorruptFrames; ++k) cam.ts.push_back(1000.5 + double(k));
+  cam.rgba.resize(kCorruptFrames * cam.frameBytes());
+  std::mt19937 rng(11);
+  for (auto& b : cam.rgba) b = std::uint8_t(rng());
+  io::writeCameraFile(p, cam);
+  std::string bytes = readAll(p);
+  std::uint32_t element_bytes = 0;
+  std::memcpy(&element_bytes, bytes.data() + 132, 4);  // little-endian, as the file says "IM"
+  std::fill_n(bytes.begin() + 136 + element_bytes / 2, kCorruptBytes, '\0');
+  writeText(p, bytes);
+}
+
 struct Variant {
   std::string name;
   std::function<void(const fs::path&)> write;  ///< empty: the file does not exist
@@ -326,6 +348,9 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
           },
           "non-finite");
       mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat5"), "");
+      // Structure intact, zlib data damaged past what opening inflates: found mid-stream, by
+      // the frame that is being inflated, after earlier frames were delivered.
+      mat("corrupt compressed frames", writeCorruptCamMat, "corrupt compressed data in frame");
       break;
     case Kind::kRotationCsv:
     case Kind::kImuCsv: {
@@ -490,9 +515,14 @@ void load(Kind k, const fs::path& p) {
     case Kind::kViconMat:
       io::loadVicon(p);
       return;
-    case Kind::kCamMat:
+    case Kind::kCamMat: {
+      // The streaming reader first, to the end (it meets damage as the frames inflate).
+      io::CameraFileStream stream(p);
+      while (stream.next(4).count() > 0) {
+      }
       io::loadCameraFile(p);
       return;
+    }
     case Kind::kRotationCsv:
       io::loadRotationCsv(p);
       return;

@@ -192,7 +192,7 @@ CameraFileStream::CameraFileStream(const std::filesystem::path& path)
   s.path = path;
   {
     MatFile file = openMat(path);
-    const MatVar info(Mat_VarReadInfo(file.get(), "cam"));
+    const MatVar info = readVariableInfo(file.get(), path, "cam");
     s.ts = readTimestamps(file.get(), path);
     if (info && info->class_type == MAT_C_UINT8 && !info->isComplex) {
       s.shape = checkCamShape(info.get(), path, s.ts.size());

@@ -213,20 +213,23 @@ MatFile openMat(const std::filesystem::path& path) {
   return f;
 }
 
-MatVar readVariable(mat_t* file, const std::filesystem::path& path, const char* name) {
-  {
-    // Header first: a corrupt or hostile file can declare dimensions far beyond its size.
-    const MatVar info(Mat_VarReadInfo(file, name));
-    if (info) {
-      std::error_code ec;
-      const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
-      const std::optional<std::uintmax_t> bytes = declaredBytes(info.get());
-      if (!bytes || ec || *bytes > kMaxInflation * file_bytes + 4096)
-        throw InputError(path.string(), std::string("variable '") + name + "' declares " +
-                                            shapeOf(info.get()) +
-                                            " elements, more than the file can hold");
-    }
+MatVar readVariableInfo(mat_t* file, const std::filesystem::path& path, const char* name) {
+  // Header first: a corrupt or hostile file can declare dimensions far beyond its size.
+  MatVar info(Mat_VarReadInfo(file, name));
+  if (info) {
+    std::error_code ec;
+    const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+    const std::optional<std::uintmax_t> bytes = declaredBytes(info.get());
+    if (!bytes || ec || *bytes > kMaxInflation * file_bytes + 4096)
+      throw InputError(path.string(), std::string("variable '") + name + "' declares " +
+                                          shapeOf(info.get()) +
+                                          " elements, more than the file can hold");
   }
+  return info;
+}
+
+MatVar readVariable(mat_t* file, const std::filesystem::path& path, const char* name) {
+  readVariableInfo(file, path, name);
   MatVar v(Mat_VarRead(file, name));
   if (!v)
     throw InputError(path.string(),

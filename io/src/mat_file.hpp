@@ -21,6 +21,10 @@ using MatVar = std::unique_ptr<matvar_t, VarFreer>;
 /// Opens a MAT file for reading after checking it exists, is not empty and is not truncated.
 MatFile openMat(const std::filesystem::path& path);
 
+/// The variable's header (class, dimensions; no data), nullptr when it is missing; InputError
+/// when it declares more elements than the file can hold.
+MatVar readVariableInfo(mat_t* file, const std::filesystem::path& path, const char* name);
+
 /// A real, non-empty variable, or InputError.
 MatVar readVariable(mat_t* file, const std::filesystem::path& path, const char* name);
 

@@ -41,12 +41,6 @@ std::unique_ptr<FrameReader> openFrames(const std::filesystem::path& path) {
 }
 
 FrameStack loadFrames(const std::filesystem::path& path, const FrameProgress& progress) {
-  // One variable, already whole in memory: handed over rather than copied batch by batch.
-  if (hasMatExtension(path) && !std::filesystem::is_directory(path)) {
-    FrameStack frames = io::loadCameraFile(path);
-    if (progress) progress(frames.count(), frames.count());
-    return frames;
-  }
   const std::unique_ptr<FrameReader> reader = openFrames(path);
   FrameStack all;
   all.width = reader->width();
