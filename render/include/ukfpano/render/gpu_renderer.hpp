@@ -19,7 +19,7 @@ struct GpuRenderOptions {
   std::uint32_t max_frames_per_batch = 0;
   /// Called as work completes (done and total in tile rows, over all batches); when set, each
   /// batch is dispatched in about ten pieces so that long renders report as they go.
-  std::function<void(std::size_t done, std::size_t total)> progress;
+  std::function<void(std::size_t done, std::size_t total)> progress = {};
   /// Benchmark only: run the roofline variant of the shader (same dispatch, each listed frame
   /// adds a constant instead of being projected and sampled). The image is meaningless.
   bool roofline = false;
