@@ -1,10 +1,14 @@
 // `ukfpano bench estimate|render`: options and printing; the harnesses are in bench/.
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "ukfpano/bench/estimate_bench.hpp"
+#include "ukfpano/bench/pipeline_bench.hpp"
 #include "ukfpano/bench/refine_bench.hpp"
 #include "ukfpano/bench/render_bench.hpp"
 
@@ -20,6 +24,8 @@ struct BenchArgs {
   bench::RenderBenchOptions render;
   std::string blend = "feather";
   bench::RefineBenchOptions refine;
+  bench::PipelineBenchOptions pipeline;
+  bool in_process = false;
   std::string data = std::getenv("UKFPANO_DATA") ? std::getenv("UKFPANO_DATA") : "../shared/data";
   bool no_fixture = false, no_psnr = false;
 };
@@ -99,6 +105,43 @@ int runBenchRefine(const BenchArgs& a) {
   return kExitOk;
 }
 
+int runBenchPipeline(const BenchArgs& a) {
+  bench::PipelineBenchOptions o = a.pipeline;
+  if (a.in_process) {
+    std::printf("%s\n", bench::renderInProcess(o).dump().c_str());
+    return kExitOk;
+  }
+  o.program = std::filesystem::read_symlink("/proc/self/exe").string();
+  if (o.out.empty())
+    o.out = (std::filesystem::temp_directory_path() /
+             ("ukfpano_bench_pipeline_" + std::to_string(::getpid()) + ".png"))
+                .string();
+  const std::function<void(const json&)> print_pair = [](const json& r) {
+    std::printf("render in process %.2f s, whole process %.2f s (%.2fx), peak RSS %.0f MB\n",
+                r["render_s"].get<double>(), r["whole_s"].get<double>(),
+                r["whole_s"].get<double>() / r["render_s"].get<double>(),
+                r["peak_rss_mb"].get<double>());
+  };
+  const json report = bench::pipelineBenchmark(o, a.json ? nullptr : print_pair);
+  if (a.json) {
+    std::printf("%s\n", report.dump(2).c_str());
+    return kExitOk;
+  }
+  const json& w = report["workload"];
+  std::printf(
+      "%zu frames (%zu rendered) -> %dx%d feather PNG on %s: render %.2f s, whole process %.2f s "
+      "(median of %d pairs; ratio %.2fx, %.2f-%.2f), peak RSS %.0f MB\n",
+      w["frames"].get<std::size_t>(), w["frames_rendered"].get<std::size_t>(),
+      w["panorama"][0].get<int>(), w["panorama"][1].get<int>(),
+      report["device"].get<std::string>().c_str(), report["render_s"]["median"].get<double>(),
+      report["whole_s"]["median"].get<double>(), o.repeats,
+      report["whole_over_render"]["median"].get<double>(),
+      report["whole_over_render"]["min"].get<double>(),
+      report["whole_over_render"]["max"].get<double>(),
+      report["whole_peak_rss_mb"]["median"].get<double>());
+  return kExitOk;
+}
+
 }  // namespace
 
 Action addBenchCommand(CLI::App& app) {
@@ -144,9 +187,31 @@ Action addBenchCommand(CLI::App& app) {
   ref->add_flag("--cpu", a->refine.renderer.cpu, "CPU reference renderer for the PSNR panoramas");
   ref->add_option("--images", a->refine.images_dir,
                   "write the panoramas (truth, UKF, refined rotations) and crops here");
-  return [a, est, ren] {
+  CLI::App* pipe = bench->add_subcommand(
+      "pipeline",
+      "The whole `render` process against the in-process render of the same frames, side by "
+      "side");
+  bench::PipelineBenchOptions& p = a->pipeline;
+  pipe->add_flag("--json", a->json, "machine-readable output");
+  pipe->add_option("--cam", p.cam, "camera frames of 320 x 240 (camN.mat, a video, a folder)")
+      ->required()
+      ->check(CLI::ExistingPath);
+  pipe->add_option("--vicon", p.vicon, "Vicon rotations viconRotN.mat")
+      ->required()
+      ->check(CLI::ExistingFile);
+  pipe->add_option("--time-offset", p.time_offset_s, "camera clock offset in seconds");
+  pipe->add_option("--width", p.width, "panorama width (height = width / 2)")
+      ->check(CLI::Range(64, 16384));
+  pipe->add_option("--repeats", p.repeats, "alternating pairs after one warm-up pair")
+      ->check(CLI::Range(1, 100));
+  pipe->add_option("--out", p.out, "the child's panorama (default: a temporary, removed)");
+  pipe->add_option("--device", p.device, "Vulkan device index")->check(CLI::NonNegativeNumber);
+  pipe->add_flag("--in-process", a->in_process,
+                 "only the in-process render, as JSON (what the benchmark runs as its child)");
+  return [a, est, ren, pipe] {
     if (est->parsed()) return runBenchEstimate(*a);
     if (ren->parsed()) return runBenchRender(*a);
+    if (pipe->parsed()) return runBenchPipeline(*a);
     return runBenchRefine(*a);
   };
 }

@@ -136,6 +136,7 @@ std::unique_ptr<render::Renderer> openRenderer(const BackendOptions& o, Progress
   options.cpu = o.cpu;
   options.device = o.device;
   options.validation = o.validation;
+  options.frame_budget_bytes = o.frame_budget_bytes;
   if (progress)
     options.progress = [progress](std::size_t done, std::size_t total) {
       (*progress)(done, total);

@@ -73,6 +73,8 @@ struct BackendOptions {
   bool cpu = false;
   std::optional<int> device;
   bool validation = false;
+  /// Not an option: frame memory per GPU dispatch (streamed renders bound it lower).
+  std::uint64_t frame_budget_bytes = 512ull << 20;
   void addOptions(CLI::App& c);
 };
 

@@ -8,6 +8,15 @@
 #include "ukfpano/media/frame_source.hpp"
 
 namespace ukfpano::app {
+namespace {
+
+/// GPU frame memory per dispatch when streaming: 426 frames of 320 x 240. The renderer's
+/// default (512 MiB) would hold a 1700-frame buffer beside the 4096 x 2048 float accumulator
+/// (128 MiB); at this size a 1113-frame render takes 3 dispatches and measured no slower
+/// (docs/benchmarks.md, "Streaming").
+constexpr std::uint64_t kStreamedFrameBudget = 128ull << 20;
+
+}  // namespace
 
 int renderStreamed(const std::string& cam, const std::string& out_path, media::PanoramaFile& out,
                    const CameraOptions& camera_options, const RotationSource& source,
@@ -26,7 +35,9 @@ int renderStreamed(const std::string& cam, const std::string& out_path, media::P
         first ? std::exchange(first, nullptr) : media::openFrames(cam);
     return [reader] { return reader->next(media::kFrameBatch); };
   };
-  const std::unique_ptr<render::Renderer> renderer = openRenderer(backend);
+  BackendOptions bounded = backend;
+  bounded.frame_budget_bytes = kStreamedFrameBudget;
+  const std::unique_ptr<render::Renderer> renderer = openRenderer(bounded);
   progress.restart();
   const render::StreamedStitch r = render::stitchStreamed(
       *renderer, open, camera, log, options, out, bands,

@@ -5,6 +5,7 @@ ukfpano_library(bench STATIC
   src/estimate_bench.cpp
   src/render_bench.cpp
   src/refine_bench.cpp
+  src/pipeline_bench.cpp
 )
 target_link_libraries(ukfpano_bench PUBLIC ukfpano::render ukfpano::align
   nlohmann_json::nlohmann_json PRIVATE ukfpano::io ukfpano::media ukfpano::sim)

@@ -13,7 +13,7 @@ class HeadlessGpuRenderer final : public Renderer {
  public:
   explicit HeadlessGpuRenderer(const RendererOptions& o)
       : context_(ContextOptions{o.device, o.validation}),
-        gpu_(context_, {.progress = o.progress}) {}
+        gpu_(context_, {.frame_budget_bytes = o.frame_budget_bytes, .progress = o.progress}) {}
   Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats) override {
     return gpu_.render(job, region, stats);
   }

@@ -2,6 +2,7 @@
 /// One interface for the two renderers of a CompositeJob: the Vulkan compute renderer
 /// (GpuRenderer) and the CPU reference of the same math (CpuRenderer). Both return the same
 /// image for the same job (tested to within one level on 99.9 % of covered pixels).
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -53,6 +54,8 @@ struct RendererOptions {
   bool validation = false;    ///< Khronos validation layer
   /// GPU only: called as tiles complete (done and total tile rows of the current render).
   std::function<void(std::size_t done, std::size_t total)> progress = {};
+  /// GPU only: frame memory per dispatch (GpuRenderOptions::frame_budget_bytes).
+  std::uint64_t frame_budget_bytes = 512ull << 20;
 };
 
 /// The Vulkan renderer on a headless context of its own, or the CPU reference (options.cpu).
