@@ -747,6 +747,26 @@ def markdown(est, ren, args, estimate=None, render=None, reg=None, refine=None):
     return "\n".join(L) + "\n"
 
 
+# Sections measured by hand (their commands stated in them) that a regeneration carries over
+# from the previous file, so that each figure stays in this one document.
+KEPT_SECTIONS = ["## Streaming: the whole job and peak memory"]
+
+
+def kept_sections(path):
+    if not os.path.exists(path):
+        return ""
+    with open(path) as f:
+        text = f.read()
+    out = ""
+    for title in KEPT_SECTIONS:
+        at = text.find(title)
+        if at < 0:
+            continue
+        end = text.find("\n## ", at + len(title))
+        out += "\n" + text[at:end if end >= 0 else len(text)].rstrip("\n") + "\n"
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ukfpano", required=True)
@@ -806,8 +826,10 @@ def main():
     if args.bench_refine_json:
         with open(args.bench_refine_json) as f:
             refine = json.load(f)
+    md = markdown(est, ren, args, estimate, render, reg, refine)
+    kept = kept_sections(args.out)
     with open(args.out, "w") as f:
-        f.write(markdown(est, ren, args, estimate, render, reg, refine))
+        f.write(md.rstrip("\n") + "\n" + kept if kept else md)
     log("wrote %s" % args.out)
 
 
