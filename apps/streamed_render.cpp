@@ -12,8 +12,9 @@ namespace {
 
 /// GPU frame memory per dispatch when streaming: 426 frames of 320 x 240. The renderer's
 /// default (512 MiB) would hold a 1700-frame buffer beside the 4096 x 2048 float accumulator
-/// (128 MiB); at this size a 1113-frame render takes 3 dispatches and measured no slower
-/// (docs/benchmarks.md, "Streaming").
+/// (128 MiB); at this size a 1113-frame render takes 3 dispatches, and was no slower in one
+/// run of each on a loaded machine (17.4 s with 512 MiB, 13.9 s with 128 MiB, 13.9 s with
+/// 64 MiB; peak RSS 656, 584 and 480 MiB).
 constexpr std::uint64_t kStreamedFrameBudget = 128ull << 20;
 
 }  // namespace

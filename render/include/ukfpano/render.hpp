@@ -11,5 +11,6 @@
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/renderer.hpp"
 #include "ukfpano/render/stitch.hpp"
+#include "ukfpano/render/stream_stitch.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
