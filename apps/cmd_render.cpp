@@ -35,6 +35,7 @@ struct RenderArgs {
   float sharpen = render::kDefaultSharpen;
   render::BandOptions bands;
   VideoOptions video;
+  bool gather = false;
 };
 
 render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
@@ -58,7 +59,7 @@ render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
 /// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp).
 bool streams(const RenderArgs& a) {
   const bool imu_to_cam_from_frames = !a.source.imu.empty() && a.source.imu_to_cam == "auto";
-  return a.time_offset != "auto" && a.video.path.empty() && !imu_to_cam_from_frames;
+  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imu_to_cam_from_frames;
 }
 
 int runRender(const RenderArgs& a) {
@@ -206,6 +207,9 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--region-width", a->bands.region_width, "widest region rendered at once")
       ->check(CLI::Range(16, render::kMaxPanoramaSide));
   c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
+  c->add_flag("--gather", a->gather,
+              "load every frame before rendering, as registration does, instead of streaming "
+              "them (the same image; for comparison)");
   c->add_option(
       "--video", a->video.path,
       "also write the panorama as it grows, one video frame per camera frame (.mp4, .avi)");

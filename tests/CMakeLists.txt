@@ -138,7 +138,7 @@ ukfpano_tests(test_cli LABELS cli
   FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy:Cli.DemoRunsWithoutInputFiles")
 ukfpano_tests(test_cli LABELS cli slow FILTER "Cli.DemoRunsWithoutInputFiles")
 ukfpano_tests(test_cli LABELS cli dataset FILTER "Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
-ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim
+ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim ukfpano::opencv
   PkgConfig::MATIO_TESTS)
 add_dependencies(test_cli_render ukfpano)
 ukfpano_tests(test_cli_render LABELS cli gpu

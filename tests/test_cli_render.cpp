@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "cli_support.hpp"
 #include "lens_support.hpp"
@@ -468,6 +470,43 @@ TEST_F(CliRender, BandedOutputIsTheSameImage) {
   }
   const CliRun bad = render(path("cam.mat"), path("no/such/dir/p.png"), "--banded");
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  expectNoTemporaries();
+}
+
+// The streamed render (the default with a given offset) against the gathered one (--gather),
+// from a camera file and from a video of the same frames, whole and banded: the same pixels.
+TEST_F(CliRender, StreamedRenderEqualsTheGatheredRender) {
+  ASSERT_EQ(synth().exit_code, 0);
+  const FrameStack frames = io::loadCameraFile(path("cam.mat"));
+  {
+    cv::VideoWriter w(path("cam.avi"), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                      5.0, cv::Size(frames.width, frames.height));
+    ASSERT_TRUE(w.isOpened());
+    cv::Mat bgr;
+    for (std::size_t k = 0; k < frames.count(); ++k) {
+      const cv::Mat rgba(frames.height, frames.width, CV_8UC4,
+                         const_cast<std::uint8_t*>(frames.frame(k)));
+      cv::cvtColor(rgba, bgr, cv::COLOR_RGBA2BGR);
+      w.write(bgr);
+    }
+  }
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {path("cam.mat"), ""},
+      {path("cam.mat"), " --banded --band-rows 40"},
+      {path("cam.avi"), " --time-offset=-100"}};  // the video's clock starts at 0, the log at 100 s
+  for (const auto& [cam, extra] : cases) {
+    SCOPED_TRACE(cam + extra);
+    const CliRun streamed = render(cam, path("streamed.png"), extra);
+    ASSERT_EQ(streamed.exit_code, 0) << streamed.output;
+    EXPECT_NE(streamed.output.find("streamed in"), std::string::npos) << streamed.output;
+    const CliRun gathered = render(cam, path("gathered.png"), extra + " --gather");
+    ASSERT_EQ(gathered.exit_code, 0) << gathered.output;
+    EXPECT_EQ(gathered.output.find("streamed in"), std::string::npos) << gathered.output;
+    const Rgba8Image a = media::readImage(path("streamed.png"));
+    const Rgba8Image b = media::readImage(path("gathered.png"));
+    EXPECT_GT(a.coveredPixels(), 0u);
+    EXPECT_TRUE(a.pixels == b.pixels) << "images differ";
+  }
   expectNoTemporaries();
 }
 

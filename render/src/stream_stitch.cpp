@@ -55,11 +55,15 @@ Rgba8Image streamRegion(Renderer& renderer, const OpenFrameBatches& open, const 
     const StitchOptions& so = options.stitch;
     while (std::optional<Batch> b = read_q.pop()) {
       if (!b->error) {
-        const Stopwatch t;
-        b->matched = matchFrames(b->frames.ts, rotations, so.time_offset_s, so.max_gap_s);
-        // One thread: the pipeline's stages are the parallelism (the result is the same).
-        if (!b->matched.frame_index.empty()) sharpenFrames(b->frames, options.sharpen, 1);
-        prefilter_s += t.seconds();
+        try {
+          const Stopwatch t;
+          b->matched = matchFrames(b->frames.ts, rotations, so.time_offset_s, so.max_gap_s);
+          // One thread: the pipeline's stages are the parallelism (the result is the same).
+          if (!b->matched.frame_index.empty()) sharpenFrames(b->frames, options.sharpen, 1);
+          prefilter_s += t.seconds();
+        } catch (...) {  // out of memory: sent on like the reader's errors
+          b->error = std::current_exception();
+        }
       }
       if (!ready_q.push(std::move(*b))) break;
     }
