@@ -13,9 +13,14 @@ class HeadlessGpuRenderer final : public Renderer {
  public:
   explicit HeadlessGpuRenderer(const RendererOptions& o)
       : context_(ContextOptions{o.device, o.validation}),
-        gpu_(context_, {.progress = o.progress}) {}
+        gpu_(context_, {.frame_budget_bytes = o.frame_budget_bytes, .progress = o.progress}) {}
   Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats) override {
     return gpu_.render(job, region, stats);
+  }
+  std::unique_ptr<FrameAccumulator> accumulate(const CompositeJob& shape, const Region& region,
+                                               std::size_t expected_frames,
+                                               RenderStats* stats) override {
+    return gpu_.accumulate(shape, region, expected_frames, stats);
   }
   std::string description() const override { return gpu_.description(); }
   const VulkanContext* context() const override { return &context_; }
