@@ -25,7 +25,7 @@ struct BenchArgs {
 };
 
 void printEstimateRow(const json& r) {
-  std::printf("%-22s %-16s %10zu samples  %12.0f samples/s (min %.0f, max %.0f)\n",
+  std::printf("%-22s %-18s %10zu samples  %12.0f samples/s (min %.0f, max %.0f)\n",
               r["workload"].get<std::string>().c_str(), r["variant"].get<std::string>().c_str(),
               r["samples"].get<std::size_t>(), r["samples_per_s_median"].get<double>(),
               r["samples_per_s_min"].get<double>(), r["samples_per_s_max"].get<double>());
@@ -111,6 +111,9 @@ Action addBenchCommand(CLI::App& app) {
       ->check(CLI::Range(1e3, 1e8));
   est->add_option("--ese650", a->ese650, "dataset folder (ese650/): also time imuRaw1-13")
       ->check(CLI::ExistingDirectory);
+  est->add_option("--smooth-samples", a->estimate.smooth_samples,
+                  "samples of the simulated recording the smoothed variants time (memory)")
+      ->check(CLI::Range(1e3, 1e8));
   est->add_option("--repeats", a->estimate.repeats, "timed runs after one warm-up")
       ->check(CLI::Range(1, 100));
   CLI::App* ren = bench->add_subcommand(

@@ -28,6 +28,7 @@ struct DemoArgs {
   unsigned seed = 1;
   double frame_rate_hz = 10.0;
   int width = 2048;
+  std::string smooth = "on";
   BackendOptions backend;
 };
 
@@ -87,7 +88,7 @@ int runDemo(const DemoArgs& a) {
   const PreparedImu imu = prepareImu(recording.raw, so.sensor);
   printFaultSummary("demo: simulated IMU", imu.faults, recording.raw.t.front());
   const FilterParams params;  // shipped
-  const FilterResult ukf = runFilter(imu, params, FilterMode::kUkf);
+  const FilterResult ukf = runFilter(imu, params, FilterMode::kUkf, smoothingOption(a.smooth));
   const FilterResult pred = runFilter(imu, params, FilterMode::kPredict);
   const RotationLog ukf_log = ukf.asRotationLog();
   const RotationLog pred_log = pred.asRotationLog();
@@ -138,6 +139,7 @@ int runDemo(const DemoArgs& a) {
       {"ukf", {{"mean", score.prior.mean_deg}, {"max", score.prior.max_deg}}},
       {"refined", {{"mean", score.refined.mean_deg}, {"max", score.refined.max_deg}}}};
   nlohmann::json j = {{"ukf", io::toJson(*m_ukf)},
+                      {"smoothing", smoothingName(ukf.smoothing)},
                       {"predict", io::toJson(*m_pred)},
                       {"samples", ukf.t.size()},
                       {"faults", io::toJson(imu.faults)},
@@ -152,8 +154,9 @@ int runDemo(const DemoArgs& a) {
                           {"refined", *score.psnr_refined_db},
                           {"true_rotations", *score.psnr_truth_db}}}}}};
   io::writeTextAtomically(dir / "metrics.json", j.dump(2) + "\n");
-  std::printf("UKF: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
-              m_ukf->geodesic_mean_deg, m_pred->geodesic_mean_deg, ukf.t.size());
+  std::printf("UKF%s: geodesic mean %.2f deg (gyro only %.2f deg) over %zu samples\n",
+              ukf.smoothing == Smoothing::kRts ? " smoothed" : "", m_ukf->geodesic_mean_deg,
+              m_pred->geodesic_mean_deg, ukf.t.size());
   std::printf("registration: %s\n", reg.report.summary().c_str());
   std::printf(
       "frame rotations: UKF %.3f deg -> refined %.3f deg mean error (max %.3f -> %.3f), one "
@@ -181,6 +184,7 @@ Action addDemoCommand(CLI::App& app) {
   c->add_option("--out-dir", args->out_dir,
                 "where to write panorama.png, rot.csv, rot_refined.csv, rpy.png, metrics.json");
   c->add_option("--seed", args->seed, "simulation seed");
+  addSmoothOption(*c, args->smooth);
   c->add_option("--frame-rate", args->frame_rate_hz, "camera frames per second")
       ->check(CLI::Range(0.1, 100.0));
   c->add_option("--width", args->width, "panorama width (height = width / 2)")

@@ -16,6 +16,7 @@ namespace {
 struct EstimateArgs {
   std::string imu, vicon, calib, params, out, metrics, plot;
   std::string mode = "ukf";
+  std::string smooth = "on";
 };
 
 int runEstimate(const EstimateArgs& a) {
@@ -29,9 +30,11 @@ int runEstimate(const EstimateArgs& a) {
   const double t0 = imu.samples.front().t;
   printFaultSummary(a.imu, faults, t0);
 
-  const FilterResult result = runFilter(imu, params, mode);
+  const Smoothing smoothing = smoothingOption(a.smooth);
+  const FilterResult result = runFilter(imu, params, mode, smoothing);
   const RotationLog estimate = result.asRotationLog();
   nlohmann::json metrics = {{"mode", modeName(mode)},
+                            {"smoothing", smoothingName(result.smoothing)},
                             {"imu", a.imu},
                             {"samples", result.t.size()},
                             {"bias_state", params.bias_state},
@@ -54,11 +57,13 @@ int runEstimate(const EstimateArgs& a) {
     metrics["vicon_lag_s"] = lag;
     metrics["vicon_lag_correlation"] = corr;
     std::fprintf(stderr,
-                 "%s vs Vicon: geodesic mean %.2f deg, RMS %.2f, max %.2f; roll/pitch/yaw RMS "
-                 "%.2f/%.2f/%.2f deg (lag %+.3f s, %zu frames, %zu skipped)\n",
-                 modeName(mode), m->geodesic_mean_deg, m->geodesic_rms_deg, m->geodesic_max_deg,
-                 m->roll_rms_deg, m->pitch_rms_deg, m->yaw_rms_deg, lag, m->frames_evaluated,
-                 m->frames_skipped);
+                 "%s%s vs Vicon: geodesic mean %.2f deg (tilt %.2f, heading %.2f), RMS %.2f, max "
+                 "%.2f; roll/pitch/yaw RMS %.2f/%.2f/%.2f deg (lag %+.3f s, %zu frames, %zu "
+                 "skipped)\n",
+                 modeName(mode), result.smoothing == Smoothing::kRts ? " smoothed" : "",
+                 m->geodesic_mean_deg, m->tilt_mean_deg, m->heading_mean_deg, m->geodesic_rms_deg,
+                 m->geodesic_max_deg, m->roll_rms_deg, m->pitch_rms_deg, m->yaw_rms_deg, lag,
+                 m->frames_evaluated, m->frames_skipped);
   }
   // Everything computed: now write the outputs (each atomically).
   io::writeRotationCsv(a.out, estimate);
@@ -66,7 +71,7 @@ int runEstimate(const EstimateArgs& a) {
   if (!a.plot.empty()) {
     const FilterMode other_mode =
         mode == FilterMode::kUkf ? FilterMode::kPredict : FilterMode::kUkf;
-    const RotationLog other_log = runFilter(imu, params, other_mode).asRotationLog();
+    const RotationLog other_log = runFilter(imu, params, other_mode, smoothing).asRotationLog();
     const double heading = headingRad(m);
     std::vector<PlotSeries> series;
     if (!a.vicon.empty()) series.push_back({"Vicon", &vicon, -lag, 0.0});
@@ -97,6 +102,7 @@ Action addEstimateCommand(CLI::App& app) {
                 "filter parameters JSON (default: the shipped tuned ones)");
   c->add_option("--mode", args->mode, "ukf or predict (gyro integration only)")
       ->check(CLI::IsMember({"ukf", "predict"}));
+  addSmoothOption(*c, args->smooth);
   c->add_option("--out", args->out, "output CSV t,qw,qx,qy,qz (body -> world)")->required();
   c->add_option("--metrics", args->metrics, "metrics JSON (accuracy needs --vicon)");
   c->add_option("--plot", args->plot, "roll/pitch/yaw plot (PNG)");

@@ -26,6 +26,7 @@ struct RunArgs {
   std::string time_offset = "auto";
   std::string refine = "on", parallax = "keep", report;
   std::string imu_to_cam = "auto";
+  std::string smooth = "on";
   std::string calibrate_lens, lens_out;
   int width = 2048;
   std::string blend = "feather";
@@ -75,7 +76,8 @@ int runRun(const RunArgs& a) {
   stages.push_back({"imu-to-cam", t.seconds()});
 
   t.restart();
-  const FilterResult filtered = runFilter(imu, FilterParams{}, FilterMode::kUkf);
+  const FilterResult filtered =
+      runFilter(imu, FilterParams{}, FilterMode::kUkf, smoothingOption(a.smooth));
   const RotationLog ukf = filtered.asRotationLog();
   stages.push_back({"filter", t.seconds()});
 
@@ -207,6 +209,7 @@ Action addRunCommand(CLI::App& app) {
       ->check(CLI::IsMember({"keep", "drop"}));
   c->add_option("--report", a->report, "registration report (JSON)");
   addImuToCamOption(*c, a->imu_to_cam);
+  addSmoothOption(*c, a->smooth);
   c->add_option("--width", a->width, "panorama width (height = width / 2)")
       ->check(CLI::Range(16, 16384));
   c->add_option("--blend", a->blend, "feather (default) or latest")

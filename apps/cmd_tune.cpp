@@ -14,6 +14,7 @@ struct TuneArgs {
   std::vector<std::string> imu, vicon;
   std::string calib, start, out, loo;
   std::string bias_state = "true";
+  bool smooth = false;
   int passes = 3;
 };
 
@@ -21,21 +22,26 @@ void progress(const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str
 
 nlohmann::json looJson(const std::vector<LeaveOneOutEntry>& entries) {
   nlohmann::json sets = nlohmann::json::array();
-  double sum = 0, worst = 0, pred_sum = 0;
+  double sum = 0, worst = 0, pred_sum = 0, smooth_sum = 0, smooth_worst = 0;
   for (const auto& e : entries) {
     sets.push_back({{"name", e.name},
                     {"vicon_lag_s", e.vicon_lag_s},
                     {"ukf", io::toJson(e.ukf)},
+                    {"smoothed", io::toJson(e.smoothed)},
                     {"predict", io::toJson(e.predict)},
                     {"params", io::toJson(e.params)}});
     sum += e.ukf.geodesic_mean_deg;
     pred_sum += e.predict.geodesic_mean_deg;
     worst = std::max(worst, e.ukf.geodesic_mean_deg);
+    smooth_sum += e.smoothed.geodesic_mean_deg;
+    smooth_worst = std::max(smooth_worst, e.smoothed.geodesic_mean_deg);
   }
   const double n = static_cast<double>(entries.size());
   return {{"sets", sets},
           {"ukf_geodesic_mean_deg", sum / n},
           {"ukf_worst_set_geodesic_mean_deg", worst},
+          {"smoothed_geodesic_mean_deg", smooth_sum / n},
+          {"smoothed_worst_set_geodesic_mean_deg", smooth_worst},
           {"predict_geodesic_mean_deg", pred_sum / n}};
 }
 
@@ -48,21 +54,35 @@ int runTune(const TuneArgs& a) {
   std::vector<TrainingSet> sets;
   for (std::size_t i = 0; i < a.imu.size(); ++i)
     sets.push_back(loadTrainingSet(a.imu[i], a.vicon[i]));
-  const TuningOptions options{.passes = a.passes, .progress = progress};
+  const TuningOptions options{.passes = a.passes,
+                              .progress = progress,
+                              .smoothing = a.smooth ? Smoothing::kRts : Smoothing::kOff};
   if (!a.loo.empty()) {
     const auto entries = leaveOneOut(sets, start, options);
-    std::fprintf(stderr, "%-10s %9s %9s %9s %9s %9s\n", "set", "ukf_mean", "roll_rms", "pitch_rms",
-                 "yaw_rms", "pred_mean");
-    for (const auto& e : entries)
-      std::fprintf(stderr, "%-10s %9.2f %9.2f %9.2f %9.2f %9.2f\n", e.name.c_str(),
-                   e.ukf.geodesic_mean_deg, e.ukf.roll_rms_deg, e.ukf.pitch_rms_deg,
-                   e.ukf.yaw_rms_deg, e.predict.geodesic_mean_deg);
+    // Filtered, then smoothed: geodesic mean split into tilt and heading, roll/pitch/yaw RMS.
+    std::fprintf(stderr, "%-6s %5s %5s %5s %5s %5s %5s | %5s %5s %5s %5s %5s %5s | %5s\n", "set",
+                 "mean", "tilt", "head", "roll", "pitch", "yaw", "mean", "tilt", "head", "roll",
+                 "pitch", "yaw", "gyro");
+    for (const auto& e : entries) {
+      auto row = [](const Metrics& m) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%5.2f %5.2f %5.2f %5.2f %5.2f %5.2f", m.geodesic_mean_deg,
+                      m.tilt_mean_deg, m.heading_mean_deg, m.roll_rms_deg, m.pitch_rms_deg,
+                      m.yaw_rms_deg);
+        return std::string(buf);
+      };
+      std::fprintf(stderr, "%-6s %s | %s | %5.2f\n", e.name.c_str(), row(e.ukf).c_str(),
+                   row(e.smoothed).c_str(), e.predict.geodesic_mean_deg);
+    }
     const nlohmann::json j = looJson(entries);
     std::fprintf(
         stderr,
-        "leave-one-out mean geodesic error: UKF %.2f deg (worst set %.2f), gyro only %.2f deg\n",
+        "leave-one-out mean geodesic error: UKF %.2f deg (worst set %.2f), smoothed %.2f deg "
+        "(worst set %.2f), gyro only %.2f deg\n",
         j["ukf_geodesic_mean_deg"].get<double>(),
         j["ukf_worst_set_geodesic_mean_deg"].get<double>(),
+        j["smoothed_geodesic_mean_deg"].get<double>(),
+        j["smoothed_worst_set_geodesic_mean_deg"].get<double>(),
         j["predict_geodesic_mean_deg"].get<double>());
     io::writeTextAtomically(a.loo, j.dump(2) + "\n");
     std::fprintf(stderr, "wrote %s\n", a.loo.c_str());
@@ -90,6 +110,9 @@ Action addTuneCommand(CLI::App& app) {
   c->add_option("--start", args->start, "starting parameters JSON (default: shipped)");
   c->add_option("--bias-state", args->bias_state, "estimate gyro bias in the state (6-D)")
       ->check(CLI::IsMember({"true", "false"}));
+  c->add_flag("--smooth", args->smooth,
+              "tune for the smoothed estimate (the RTS smoother's error) instead of the "
+              "filter's");
   c->add_option("--passes", args->passes, "coordinate-descent sweeps")->check(CLI::Range(1, 10));
   c->add_option("--out", args->out, "tuned parameters JSON (tuned on all given sets)");
   c->add_option("--loo", args->loo,

@@ -13,6 +13,14 @@
 
 namespace ukfpano::app {
 
+CLI::Option* addSmoothOption(CLI::App& c, std::string& value) {
+  return c
+      .add_option("--smooth", value,
+                  "smooth the whole recording after filtering (unscented RTS smoother, uses "
+                  "every sample for every orientation): on (default) or off (the causal filter)")
+      ->check(CLI::IsMember({"on", "off"}));
+}
+
 PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration) {
   if (io::detectImuFormat(path) != io::ImuFileFormat::kEse650Mat) {
     const ImuLog log = io::loadImuAnyFormat(path);

@@ -1,5 +1,6 @@
 #pragma once
 /// Loading of command-line inputs shared by the subcommands.
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -41,6 +42,12 @@ TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesys
 /// `path` if non-empty, else the embedded default.
 Calibration calibrationOrDefault(const std::string& path);
 FilterParams filterParamsOrDefault(const std::string& path);
+
+/// --smooth on|off on `c` (default on: a recorded file is smoothed, docs/filter.md#smoothing).
+CLI::Option* addSmoothOption(CLI::App& c, std::string& value);
+inline Smoothing smoothingOption(const std::string& value) {
+  return value == "off" ? Smoothing::kOff : Smoothing::kRts;
+}
 
 /// "3 faults: imu wz flat_line 12.34-14.56 s (283 samples), ..." on stderr.
 void printFaultSummary(const std::string& label, const std::vector<FaultInterval>& faults,

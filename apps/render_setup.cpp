@@ -21,6 +21,7 @@ void RotationSource::addOptions(CLI::App& c) {
       "--imu", imu, std::string("IMU log, filtered with the defaults: ") + kImuFormatsHelp);
   g->require_option(1);
   addImuToCamOption(c, imu_to_cam)->needs(imu_option);
+  addSmoothOption(c, smooth)->needs(imu_option);
 }
 
 RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults, const FrameStack* frames,
@@ -38,9 +39,10 @@ RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults, const F
   if (!prepared.faults.empty())
     printFaultSummary("imu", prepared.faults, prepared.samples.front().t);
   if (imu_faults) *imu_faults = prepared.faults;
-  std::fprintf(stderr, "imu: filtering %zu samples (UKF, shipped parameters)\n",
-               prepared.samples.size());
-  return runFilter(prepared, FilterParams{}, FilterMode::kUkf).asRotationLog();
+  const Smoothing smoothing = smoothingOption(smooth);
+  std::fprintf(stderr, "imu: filtering %zu samples (UKF%s, shipped parameters)\n",
+               prepared.samples.size(), smoothing == Smoothing::kRts ? ", smoothed" : "");
+  return runFilter(prepared, FilterParams{}, FilterMode::kUkf, smoothing).asRotationLog();
 }
 
 void CameraOptions::addOptions(CLI::App& c) {

@@ -22,6 +22,7 @@ namespace ukfpano::app {
 struct RotationSource {
   std::string rotations, vicon, imu;
   std::string imu_to_cam = "auto";
+  std::string smooth = "on";  ///< --smooth, with --imu
   void addOptions(CLI::App& c);
   /// The log; with --imu, the IMU's fault intervals go to `imu_faults` when given (the
   /// registration drops its gyro priors across them), and `frames` with `camera`, when given,

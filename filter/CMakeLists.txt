@@ -17,6 +17,7 @@ ukfpano_library(filter
   src/prepare.cpp
   src/estimator.cpp
   src/orientation_filter.cpp
+  src/smoother.cpp
   src/evaluation.cpp
   src/interpolation.cpp
   src/tuning.cpp

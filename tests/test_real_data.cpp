@@ -46,6 +46,26 @@ constexpr SetBounds kLeaveOneOutBounds[9] = {
 /// (2026-12-15); 10 % margin (issue 2's target was 3.5 deg).
 constexpr double kLeaveOneOutMeanDeg = 2.0;
 
+/// The same forward passes smoothed (OrientationSmoother, same Q/R), bounds measured + 10-15 %
+/// (measured 2026-12-15, geodesic mean / roll RMS / pitch RMS in deg, on the row's right).
+/// Issue 18's targets: worst roll/pitch RMS <= 1.0 deg and mean <= 1.6 deg; set 4's roll
+/// (heading lost in its gyro fault leaks into Euler roll) and the mean, which heading
+/// dominates, miss them (docs/filter.md#smoothing).
+constexpr SetBounds kSmoothedLeaveOneOutBounds[9] = {
+    {0.57, 0.42, 0.38},  // set 1: 0.503 / 0.372 / 0.338
+    {1.27, 0.42, 0.48},  // set 2: 1.140 / 0.367 / 0.421
+    {0.96, 0.65, 0.62},  // set 3: 0.856 / 0.576 / 0.550
+    {7.7, 1.55, 0.85},   // set 4: 6.929 / 1.400 / 0.752
+    {1.9, 1.15, 0.95},   // set 5: 1.696 / 1.020 / 0.841
+    {0.97, 1.06, 0.64},  // set 6: 0.863 / 0.949 / 0.567
+    {1.12, 0.84, 0.56},  // set 7: 1.000 / 0.749 / 0.494
+    {0.72, 0.48, 0.49},  // set 8: 0.636 / 0.427 / 0.431
+    {2.1, 0.79, 0.48},   // set 9: 1.859 / 0.698 / 0.425
+};
+/// Mean of the smoothed leave-one-out geodesic mean errors (deg). Measured 1.720 deg
+/// (2026-12-15); 10 % margin.
+constexpr double kSmoothedLeaveOneOutMeanDeg = 1.9;
+
 /// Issue 2's accuracy test, leave-one-out: each set filtered with calibration and Q/R learned
 /// without it. Deterministic (no randomness anywhere in learning or filtering).
 TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
@@ -53,7 +73,7 @@ TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
   const std::vector<TrainingSet> sets = loadTrainingSets();
   const auto loo = leaveOneOut(sets, FilterParams{});
   ASSERT_EQ(loo.size(), std::size(kLeaveOneOutBounds));
-  double sum = 0, predict_sum = 0;
+  double sum = 0, predict_sum = 0, smoothed_sum = 0;
   for (std::size_t i = 0; i < loo.size(); ++i) {
     const LeaveOneOutEntry& e = loo[i];
     const SetBounds& bound = kLeaveOneOutBounds[i];
@@ -64,11 +84,27 @@ TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
     sum += e.ukf.geodesic_mean_deg;
     predict_sum += e.predict.geodesic_mean_deg;
     RecordProperty(e.name + "_geodesic_mean_deg", std::to_string(e.ukf.geodesic_mean_deg));
+    // Smoothed: within its bounds, and no set worse than filtered (the heading, which gravity
+    // cannot observe, is left as the filter had it; tilt is what improves).
+    const SetBounds& smoothed_bound = kSmoothedLeaveOneOutBounds[i];
+    EXPECT_LE(e.smoothed.geodesic_mean_deg, smoothed_bound.geodesic_mean);
+    EXPECT_LE(e.smoothed.roll_rms_deg, smoothed_bound.roll_rms);
+    EXPECT_LE(e.smoothed.pitch_rms_deg, smoothed_bound.pitch_rms);
+    EXPECT_LT(e.smoothed.geodesic_mean_deg, e.ukf.geodesic_mean_deg);
+    EXPECT_LT(e.smoothed.tilt_mean_deg, e.ukf.tilt_mean_deg);
+    EXPECT_LT(e.smoothed.roll_rms_deg + e.smoothed.pitch_rms_deg,
+              e.ukf.roll_rms_deg + e.ukf.pitch_rms_deg);
+    smoothed_sum += e.smoothed.geodesic_mean_deg;
+    RecordProperty(e.name + "_smoothed_geodesic_mean_deg",
+                   std::to_string(e.smoothed.geodesic_mean_deg));
   }
   const double mean = sum / static_cast<double>(loo.size());
   EXPECT_LE(mean, kLeaveOneOutMeanDeg);
   EXPECT_LT(mean, predict_sum / static_cast<double>(loo.size()));  // the UKF beats gyro only
   RecordProperty("loo_geodesic_mean_deg", std::to_string(mean));
+  const double smoothed_mean = smoothed_sum / static_cast<double>(loo.size());
+  EXPECT_LE(smoothed_mean, kSmoothedLeaveOneOutMeanDeg);
+  RecordProperty("loo_smoothed_geodesic_mean_deg", std::to_string(smoothed_mean));
 }
 
 /// Shipped defaults on sets 1-9: upper bounds on the UKF's geodesic mean error (deg) and on

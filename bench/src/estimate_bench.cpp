@@ -9,6 +9,7 @@
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/filter/estimator.hpp"
+#include "ukfpano/filter/smoother.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/sim/imu_simulator.hpp"
@@ -22,12 +23,13 @@ struct Figure {
   double median, min, max;
 };
 
-Figure timeRuns(const PreparedImu& imu, const FilterParams& p, FilterMode mode, int repeats) {
+Figure timeRuns(const PreparedImu& imu, const FilterParams& p, FilterMode mode, Smoothing smoothing,
+                int repeats) {
   std::vector<double> rates;
-  runFilter(imu, p, mode);  // warm-up
+  runFilter(imu, p, mode, smoothing);  // warm-up
   for (int r = 0; r < repeats; ++r) {
     const Stopwatch t0;
-    const FilterResult res = runFilter(imu, p, mode);
+    const FilterResult res = runFilter(imu, p, mode, smoothing);
     rates.push_back(static_cast<double>(res.t.size()) / t0.seconds());
   }
   std::sort(rates.begin(), rates.end());
@@ -46,20 +48,28 @@ std::string machineName() {
   return model + " (" + std::to_string(std::thread::hardware_concurrency()) + " threads, one used)";
 }
 
-/// The three filter variants on one recording, appended to `results`.
+/// The filter variants on one recording, appended to `results`: the causal ones, the smoothed
+/// ones (filter + backward pass), or both.
+enum class Variants { kAll, kCausal, kSmoothed };
 void timeVariants(const std::string& workload, const PreparedImu& imu, int repeats, json& results,
-                  const std::function<void(const json&)>& row) {
+                  const std::function<void(const json&)>& row, Variants which = Variants::kAll) {
   FilterParams p;  // shipped
   struct Variant {
     const char* name;
     bool bias;
     FilterMode mode;
+    Smoothing smoothing;
   };
-  for (const Variant v : {Variant{"ukf_bias_state", true, FilterMode::kUkf},
-                          Variant{"ukf_3d", false, FilterMode::kUkf},
-                          Variant{"predict", false, FilterMode::kPredict}}) {
+  for (const Variant v : {Variant{"ukf_bias_state", true, FilterMode::kUkf, Smoothing::kOff},
+                          Variant{"ukf_3d", false, FilterMode::kUkf, Smoothing::kOff},
+                          Variant{"ukf_bias_state_rts", true, FilterMode::kUkf, Smoothing::kRts},
+                          Variant{"ukf_3d_rts", false, FilterMode::kUkf, Smoothing::kRts},
+                          Variant{"predict", false, FilterMode::kPredict, Smoothing::kOff}}) {
+    const bool smoothed = v.smoothing == Smoothing::kRts;
+    if ((which == Variants::kCausal && smoothed) || (which == Variants::kSmoothed && !smoothed))
+      continue;
     p.bias_state = v.bias;
-    const Figure f = timeRuns(imu, p, v.mode, repeats);
+    const Figure f = timeRuns(imu, p, v.mode, v.smoothing, repeats);
     results.push_back({{"workload", workload},
                        {"variant", v.name},
                        {"samples", imu.samples.size()},
@@ -86,14 +96,26 @@ json estimateBenchmark(const EstimateBenchOptions& a, const std::function<void(c
   sim::SimulatorOptions so;
   so.duration_s = a.samples / so.rate_hz;
   const sim::SimulatedRecording recording = sim::simulateImu(so);
-  timeVariants("simulated", prepareImu(recording.raw, so.sensor), a.repeats, results, row);
-  return {
-      {"benchmark", "estimate"},
-      {"workload", "simulated 100 Hz recording (and the ESE650 sets with --ese650), one thread"},
-      {"machine", machineName()},
-      {"repeats", a.repeats},
-      {"warmup_runs", 1},
-      {"results", results}};
+  PreparedImu imu = prepareImu(recording.raw, so.sensor);
+  timeVariants("simulated", imu, a.repeats, results, row, Variants::kCausal);
+  // The smoothed variants on the recording's first smooth_samples samples (memory).
+  const auto keep = static_cast<std::size_t>(std::min(a.smooth_samples, a.samples));
+  if (imu.samples.size() > keep) {
+    imu.samples.resize(keep);
+    if (!imu.fault_mask.empty()) imu.fault_mask.resize(keep);
+  }
+  timeVariants("simulated", imu, a.repeats, results, row, Variants::kSmoothed);
+  return {{"benchmark", "estimate"},
+          {"workload",
+           "simulated 100 Hz recording (and the ESE650 sets with --ese650), one thread; the *_rts "
+           "variants filter and smooth (forward and backward pass), memory linear in the samples"},
+          {"smoother_bytes_per_sample",
+           {{"ukf_3d", OrientationSmoother::bytesPerSample({.bias_state = false})},
+            {"ukf_bias_state", OrientationSmoother::bytesPerSample({.bias_state = true})}}},
+          {"machine", machineName()},
+          {"repeats", a.repeats},
+          {"warmup_runs", 1},
+          {"results", results}};
 }
 
 }  // namespace ukfpano::bench

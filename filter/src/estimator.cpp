@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "ukfpano/filter/orientation_filter.hpp"
+#include "ukfpano/filter/smoother.hpp"
 
 namespace ukfpano {
 namespace {
@@ -18,6 +19,10 @@ void record(FilterResult& out, const OrientationEstimate& e) {
 
 const char* modeName(FilterMode mode) { return mode == FilterMode::kUkf ? "ukf" : "predict"; }
 
+const char* smoothingName(Smoothing smoothing) {
+  return smoothing == Smoothing::kRts ? "rts" : "off";
+}
+
 Quat attitudeFromGravity(const Vec3& accel_g) {
   if (accel_g.norm() < 1e-9) return Quat::Identity();
   const Vec3 up = accel_g.normalized();  // world +z seen in the body frame
@@ -26,7 +31,8 @@ Quat attitudeFromGravity(const Vec3& accel_g) {
   return fromRollPitchYaw(roll, pitch, 0.0);
 }
 
-FilterResult runFilter(const PreparedImu& imu, const FilterParams& params, FilterMode mode) {
+FilterResult runFilter(const PreparedImu& imu, const FilterParams& params, FilterMode mode,
+                       Smoothing smoothing) {
   FilterResult out;
   const ImuLog& s = imu.samples;
   const std::size_t n = s.size();
@@ -40,15 +46,31 @@ FilterResult runFilter(const PreparedImu& imu, const FilterParams& params, Filte
     accel0.setZero();
     for (std::size_t k = 0; k < imu.static_interval->count; ++k) accel0 += s[k].accel_g;
   }
+  const Quat q0 = attitudeFromGravity(accel0);
+  auto fault = [&](std::size_t k) -> std::uint8_t {
+    return imu.fault_mask.empty() ? 0 : imu.fault_mask[k];
+  };
+  auto counters = [&](const OrientationFilter& f) {
+    out.updates = f.updates();
+    out.rejected_updates = f.rejected();
+    out.numerical_resets = f.resets();
+  };
+  if (smoothing == Smoothing::kRts && mode == FilterMode::kUkf) {
+    OrientationSmoother smoother(params);
+    smoother.initialize(s[0].t, q0);
+    for (std::size_t k = 1; k < n; ++k)
+      smoother.update(s[k].t, s[k].gyro_rad_s, s[k].accel_g, fault(k));
+    for (const OrientationEstimate& e : smoother.smooth()) record(out, e);
+    counters(smoother.filter());
+    out.smoothing = Smoothing::kRts;
+    return out;
+  }
   OrientationFilter filter(params, mode);
-  filter.initialize(s[0].t, attitudeFromGravity(accel0));
+  filter.initialize(s[0].t, q0);
   record(out, filter.estimate());
   for (std::size_t k = 1; k < n; ++k)
-    record(out, filter.update(s[k].t, s[k].gyro_rad_s, s[k].accel_g,
-                              imu.fault_mask.empty() ? 0 : imu.fault_mask[k]));
-  out.updates = filter.updates();
-  out.rejected_updates = filter.rejected();
-  out.numerical_resets = filter.resets();
+    record(out, filter.update(s[k].t, s[k].gyro_rad_s, s[k].accel_g, fault(k)));
+  counters(filter);
   return out;
 }
 

@@ -40,6 +40,7 @@ std::optional<Metrics> evaluate(const RotationLog& estimate, const RotationLog& 
   Metrics m;
   m.heading_offset_deg = heading * kDeg;
   double sum = 0, sum_sq = 0, roll_sq = 0, pitch_sq = 0, yaw_sq = 0;
+  double tilt_sum = 0, tilt_sq = 0, heading_sum = 0, heading_sq = 0;
   for (std::size_t i = 0; i < vicon.size(); ++i) {
     const auto q = vicon.valid[i]
                        ? interpolateRotation(estimate, vicon.t[i] - o.vicon_lag_s, o.max_gap_s)
@@ -53,6 +54,17 @@ std::optional<Metrics> evaluate(const RotationLog& estimate, const RotationLog& 
     sum += e;
     sum_sq += e * e;
     m.geodesic_max_deg = std::max(m.geodesic_max_deg, e);
+    // Swing-twist of the world-frame error about z: the swing is the angle between the up
+    // directions, the twist the heading error.
+    const Vec3 up_est = est.conjugate() * Vec3::UnitZ();
+    const Vec3 up_true = vicon.q_world_body[i].conjugate() * Vec3::UnitZ();
+    const double tilt = std::atan2(up_est.cross(up_true).norm(), up_est.dot(up_true)) * kDeg;
+    const Quat err = est * vicon.q_world_body[i].conjugate();
+    const double heading_err = std::abs(wrapAngle(2.0 * std::atan2(err.z(), err.w()))) * kDeg;
+    tilt_sum += tilt;
+    tilt_sq += tilt * tilt;
+    heading_sum += heading_err;
+    heading_sq += heading_err * heading_err;
     const Vec3 a = rollPitchYaw(est);
     const Vec3 b = rollPitchYaw(vicon.q_world_body[i]);
     pitch_sq += std::pow(wrapAngle(a[1] - b[1]) * kDeg, 2);
@@ -68,6 +80,10 @@ std::optional<Metrics> evaluate(const RotationLog& estimate, const RotationLog& 
   const double n = static_cast<double>(m.frames_evaluated);
   m.geodesic_mean_deg = sum / n;
   m.geodesic_rms_deg = std::sqrt(sum_sq / n);
+  m.tilt_mean_deg = tilt_sum / n;
+  m.tilt_rms_deg = std::sqrt(tilt_sq / n);
+  m.heading_mean_deg = heading_sum / n;
+  m.heading_rms_deg = std::sqrt(heading_sq / n);
   const double n_euler = std::max(1.0, n - static_cast<double>(m.gimbal_frames));
   m.roll_rms_deg = std::sqrt(roll_sq / n_euler);
   m.pitch_rms_deg = std::sqrt(pitch_sq / n);

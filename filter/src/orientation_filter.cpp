@@ -3,6 +3,7 @@
 #include <cmath>
 #include <variant>
 
+#include "ukfpano/filter/detail/forward_pass.hpp"
 #include "ukfpano/filter/ukf.hpp"
 
 namespace ukfpano {
@@ -59,6 +60,8 @@ struct OrientationFilter::Impl {
   std::variant<std::monostate, QuaternionUkf<3>, QuaternionUkf<6>> ukf;
   OrientationEstimate last;
   std::size_t updates = 0, rejected = 0, resets = 0, skipped = 0;
+  /// The smoother's forward-pass record, or null (the streaming filter keeps nothing).
+  detail::ForwardPass* pass = nullptr;
 
   Impl(const FilterParams& params, FilterMode m)
       : p(params),
@@ -83,6 +86,47 @@ struct OrientationFilter::Impl {
       ukf.emplace<QuaternionUkf<3>>(x0, P0_3);
     last.t = t;
     record(StepKind::kInitialised);
+    if (pass) {
+      if (auto* f3 = std::get_if<QuaternionUkf<3>>(&ukf)) recordStart(*f3);
+      if (auto* f6 = std::get_if<QuaternionUkf<6>>(&ukf)) recordStart(*f6);
+    }
+  }
+
+  /// The first record, or one after a re-initialisation: nothing links it to what came before.
+  template <int N>
+  void recordStart(const QuaternionUkf<N>& f) {
+    detail::ForwardStep<N> start;
+    start.x_predicted = f.state();
+    start.P_predicted = f.covariance();
+    recordStep(f, start);
+  }
+
+  template <int N>
+  std::vector<detail::ForwardStep<N>>& steps(const QuaternionUkf<N>&) {
+    if constexpr (N == 3)
+      return pass->steps3;
+    else
+      return pass->steps6;
+  }
+
+  /// Records the sample just processed; `link` holds the prediction into it (if any).
+  template <int N>
+  void recordStep(const QuaternionUkf<N>& f, detail::ForwardStep<N>& link) {
+    link.x_filtered = f.state();
+    link.P_filtered = f.covariance();
+    steps(f).push_back(link);
+  }
+
+  /// A refused sample changes nothing: the identity link (x_pred = x, C = P, so the smoother
+  /// gain is I and the smoothed value passes through).
+  template <int N>
+  void recordUnchanged(const QuaternionUkf<N>& f) {
+    steps(f).push_back({.x_predicted = f.state(),
+                        .P_predicted = f.covariance(),
+                        .cross = f.covariance(),
+                        .x_filtered = f.state(),
+                        .P_filtered = f.covariance(),
+                        .linked = true});
   }
 
   void record(StepKind kind) {
@@ -98,8 +142,11 @@ struct OrientationFilter::Impl {
     last.step = kind;
   }
 
+  /// One sample; `link` receives the prediction into it when a recorder is attached (left
+  /// unlinked where the chain breaks: predict-only mode, a numerical reset).
   template <int N>
-  StepKind step(QuaternionUkf<N>& f, double dt, Vec3 gyro, const Vec3& a, std::uint8_t faults) {
+  StepKind step(QuaternionUkf<N>& f, double dt, Vec3 gyro, const Vec3& a, std::uint8_t faults,
+                detail::ForwardStep<N>& link) {
     using Ukf = QuaternionUkf<N>;
     typename Ukf::Cov Q = Ukf::Cov::Zero();
     for (int k = 0; k < 3; ++k) {
@@ -122,6 +169,12 @@ struct OrientationFilter::Impl {
       f.reset(processModel(f.state(), gyro, dt), P0);
       return StepKind::kReset;
     }
+    if (pass) {
+      link.x_predicted = f.state();
+      link.P_predicted = f.covariance();
+      link.cross = f.predictionCrossCovariance();
+      link.linked = true;
+    }
     const bool accel_faulty = (faults & 0x07u) != 0;
     if (accel_faulty || a.norm() < p.min_accel_g) {
       ++rejected;
@@ -133,6 +186,7 @@ struct OrientationFilter::Impl {
     if (!f.update(m, z, alpha * R, m.z_mean)) {
       ++resets;
       f.reset(f.state(), P0);
+      link.linked = false;
       return StepKind::kReset;
     }
     ++updates;
@@ -145,6 +199,10 @@ struct OrientationFilter::Impl {
         (!std::holds_alternative<std::monostate>(ukf) && t < last.t)) {
       ++skipped;
       last.step = StepKind::kSkipped;
+      if (pass) {
+        if (auto* f3 = std::get_if<QuaternionUkf<3>>(&ukf)) recordUnchanged(*f3);
+        if (auto* f6 = std::get_if<QuaternionUkf<6>>(&ukf)) recordUnchanged(*f6);
+      }
       return last;
     }
     if (std::holds_alternative<std::monostate>(ukf)) {
@@ -152,9 +210,17 @@ struct OrientationFilter::Impl {
       return last;
     }
     const double dt = t - last.t;
-    const StepKind kind = std::holds_alternative<QuaternionUkf<6>>(ukf)
-                              ? step(std::get<QuaternionUkf<6>>(ukf), dt, gyro, accel, faults)
-                              : step(std::get<QuaternionUkf<3>>(ukf), dt, gyro, accel, faults);
+    StepKind kind;
+    if (auto* f6 = std::get_if<QuaternionUkf<6>>(&ukf)) {
+      detail::ForwardStep<6> link;
+      kind = step(*f6, dt, gyro, accel, faults, link);
+      if (pass) recordStep(*f6, link);
+    } else {
+      auto& f3 = std::get<QuaternionUkf<3>>(ukf);
+      detail::ForwardStep<3> link;
+      kind = step(f3, dt, gyro, accel, faults, link);
+      if (pass) recordStep(f3, link);
+    }
     last.t = t;
     record(kind);
     return last;
@@ -186,5 +252,6 @@ std::size_t OrientationFilter::updates() const { return impl_->updates; }
 std::size_t OrientationFilter::rejected() const { return impl_->rejected; }
 std::size_t OrientationFilter::resets() const { return impl_->resets; }
 std::size_t OrientationFilter::skipped() const { return impl_->skipped; }
+void OrientationFilter::recordForwardPass(detail::ForwardPass* pass) { impl_->pass = pass; }
 
 }  // namespace ukfpano

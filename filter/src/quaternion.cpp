@@ -52,6 +52,34 @@ Quat boxplus(const Quat& q, const Vec3& d) { return q * expMap(d); }
 
 Vec3 boxminus(const Quat& a, const Quat& b) { return logMap(b.conjugate() * a); }
 
+namespace {
+Mat3 skew(const Vec3& v) {
+  Mat3 S;
+  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return S;
+}
+/// Below this angle (rad) the second-order Taylor coefficients are exact to round-off.
+constexpr double kJacobianSeriesLimit = 1e-4;
+}  // namespace
+
+Mat3 rightJacobian(const Vec3& d) {
+  const double theta = d.norm();
+  const Mat3 S = skew(d);
+  if (theta < kJacobianSeriesLimit) return Mat3::Identity() - 0.5 * S + S * S / 6.0;
+  const double t2 = theta * theta;
+  return Mat3::Identity() - (1.0 - std::cos(theta)) / t2 * S +
+         (theta - std::sin(theta)) / (t2 * theta) * S * S;
+}
+
+Mat3 rightJacobianInverse(const Vec3& d) {
+  const double theta = d.norm();
+  const Mat3 S = skew(d);
+  if (theta < kJacobianSeriesLimit) return Mat3::Identity() + 0.5 * S + S * S / 12.0;
+  const double t2 = theta * theta;
+  return Mat3::Identity() + 0.5 * S +
+         (1.0 / t2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta))) * S * S;
+}
+
 double angleBetween(const Quat& a, const Quat& b) {
   // atan2 of the relative rotation keeps full precision for tiny angles, where acos(dot) loses
   // half the digits (1e-8 rad resolution).

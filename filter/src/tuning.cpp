@@ -7,8 +7,9 @@
 
 namespace ukfpano {
 
-Metrics evaluateSet(const EvaluationSet& s, const FilterParams& params, FilterMode mode) {
-  const FilterResult r = runFilter(s.imu, params, mode);
+Metrics evaluateSet(const EvaluationSet& s, const FilterParams& params, FilterMode mode,
+                    Smoothing smoothing) {
+  const FilterResult r = runFilter(s.imu, params, mode, smoothing);
   const auto m = evaluate(r.asRotationLog(), s.vicon, {.vicon_lag_s = s.vicon_lag_s});
   UKFPANO_ENSURE(m.has_value());
   return *m;
@@ -20,10 +21,11 @@ EvaluationSet prepareEvaluationSet(const TrainingSet& set, const Calibration& ca
   return e;
 }
 
-double tuningObjective(std::span<const EvaluationSet> sets, const FilterParams& params) {
+double tuningObjective(std::span<const EvaluationSet> sets, const FilterParams& params,
+                       Smoothing smoothing) {
   double total = 0.0;
   for (const EvaluationSet& s : sets) {
-    const Metrics m = evaluateSet(s, params, FilterMode::kUkf);
+    const Metrics m = evaluateSet(s, params, FilterMode::kUkf, smoothing);
     total += m.geodesic_mean_deg + m.roll_rms_deg + m.pitch_rms_deg;
   }
   return total / static_cast<double>(sets.size());
@@ -32,7 +34,7 @@ double tuningObjective(std::span<const EvaluationSet> sets, const FilterParams& 
 TuningResult tuneFilter(std::span<const EvaluationSet> sets, const FilterParams& start,
                         const TuningOptions& options) {
   UKFPANO_ENSURE(!sets.empty());
-  TuningResult best{start, tuningObjective(sets, start), 1};
+  TuningResult best{start, tuningObjective(sets, start, options.smoothing), 1};
   constexpr double kFactors[] = {4.0, 2.0, 1.4142135623730951};
   for (int pass = 0; pass < options.passes; ++pass) {
     const double f = kFactors[std::min(pass, 2)];
@@ -43,7 +45,7 @@ TuningResult tuneFilter(std::span<const EvaluationSet> sets, const FilterParams&
         for (;;) {
           FilterParams trial = best.params;
           trial.*field.number *= step;
-          const double obj = tuningObjective(sets, trial);
+          const double obj = tuningObjective(sets, trial, options.smoothing);
           ++best.evaluations;
           if (obj >= best.objective - 1e-9) break;
           best.params = trial;
@@ -72,9 +74,11 @@ std::vector<LeaveOneOutEntry> leaveOneOut(std::span<const TrainingSet> sets,
     std::vector<EvaluationSet> train_eval;
     for (const TrainingSet& t : train) train_eval.push_back(prepareEvaluationSet(t, cal));
     const TuningResult tuned =
-        tuneFilter(train_eval, start, {.passes = options.passes, .progress = {}});
+        tuneFilter(train_eval, start,
+                   {.passes = options.passes, .progress = {}, .smoothing = options.smoothing});
     const EvaluationSet test = prepareEvaluationSet(sets[held], cal);
     out.push_back({sets[held].name, evaluateSet(test, tuned.params, FilterMode::kUkf),
+                   evaluateSet(test, tuned.params, FilterMode::kUkf, Smoothing::kRts),
                    evaluateSet(test, tuned.params, FilterMode::kPredict), tuned.params,
                    test.vicon_lag_s});
     if (options.progress)

@@ -1,6 +1,7 @@
 #pragma once
 /// ukfpano::filter (Eigen only): calibration, the quaternion UKF, the streaming OrientationFilter,
-/// runFilter over a recording, evaluation against ground truth, tuning.
+/// the OrientationSmoother of a whole recording, runFilter over a recording, evaluation against
+/// ground truth, tuning.
 #include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/evaluation.hpp"
@@ -14,5 +15,6 @@
 #include "ukfpano/filter/prepare.hpp"
 #include "ukfpano/filter/quantisation.hpp"
 #include "ukfpano/filter/quaternion.hpp"
+#include "ukfpano/filter/smoother.hpp"
 #include "ukfpano/filter/tuning.hpp"
 #include "ukfpano/filter/ukf.hpp"

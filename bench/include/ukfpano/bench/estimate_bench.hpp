@@ -1,6 +1,7 @@
 #pragma once
-/// `ukfpano bench estimate`: UKF (3-D and 6-D state) and gyro-only prediction throughput on one
-/// core, on a simulated recording and optionally the ESE650 sets. Figures, never tests.
+/// `ukfpano bench estimate`: UKF (3-D and 6-D state), UKF + RTS smoother (filter and backward
+/// pass together) and gyro-only prediction throughput on one core, on a simulated recording
+/// and optionally the ESE650 sets. Figures, never tests.
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -8,7 +9,11 @@
 namespace ukfpano::bench {
 
 struct EstimateBenchOptions {
-  double samples = 1e7;          ///< length of the simulated recording
+  double samples = 1e7;  ///< length of the simulated recording
+  /// The smoothed variants keep the whole forward pass (OrientationSmoother::bytesPerSample):
+  /// they time the first this many samples of it (1e6: 0.5 GB with the 3-D state, 1.2 GB
+  /// with the 6-D one).
+  double smooth_samples = 1e6;
   int repeats = 3;               ///< timed runs after one warm-up
   std::filesystem::path ese650;  ///< dataset folder (ese650/): also time imuRaw1-13
 };

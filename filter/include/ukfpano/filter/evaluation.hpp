@@ -30,6 +30,13 @@ struct Metrics {
   double roll_rms_deg = 0.0;
   double pitch_rms_deg = 0.0;
   double yaw_rms_deg = 0.0;
+  /// The geodesic error split by swing-twist about world z (after the heading alignment):
+  /// tilt, the angle between the estimated and the true up direction (what gravity observes),
+  /// and heading, the twist about world up (what it cannot). Every evaluated frame counts.
+  double tilt_mean_deg = 0.0;
+  double tilt_rms_deg = 0.0;
+  double heading_mean_deg = 0.0;
+  double heading_rms_deg = 0.0;
   double heading_offset_deg = 0.0;
   std::size_t frames_evaluated = 0;
   std::size_t frames_skipped = 0;  ///< invalid Vicon frames or outside the estimate

@@ -15,6 +15,10 @@
 #include "ukfpano/filter/estimator.hpp"
 
 namespace ukfpano {
+namespace detail {
+struct ForwardPass;
+}
+class OrientationSmoother;
 
 /// What update() did with a sample.
 enum class StepKind {
@@ -60,6 +64,10 @@ class OrientationFilter {
   std::size_t skipped() const;   ///< samples refused by update()
 
  private:
+  friend class OrientationSmoother;
+  /// Appends one record per initialize()/update() call to `pass` (null: none, the default).
+  void recordForwardPass(detail::ForwardPass* pass);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

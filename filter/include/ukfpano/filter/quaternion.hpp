@@ -31,6 +31,13 @@ Quat boxplus(const Quat& q, const Vec3& d);
 /// boxminus(a, b) = Log(b^-1 a): the body-frame rotation vector that takes b to a.
 Vec3 boxminus(const Quat& a, const Quat& b);
 
+/// Right Jacobian of SO(3) and its inverse (Sola et al. 2018, eqs. 143-146): for small e,
+/// Exp(d + e) ~ Exp(d) Exp(Jr(d) e) and Log(Exp(d) Exp(e)) ~ d + Jr(d)^-1 e. They move a
+/// covariance from the tangent space at one mean to that at another (the RTS smoother).
+/// Valid for |d| < pi; a Taylor branch for |d| < 1e-4 rad.
+Mat3 rightJacobian(const Vec3& d);
+Mat3 rightJacobianInverse(const Vec3& d);
+
 /// Geodesic distance in radians, in [0, pi]; invariant to the sign of either quaternion.
 double angleBetween(const Quat& a, const Quat& b);
 

@@ -63,10 +63,30 @@ class QuaternionUkf {
       deviation_[i] = boxminusState(sigma_[i], *mean);
       P.noalias() += deviation_[i] * deviation_[i].transpose();
     }
+    P_prior_ = P_;
+    S_ = S;
     x_ = *mean;
     P_ = symmetric(P / kSigmaCount);
     propagated_ = true;
     return {};
+  }
+
+  /// Cross-covariance C = E[(x_k - m_k)(x_k+1 - m_k+1|k)^T] between the belief before the last
+  /// successful predict() (tangent at its mean) and the predicted state (tangent at the
+  /// predicted mean): what the unscented RTS smoother needs (Saerkkae 2008, eq. 13, D_k+1).
+  /// The sigma points carry x_k and the process noise together (columns of S = sqrt(N (P +
+  /// Q))), so their raw cross-covariance Chat = S D^T / (2N), with D_j = y_j - y_j+N, is that
+  /// of x_k + w; the statistical linearisation A = Chat^T (P + Q)^-1 of the process gives the
+  /// part of x_k alone, C = P A^T = P S^-T D^T / 2 (exact for a linear process). Requires a
+  /// successful predict() since the last reset().
+  Cov predictionCrossCovariance() const {
+    UKFPANO_ENSURE(propagated_);
+    Cov D;
+    for (int j = 0; j < N; ++j) D.col(j) = deviation_[j] - deviation_[j + N];
+    // S^-T D^T = (D S^-1)^T: one triangular solve.
+    const Cov SinvT_DT =
+        S_.template triangularView<Eigen::Lower>().transpose().solve(Cov(D.transpose()));
+    return 0.5 * P_prior_ * SinvT_DT;
   }
 
   /// Pushes the propagated sigma points through h. Requires a successful predict() since the
@@ -162,6 +182,8 @@ class QuaternionUkf {
 
   AttitudeState x_;
   Cov P_;
+  Cov P_prior_ = Cov::Zero();  ///< P before the last predict()
+  Cov S_ = Cov::Zero();        ///< its sigma-point square root sqrt(N (P + Q))
   std::array<AttitudeState, kSigmaCount> sigma_{};
   std::array<Tangent, kSigmaCount> deviation_{};
   bool propagated_ = false;
