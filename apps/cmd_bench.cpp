@@ -25,10 +25,12 @@ struct BenchArgs {
 };
 
 void printEstimateRow(const json& r) {
-  std::printf("%-22s %-18s %10zu samples  %12.0f samples/s (min %.0f, max %.0f)\n",
-              r["workload"].get<std::string>().c_str(), r["variant"].get<std::string>().c_str(),
-              r["samples"].get<std::size_t>(), r["samples_per_s_median"].get<double>(),
-              r["samples_per_s_min"].get<double>(), r["samples_per_s_max"].get<double>());
+  std::printf(
+      "%-22s %-18s %10zu samples  %12.0f samples/s (min %.0f, max %.0f), %.0f per CPU second\n",
+      r["workload"].get<std::string>().c_str(), r["variant"].get<std::string>().c_str(),
+      r["samples"].get<std::size_t>(), r["samples_per_s_median"].get<double>(),
+      r["samples_per_s_min"].get<double>(), r["samples_per_s_max"].get<double>(),
+      r["samples_per_cpu_s_median"].get<double>());
 }
 
 void printRenderRow(const json& r) {

@@ -1,5 +1,7 @@
 #include "ukfpano/bench/estimate_bench.hpp"
 
+#include <time.h>
+
 #include <algorithm>
 #include <fstream>
 #include <string>
@@ -21,19 +23,32 @@ using nlohmann::json;
 
 struct Figure {
   double median, min, max;
+  double cpu_median;  ///< samples per second of this thread's CPU time
 };
+
+/// CPU time of the calling thread (s): on a machine shared with other work, the rate per
+/// CPU second is what one core does, while wall-clock rates fall with the load.
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 Figure timeRuns(const PreparedImu& imu, const FilterParams& p, FilterMode mode, Smoothing smoothing,
                 int repeats) {
-  std::vector<double> rates;
+  std::vector<double> rates, cpu_rates;
   runFilter(imu, p, mode, smoothing);  // warm-up
   for (int r = 0; r < repeats; ++r) {
+    const double cpu0 = threadCpuSeconds();
     const Stopwatch t0;
     const FilterResult res = runFilter(imu, p, mode, smoothing);
-    rates.push_back(static_cast<double>(res.t.size()) / t0.seconds());
+    const double n = static_cast<double>(res.t.size());
+    rates.push_back(n / t0.seconds());
+    cpu_rates.push_back(n / (threadCpuSeconds() - cpu0));
   }
   std::sort(rates.begin(), rates.end());
-  return {rates[rates.size() / 2], rates.front(), rates.back()};
+  std::sort(cpu_rates.begin(), cpu_rates.end());
+  return {rates[rates.size() / 2], rates.front(), rates.back(), cpu_rates[cpu_rates.size() / 2]};
 }
 
 /// "CPU MODEL (N threads)" from /proc/cpuinfo, for the report.
@@ -75,7 +90,8 @@ void timeVariants(const std::string& workload, const PreparedImu& imu, int repea
                        {"samples", imu.samples.size()},
                        {"samples_per_s_median", f.median},
                        {"samples_per_s_min", f.min},
-                       {"samples_per_s_max", f.max}});
+                       {"samples_per_s_max", f.max},
+                       {"samples_per_cpu_s_median", f.cpu_median}});
     if (row) row(results.back());
   }
 }

@@ -57,6 +57,7 @@ FilterResult runFilter(const PreparedImu& imu, const FilterParams& params, Filte
   };
   if (smoothing == Smoothing::kRts && mode == FilterMode::kUkf) {
     OrientationSmoother smoother(params);
+    smoother.reserve(n);
     smoother.initialize(s[0].t, q0);
     for (std::size_t k = 1; k < n; ++k)
       smoother.update(s[k].t, s[k].gyro_rad_s, s[k].accel_g, fault(k));

@@ -69,8 +69,9 @@ struct OrientationSmoother::Impl {
   OrientationFilter filter;
   detail::ForwardPass pass;
   std::vector<OrientationEstimate> filtered;  ///< one per call, as returned
+  bool bias_state;
 
-  explicit Impl(const FilterParams& p) : filter(p) {}
+  explicit Impl(const FilterParams& p) : filter(p), bias_state(p.bias_state) {}
 };
 
 OrientationSmoother::OrientationSmoother(const FilterParams& params)
@@ -94,6 +95,15 @@ OrientationEstimate OrientationSmoother::update(double t, const Vec3& gyro_rad_s
 
 const OrientationFilter& OrientationSmoother::filter() const { return impl_->filter; }
 std::size_t OrientationSmoother::size() const { return impl_->filtered.size(); }
+
+void OrientationSmoother::reserve(std::size_t samples) {
+  impl_->filtered.reserve(samples);
+  // Only the state size in use gets a record.
+  if (impl_->bias_state)
+    impl_->pass.steps6.reserve(samples);
+  else
+    impl_->pass.steps3.reserve(samples);
+}
 
 std::vector<OrientationEstimate> OrientationSmoother::smooth() const {
   std::vector<OrientationEstimate> out = impl_->filtered;

@@ -43,6 +43,10 @@ class OrientationSmoother {
   /// The forward filter (its counters: updates(), rejected(), resets(), skipped()).
   const OrientationFilter& filter() const;
 
+  /// Reserves the record for this many initialize()/update() calls (a whole recording: saves
+  /// the reallocations of a growing record).
+  void reserve(std::size_t samples);
+
   /// initialize() and update() calls recorded so far.
   std::size_t size() const;
 
