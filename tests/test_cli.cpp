@@ -46,6 +46,9 @@ TEST_F(Cli, BadViconLeavesNoPartialOutput) {
 TEST_F(Cli, UsageErrorsExitWithOne) {
   EXPECT_EQ(runCli("estimate --out x.csv").exit_code, 1);
   EXPECT_EQ(runCli("estimate --imu a.mat --out x.csv --mode fast").exit_code, 1);
+  EXPECT_EQ(runCli("estimate --imu a.mat --out x.csv --smooth maybe").exit_code, 1);
+  // --smooth goes with an IMU source only (other rotation sources are not filtered).
+  EXPECT_EQ(runCli("render --vicon v.mat --cam c.mat --out p.png --smooth off").exit_code, 1);
   EXPECT_EQ(runCli("frobnicate").exit_code, 1);
 }
 
@@ -137,10 +140,23 @@ TEST_F(Cli, EstimateOnRealDataReportsFaultsAndAccuracy) {
   EXPECT_NE(r.output.find("wz       flat_line"), std::string::npos) << r.output;
   std::ifstream in(path("m.json"));
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  for (const char* key : {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg",
-                          "yaw_rms_deg", "faults", "flat_line"})
+  for (const char* key :
+       {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg",
+        "tilt_mean_deg", "heading_mean_deg", "faults", "flat_line"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   EXPECT_GT(fs::file_size(path("rpy.png")), 10000u);
+  // A whole file is smoothed by default; --smooth off gives the causal filter, whose tilt
+  // error is larger.
+  const auto smoothed = nlohmann::json::parse(json);
+  EXPECT_EQ(smoothed["smoothing"], "rts");
+  const CliRun off = runCli("estimate --imu " + test::imuFile(4).string() + " --vicon " +
+                            test::viconFile(4).string() + " --smooth off --out " +
+                            path("rot_off.csv") + " --metrics " + path("m_off.json"));
+  ASSERT_EQ(off.exit_code, 0) << off.output;
+  std::ifstream in_off(path("m_off.json"));
+  const auto causal = nlohmann::json::parse(in_off);
+  EXPECT_EQ(causal["smoothing"], "off");
+  EXPECT_LT(smoothed["tilt_mean_deg"].get<double>(), causal["tilt_mean_deg"].get<double>());
 }
 
 }  // namespace

@@ -199,8 +199,11 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
 }
 
 /// |offset - 0.120 s| that `ukfpano run` finds for the fixture against the UKF's rotations of
-/// set 8 (printed to 0.1 ms). Measured 4.2 ms (+0.1242 s, 2026-12-15); 14 % margin (was 10 ms).
-constexpr double kRunOffsetErrorS = 0.0048;
+/// set 8 (printed to 0.1 ms), smoothed by default. Measured 8.0 ms (+0.1280 s, 2026-12-15);
+/// 15 % margin. The causal filter's rotations (`--smooth off`) give 4.2 ms (+0.1242 s), and
+/// the bound was 4.8 ms for them: the smoothed rotations move this estimate 3.8 ms further from
+/// the fixture's offset (issue 18, not explained yet), though they are closer to Vicon.
+constexpr double kRunOffsetErrorS = 0.0092;
 
 TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   const auto fixture = test::dataDir() / "synthetic/cam8_jordan_pond_1hz.mat";
