@@ -91,7 +91,8 @@ TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
 }
 
 // The demo at 2 frames per second and 512 wide: the same pipeline at a fifth of the work, for
-// the sanitizer stage (the full demo is labelled slow). Measured: UKF 25.2 dB, refined 36.9 dB.
+// the sanitizer stage (the full demo is labelled slow). Measured with the smoothed UKF (the
+// default): UKF 24.6 dB, refined 35.0 dB (25.2 and 36.9 dB with --smooth off).
 TEST_F(Cli, DemoRunsAtALowFrameRate) {
   const CliRun r = runCli("demo --frame-rate 2 --width 512 --out-dir " + path("demo"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -107,10 +108,10 @@ TEST_F(Cli, DemoRunsWithoutInputFiles) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"panorama.png", "rot.csv", "rot_refined.csv", "rpy.png", "metrics.json"})
     EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
-  // Stitched with the filter's rotations (about 2 deg off), the panorama still matches the
-  // built-in world (24.6 dB); a convention error anywhere in the chain (axes, panorama layout,
-  // clock) misplaces the content and falls far below the bound. Registered from the frames,
-  // it gains 10 dB (measured 34.6 dB; the true rotations give 42.6 dB).
+  // Stitched with the smoothed filter's rotations (about 2 deg off), the panorama still
+  // matches the built-in world (24.1 dB); a convention error anywhere in the chain (axes,
+  // panorama layout, clock) misplaces the content and falls far below the bound. Registered
+  // from the frames, it gains 10 dB (measured 35.0 dB; the true rotations give 42.6 dB).
   std::ifstream in(dir_ / "demo" / "metrics.json");
   const auto metrics = nlohmann::json::parse(in);
   const auto& psnr = metrics["panorama"]["psnr_vs_world_db"];
