@@ -212,13 +212,15 @@ def estimation(args, scorer, log):
                             "samples_per_s": samples / secs, "conjugated": conj}
             rows.append(best)
     # ukfpano on the very same CSV streams (its shipped filter parameters; the learned
-    # calibration is the shipped one, learned on sets 1-9).
+    # calibration is the shipped one, learned on sets 1-9). The peers are causal filters, so
+    # ukfpano runs its causal filter too (`--smooth off`; the smoother's figures are in
+    # docs/filter.md).
     for calib in ("datasheet", "learned"):
         errs = []
         for n in SETS:
             path = os.path.join(args.work, "imu%d_%s.csv" % (n, calib))
             out = os.path.join(args.work, "ukf%d.csv" % n)
-            run([args.ukfpano, "estimate", "--imu", path, "--out", out])
+            run([args.ukfpano, "estimate", "--imu", path, "--smooth", "off", "--out", out])
             d = np.loadtxt(out, delimiter=",", skiprows=1)
             errs.append(scorer.score(n, d[:, 0], d[:, 1:5]))
         rows.append({"peer": "ukfpano UKF", "calibration": calib, "param": "shipped Q/R",
@@ -231,7 +233,7 @@ def estimation(args, scorer, log):
     errs = []
     for n in SETS:
         out = os.path.join(args.work, "ukfraw%d.csv" % n)
-        run([args.ukfpano, "estimate", "--imu", scorer.imu(n), "--out", out])
+        run([args.ukfpano, "estimate", "--imu", scorer.imu(n), "--smooth", "off", "--out", out])
         d = np.loadtxt(out, delimiter=",", skiprows=1)
         errs.append(scorer.score(n, d[:, 0], d[:, 1:5]))
     rows.append({"peer": "ukfpano UKF on the raw .mat (fault detection on counts)",
