@@ -461,8 +461,8 @@ TEST_F(CliRender, BandedOutputIsTheSameImage) {
 
 /// Karma end to end (docs/real-recordings.md): one MP4 as both the IMU and the frames, a
 /// fisheye of the focal length measured on its final pan, the clocks taken as the MP4's one
-/// timeline. Measured 2026-12-15: a strip 100 deg wide, seams 22.9 dB with the UKF's rotations
-/// and 24.2 dB refined over 351 pairs.
+/// timeline. Measured 2026-12-15: a strip 101 deg wide, seams 23.2 dB with the smoothed UKF's
+/// rotations and 23.9 dB refined (22.9 and 24.2 dB from the causal filter, over 351 pairs).
 constexpr double kKarmaMinStripDeg = 85.0, kKarmaMaxStripDeg = 120.0;
 constexpr std::size_t kKarmaMinSeamPairs = 300;
 
