@@ -1,6 +1,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "test_support.hpp"
 #include "ukfpano/filter/estimator.hpp"
@@ -264,6 +265,72 @@ TEST(Smoother, RightJacobiansMatchTheExponential) {
       numeric.col(i) = boxminus(expMap(d + kStep * Vec3::Unit(i)), expMap(d)) / kStep;
     EXPECT_LT((J - numeric).cwiseAbs().maxCoeff(), kJacobianTolerance) << d.transpose();
     EXPECT_LT((rightJacobianInverse(d) * J - Mat3::Identity()).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+/// The time shifts scanned for a lag against the truth (s): -30..+30 ms in 1 ms steps, three
+/// IMU periods either way (an estimate stamped one sample early or late is 10 ms off).
+constexpr double kLagScanS = 0.030, kLagStepS = 0.001;
+/// The lag allowed at the minimum (s): one scan step. The simulated gyro reports the mean rate
+/// over the interval ending at its stamp, as the process model takes it, so neither log lags.
+constexpr double kMaxLagS = 0.001;
+
+/// The shift (s) that minimises the mean geodesic error of `estimate` against `truth`.
+double bestLag(const FilterResult& estimate, const RotationLog& truth) {
+  double best_lag = 0, best_error = INFINITY;
+  const int steps = int(std::lround(kLagScanS / kLagStepS));
+  for (int k = -steps; k <= steps; ++k) {
+    const double lag = k * kLagStepS;
+    const Metrics m = *evaluate(estimate.asRotationLog(), truth, {.vicon_lag_s = lag});
+    if (m.geodesic_mean_deg < best_error) best_error = m.geodesic_mean_deg, best_lag = lag;
+  }
+  return best_lag;
+}
+
+/// Mean error (deg) of the relative rotations q_i^-1 q_i+m against the truth's: what the
+/// registration's relative priors between frames m samples apart take from the estimate.
+double relativeErrorDeg(const std::vector<Quat>& estimate, const std::vector<Quat>& truth,
+                        std::size_t m) {
+  double sum_rad = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + m < estimate.size(); ++i, ++n) {
+    const Quat d_estimate = estimate[i].conjugate() * estimate[i + m];
+    const Quat d_truth = truth[i].conjugate() * truth[i + m];
+    sum_rad += Eigen::AngleAxisd(d_estimate * d_truth.conjugate()).angle();
+  }
+  return sum_rad / double(n) * 180.0 / std::numbers::pi;
+}
+
+/// The smoothed log is not shifted in time against the filtered one (issue 18: a sample's
+/// smoothed estimate stamped with a neighbour's time, or combined with the wrong prediction,
+/// would move the minimum by 10 ms): on simulated tumbling with known truth both logs fit
+/// the truth best at zero shift.
+TEST(Smoother, SmoothedLogHasNoTimeLag) {
+  for (std::uint32_t seed : {1u, 2u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const SmoothRun r = simulateAndSmooth({.seed = seed}, false);
+    EXPECT_NEAR(bestLag(r.filtered, r.recording.truth), 0.0, kMaxLagS);
+    EXPECT_NEAR(bestLag(r.smoothed, r.recording.truth), 0.0, kMaxLagS);
+  }
+}
+
+/// The smoothed rotations are a better registration prior than the filtered ones at every
+/// frame spacing the relative priors use (0.1 s at 10 Hz to 1 s at 1 Hz) and beyond, on the
+/// demo's panorama capture as on tumbling: the backward pass spreads each tilt correction
+/// over the samples before it instead of applying it in one step.
+TEST(Smoother, SmoothedRelativeRotationsAreNearerTheTruth) {
+  for (const sim::Motion motion : {sim::Motion::kRandom, sim::Motion::kPanoramaCapture}) {
+    SCOPED_TRACE(motion == sim::Motion::kRandom ? "tumbling" : "panorama capture");
+    sim::SimulatorOptions o{.seed = 1};
+    o.motion = motion;
+    const SmoothRun r = simulateAndSmooth(o, false);
+    const std::vector<Quat>& truth = r.recording.truth.q_world_body;
+    ASSERT_EQ(truth.size(), r.smoothed.q_world_body.size());
+    for (std::size_t m : {1u, 10u, 50u, 100u, 500u}) {
+      SCOPED_TRACE("spacing " + std::to_string(m));
+      EXPECT_LT(relativeErrorDeg(r.smoothed.q_world_body, truth, m),
+                relativeErrorDeg(r.filtered.q_world_body, truth, m));
+    }
   }
 }
 
