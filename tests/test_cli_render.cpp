@@ -200,9 +200,11 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
 
 /// |offset - 0.120 s| that `ukfpano run` finds for the fixture against the UKF's rotations of
 /// set 8 (printed to 0.1 ms), smoothed by default. Measured 8.0 ms (+0.1280 s, 2026-12-15);
-/// 15 % margin. The causal filter's rotations (`--smooth off`) give 4.2 ms (+0.1242 s), and
-/// the bound was 4.8 ms for them: the smoothed rotations move this estimate 3.8 ms further from
-/// the fixture's offset (issue 18, not explained yet), though they are closer to Vicon.
+/// 15 % margin. The causal filter's rotations (`--smooth off`) give 4.2 ms (+0.1242 s). Not a
+/// smoother error (issue 18): the fixture is rendered from Vicon, and both rotation logs of
+/// set 8 fit Vicon best 10 ms later (t_vicon = t_imu + 0.010 s, docs/filter.md, Smoothing),
+/// so against them the frames' offset is 0.130 s, which the smoothed rotations give within
+/// 2.0 ms and the causal ones within 5.8 ms. The bound is against the fixture's stated 0.120 s.
 constexpr double kRunOffsetErrorS = 0.0092;
 
 TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
