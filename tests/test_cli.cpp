@@ -46,6 +46,9 @@ TEST_F(Cli, BadViconLeavesNoPartialOutput) {
 TEST_F(Cli, UsageErrorsExitWithOne) {
   EXPECT_EQ(runCli("estimate --out x.csv").exit_code, 1);
   EXPECT_EQ(runCli("estimate --imu a.mat --out x.csv --mode fast").exit_code, 1);
+  EXPECT_EQ(runCli("estimate --imu a.mat --out x.csv --smooth maybe").exit_code, 1);
+  // --smooth goes with an IMU source only (other rotation sources are not filtered).
+  EXPECT_EQ(runCli("render --vicon v.mat --cam c.mat --out p.png --smooth off").exit_code, 1);
   EXPECT_EQ(runCli("frobnicate").exit_code, 1);
 }
 
@@ -88,7 +91,8 @@ TEST_F(Cli, EstimateWritesRotationCsvOnFlatRecording) {
 }
 
 // The demo at 2 frames per second and 512 wide: the same pipeline at a fifth of the work, for
-// the sanitizer stage (the full demo is labelled slow). Measured: UKF 25.2 dB, refined 36.9 dB.
+// the sanitizer stage (the full demo is labelled slow). Measured with the smoothed UKF (the
+// default): UKF 24.6 dB, refined 35.0 dB (25.2 and 36.9 dB with --smooth off).
 TEST_F(Cli, DemoRunsAtALowFrameRate) {
   const CliRun r = runCli("demo --frame-rate 2 --width 512 --out-dir " + path("demo"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -104,10 +108,10 @@ TEST_F(Cli, DemoRunsWithoutInputFiles) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"panorama.png", "rot.csv", "rot_refined.csv", "rpy.png", "metrics.json"})
     EXPECT_TRUE(fs::exists(dir_ / "demo" / f)) << f;
-  // Stitched with the filter's rotations (about 2 deg off), the panorama still matches the
-  // built-in world (24.6 dB); a convention error anywhere in the chain (axes, panorama layout,
-  // clock) misplaces the content and falls far below the bound. Registered from the frames,
-  // it gains 10 dB (measured 34.6 dB; the true rotations give 42.6 dB).
+  // Stitched with the smoothed filter's rotations (about 2 deg off), the panorama still
+  // matches the built-in world (24.1 dB); a convention error anywhere in the chain (axes,
+  // panorama layout, clock) misplaces the content and falls far below the bound. Registered
+  // from the frames, it gains 10 dB (measured 35.0 dB; the true rotations give 42.6 dB).
   std::ifstream in(dir_ / "demo" / "metrics.json");
   const auto metrics = nlohmann::json::parse(in);
   const auto& psnr = metrics["panorama"]["psnr_vs_world_db"];
@@ -137,10 +141,23 @@ TEST_F(Cli, EstimateOnRealDataReportsFaultsAndAccuracy) {
   EXPECT_NE(r.output.find("wz       flat_line"), std::string::npos) << r.output;
   std::ifstream in(path("m.json"));
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  for (const char* key : {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg",
-                          "yaw_rms_deg", "faults", "flat_line"})
+  for (const char* key :
+       {"geodesic_mean_deg", "geodesic_rms_deg", "roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg",
+        "tilt_mean_deg", "heading_mean_deg", "faults", "flat_line"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   EXPECT_GT(fs::file_size(path("rpy.png")), 10000u);
+  // A whole file is smoothed by default; --smooth off gives the causal filter, whose tilt
+  // error is larger.
+  const auto smoothed = nlohmann::json::parse(json);
+  EXPECT_EQ(smoothed["smoothing"], "rts");
+  const CliRun off = runCli("estimate --imu " + test::imuFile(4).string() + " --vicon " +
+                            test::viconFile(4).string() + " --smooth off --out " +
+                            path("rot_off.csv") + " --metrics " + path("m_off.json"));
+  ASSERT_EQ(off.exit_code, 0) << off.output;
+  std::ifstream in_off(path("m_off.json"));
+  const auto causal = nlohmann::json::parse(in_off);
+  EXPECT_EQ(causal["smoothing"], "off");
+  EXPECT_LT(smoothed["tilt_mean_deg"].get<double>(), causal["tilt_mean_deg"].get<double>());
 }
 
 }  // namespace

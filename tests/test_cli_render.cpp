@@ -201,8 +201,13 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
 }
 
 /// |offset - 0.120 s| that `ukfpano run` finds for the fixture against the UKF's rotations of
-/// set 8 (printed to 0.1 ms). Measured 4.2 ms (+0.1242 s, 2026-12-15); 14 % margin (was 10 ms).
-constexpr double kRunOffsetErrorS = 0.0048;
+/// set 8 (printed to 0.1 ms), smoothed by default. Measured 8.0 ms (+0.1280 s, 2026-12-15);
+/// 15 % margin. The causal filter's rotations (`--smooth off`) give 4.2 ms (+0.1242 s). Not a
+/// smoother error (issue 18): the fixture is rendered from Vicon, and both rotation logs of
+/// set 8 fit Vicon best 10 ms later (t_vicon = t_imu + 0.010 s, docs/filter.md, Smoothing),
+/// so against them the frames' offset is 0.130 s, which the smoothed rotations give within
+/// 2.0 ms and the causal ones within 5.8 ms. The bound is against the fixture's stated 0.120 s.
+constexpr double kRunOffsetErrorS = 0.0092;
 
 /// `run --lens-out` writes a self-calibrated lens; with the lens given (here the default
 /// model of 320 x 240 frames) there is none to write: one line, exit 2, no output.
@@ -512,9 +517,9 @@ TEST_F(CliRender, StreamedRenderEqualsTheGatheredRender) {
 
 /// Karma end to end (docs/real-recordings.md): one MP4 as both the IMU and the frames, no lens
 /// (self-calibrated from the final pan), the clocks taken as the MP4's one timeline.
-/// Measured 2026-12-15: f 583.9 px (fisheye, from the 18 frames of the pan), a strip 102 deg
-/// wide, seams 22.9 -> 24.2 dB over 351 pairs (the same through the given 580 px lens), one
-/// rotation-inconsistent span, 0.90-12.05 s.
+/// Measured 2026-12-15 with the causal filter's rotations: f 583.9 px (fisheye, from the 18
+/// frames of the pan), a strip 102 deg wide, seams 22.9 -> 24.2 dB over 351 pairs (the same
+/// through the given 580 px lens), one rotation-inconsistent span, 0.90-12.05 s.
 constexpr double kKarmaMinStripDeg = 85.0, kKarmaMaxStripDeg = 120.0;
 constexpr std::size_t kKarmaMinSeamPairs = 300;
 /// The focal length measured independently on the final pan (data README: about 580 px/rad at
