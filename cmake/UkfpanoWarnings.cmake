@@ -32,4 +32,8 @@ function(ukfpano_library name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)
   ukfpano_warnings(ukfpano_${name})
+  # Unity build: each batch parses Eigen, OpenCV and Ceres once (CI builds everything twice).
+  # A file whose anonymous-namespace types end up in a class of the batch opts out with
+  # SKIP_UNITY_BUILD_INCLUSION; helpers two files need live in one private header instead.
+  set_target_properties(ukfpano_${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 endfunction()

@@ -23,3 +23,6 @@ ukfpano_library(io
 )
 target_link_libraries(ukfpano_io PUBLIC ukfpano::core ukfpano::filter nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::MATIO ZLIB::ZLIB)
+# Its reader class holds an anonymous-namespace type, which a unity batch would flag
+# (-Wsubobject-linkage).
+set_source_files_properties(src/cam_stream.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -9,3 +9,6 @@ ukfpano_library(sim STATIC
 target_link_libraries(ukfpano_sim PUBLIC ukfpano::filter ukfpano::render
   PRIVATE ukfpano_shaders)
 target_compile_options(ukfpano_sim PRIVATE -Wno-missing-field-initializers)
+# A lambda of its Impl captures an anonymous-namespace type, which a unity batch would flag
+# (-Wsubobject-linkage).
+set_source_files_properties(src/synth_gpu.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

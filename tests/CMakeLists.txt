@@ -105,7 +105,7 @@ ukfpano_tests(test_lens_file LABELS unit)
 ukfpano_test(test_alignment LIBS ukfpano::align ukfpano::media ukfpano::sim)
 ukfpano_tests(test_alignment LABELS unit
   FILTER "-TimeAlignment.RecoversKnownOffsetsOnViconSets:TimeAlignment.FindsTheSharedFixtureOffset:TimeAlignment.RefusesWhenTheCameraDoesNotMove:TimeAlignment.RecoversAKnownOffsetThroughEveryCameraModel")
-ukfpano_tests(test_alignment LABELS unit dataset FILTER "TimeAlignment.FindsTheSharedFixtureOffset")
+ukfpano_tests(test_alignment LABELS unit dataset slow FILTER "TimeAlignment.FindsTheSharedFixtureOffset")
 ukfpano_tests(test_alignment LABELS unit slow FILTER "TimeAlignment.RefusesWhenTheCameraDoesNotMove")
 ukfpano_tests(test_alignment LABELS unit slow
   FILTER "TimeAlignment.RecoversAKnownOffsetThroughEveryCameraModel")
@@ -156,7 +156,11 @@ ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
   FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")
 ukfpano_test(test_bad_inputs LIBS ukfpano::media ukfpano::opencv PkgConfig::MATIO_TESTS)
 add_dependencies(test_bad_inputs ukfpano)
-ukfpano_tests(test_bad_inputs LABELS cli)
+# The loader sweep runs in-process (under the sanitizers too); the command sweep, 450 runs of
+# the program, is the CLI's contract (one line, exit 2, no output) and runs in Release only:
+# under the sanitizers it took 124 s of the stage's 350 test-seconds.
+ukfpano_tests(test_bad_inputs LABELS cli FILTER "-EveryCommand/BadCommandInputs.*")
+ukfpano_tests(test_bad_inputs LABELS cli slow FILTER "EveryCommand/BadCommandInputs.*")
 
 # The embedding example, in-tree, with the validation layer required.
 add_test(NAME EmbedStage.InTree COMMAND embed_stage --require-validation)

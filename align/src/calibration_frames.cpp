@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "text_format.hpp"
 #include "ukfpano/filter/interpolation.hpp"
 
 namespace ukfpano::align::detail {
@@ -12,7 +13,7 @@ namespace {
 
 /// Fewer turning frames than this: calibrate on every frame (their refusal says why).
 constexpr std::size_t kMinTurningFrames = 3;
-constexpr double kRad = 3.14159265358979323846 / 180.0;
+using detail::kRad;
 
 }  // namespace
 

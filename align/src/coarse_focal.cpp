@@ -4,12 +4,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "text_format.hpp"
 #include "ukfpano/core/parallel.hpp"
 
 namespace ukfpano::align::detail {
 namespace {
 
-constexpr double kRad = 3.14159265358979323846 / 180.0;
+using detail::kRad;
 /// A pair turns by at least this (so the motion dominates the prior's relative error, ~0.3 deg
 /// between consecutive UKF frames) and by at most this fraction of the starting lens' half
 /// diagonal field (so the frames still overlap), within kMaxPartnerSteps frames.

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "parabolic_minimum.hpp"
+#include "text_format.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/filter/imu_to_camera.hpp"
 
@@ -224,11 +225,7 @@ class Problem {
   double c_;
 };
 
-std::string fixed(double v, int digits) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
+using detail::fixed;
 
 }  // namespace
 

@@ -7,13 +7,14 @@
 #include <numeric>
 
 #include "stage_progress.hpp"
+#include "text_format.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 
 namespace ukfpano::align::detail {
 namespace {
 
-constexpr double kRad = 3.14159265358979323846 / 180.0;
+using detail::kRad;
 constexpr int kSpreadCells = 4;  ///< inliers spread over a kSpreadCells^2 grid of frame i
 /// "Many matches": a pair with this many times min_inliers ratio-test matches that fits no
 /// rotation is evidence of parallax or motion, not of missing overlap.

@@ -13,6 +13,7 @@
 #include "pair_links.hpp"
 #include "rotation_solve.hpp"
 #include "stage_progress.hpp"
+#include "text_format.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/interpolation.hpp"
@@ -24,7 +25,7 @@ using detail::FramePair;
 using detail::PairLink;
 using detail::PairOutcome;
 
-constexpr double kRad = 3.14159265358979323846 / 180.0;
+using detail::kRad;
 /// Solve-and-reject rounds, and the rejection bound in medians of the pairs' residual RMS.
 constexpr int kRejectionRounds = 2;
 constexpr double kRejectionMedians = 3.0;
@@ -172,11 +173,7 @@ void reportLinks(const std::vector<PairLink>& links, const std::vector<FramePair
       inconsistentSpans(r.frame_times, r.frame_index, inconsistent, conclusive);
 }
 
-std::string fixed(double v, int digits) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+using detail::fixed;
 
 /// The largest angle between two frames' optical axes (camera +x), deg.
 double largestAxisTurnDeg(const std::vector<Eigen::Matrix3d>& R_world_cam) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "parabolic_minimum.hpp"
+#include "text_format.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/filter/interpolation.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
@@ -102,11 +103,7 @@ float pairCost(const Level& L, std::size_t i, std::size_t j, const glm::mat3& R_
   return float(1.0 - cov / std::sqrt(va * vb));
 }
 
-std::string fixed(double v, int digits) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+using detail::fixed;
 
 struct Pair {
   std::uint32_t i, j;

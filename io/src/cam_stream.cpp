@@ -16,16 +16,10 @@
 namespace ukfpano::io {
 namespace {
 
-/// MAT 5 element types (MATLAB "MAT-File Format", table 1-1) read here.
-enum : std::uint32_t { kMiUint8 = 2, kMiMatrix = 14, kMiCompressed = 15 };
+using namespace mat5;
 
 /// Compressed bytes read from the file at a time.
 constexpr std::size_t kInputChunk = 1u << 20;
-
-std::uint32_t le32(const std::uint8_t* p) {
-  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
-         std::uint32_t(p[3]) << 24;
-}
 
 /// The contents of one top-level element, front to back: inflated (miCOMPRESSED) or as stored
 /// (miMATRIX). Returns false when the element ends first; throws InputError on corrupt data.

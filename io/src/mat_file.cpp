@@ -32,18 +32,7 @@ constexpr std::uint32_t kInflateWindow = 64u << 10;
 /// byte): 1 cell, 2 struct, 3 object, 4 char, 5 sparse, 6-15 numeric; above 15 matio cannot read.
 enum : std::uint8_t { kMxChar = 4, kMxSparse = 5, kMxLastNumeric = 15, kComplexFlag = 0x08 };
 
-enum : std::uint32_t {
-  kMiInt8 = 1,
-  kMiInt32 = 5,
-  kMiUint32 = 6,
-  kMiMatrix = 14,
-  kMiCompressed = 15
-};
-
-std::uint32_t le32(const std::uint8_t* p) {
-  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
-         std::uint32_t(p[3]) << 24;
-}
+using namespace mat5;
 
 /// The header of a miMATRIX element's contents (array flags, dimensions, name), as far as
 /// `head` holds it, checked against `element_bytes`, the contents' declared size: matio

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "extension.hpp"
 #include "image_header.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/atomic_file.hpp"
@@ -15,11 +16,7 @@
 namespace ukfpano::media {
 namespace {
 
-std::string lowerExtension(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e;
-}
+using detail::lowerExtension;
 
 cv::Mat wrap(const Rgba8Image& img) {
   return cv::Mat(img.height, img.width, CV_8UC4, const_cast<std::uint8_t*>(img.pixels.data()));

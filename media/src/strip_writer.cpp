@@ -9,17 +9,14 @@
 #include <cstdio>
 #include <vector>
 
+#include "extension.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::media {
 namespace {
 
-std::string lowerExtension(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
+using detail::lowerExtension;
 
 }  // namespace
 

@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 namespace ukfpano::render {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 /// Added to every angular radius: covers float round-off in the shader's own directions.
 constexpr double kMarginRad = 1e-3;
 
@@ -19,8 +19,8 @@ double angle(const glm::dvec3& a, const glm::dvec3& b) {
 }
 
 double wrapPi(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a < -kPi) a += 2 * kPi;
+  while (a > std::numbers::pi) a -= 2 * std::numbers::pi;
+  while (a < -std::numbers::pi) a += 2 * std::numbers::pi;
   return a;
 }
 
@@ -80,7 +80,7 @@ std::array<glm::dvec3, 4> frustumNormals(const CameraModel& cam) {
         borderRange(rays, [](const glm::dvec3& r) { return std::atan2(r.y, r.x); });
     const auto [e_min, e_max] =
         borderRange(rays, [](const glm::dvec3& r) { return std::atan2(r.z, r.x); });
-    if (!ahead || a_max - a_min >= kPi || e_max - e_min >= kPi) {
+    if (!ahead || a_max - a_min >= std::numbers::pi || e_max - e_min >= std::numbers::pi) {
       const glm::dvec3 pass(0.0);
       return {pass, pass, pass, pass};
     }
@@ -119,7 +119,7 @@ std::pair<glm::dvec3, double> frameCone(const CameraModel& cam) {
     // The largest angle to the axis lies on the border (the axis's antipode is off the frame).
     const auto [lo, hi] =
         borderRange(borderRays(cam), [&](const glm::dvec3& r) { return angle(axis, r); });
-    return {axis, std::min(hi, kPi)};
+    return {axis, std::min(hi, std::numbers::pi)};
   }
   double r = 0;
   for (float u : {-0.5f, (cam.width - 1) * 0.5f, w})
@@ -159,8 +159,8 @@ TileBins binFrames(const CompositeJob& job, const Region& region) {
   std::vector<Interval> col_azimuth(bins.tiles_x), row_latitude(bins.tiles_y);
   for (int tx = 0; tx < bins.tiles_x; ++tx) {
     const auto [c0, c1] = colRange(tx);
-    const double a0 = (0.5 - (c0 + 0.5) / pano.width) * 2 * kPi;
-    const double a1 = (0.5 - (c1 + 0.5) / pano.width) * 2 * kPi;
+    const double a0 = (0.5 - (c0 + 0.5) / pano.width) * 2 * std::numbers::pi;
+    const double a1 = (0.5 - (c1 + 0.5) / pano.width) * 2 * std::numbers::pi;
     col_azimuth[tx] = {0.5 * (a0 + a1), 0.5 * (a0 - a1) + kMarginRad};
   }
   for (int ty = 0; ty < bins.tiles_y; ++ty) {
@@ -176,7 +176,7 @@ TileBins binFrames(const CompositeJob& job, const Region& region) {
       double r = 0;
       for (int c : {c0, c1})
         for (int rr : {r0, r1}) r = std::max(r, angle(centre, dir(c, rr)));
-      r = std::min(r + kMarginRad, kPi / 2);
+      r = std::min(r + kMarginRad, std::numbers::pi / 2);
       tiles[std::size_t(ty) * bins.tiles_x + tx] = {centre, r, std::sin(r), std::cos(r)};
     }
   }
@@ -194,8 +194,9 @@ TileBins binFrames(const CompositeJob& job, const Region& region) {
     const glm::dvec3 axis = R * axis_cam;
     const double lat = std::asin(std::clamp(axis.z, -1.0, 1.0));
     const double az = std::atan2(axis.y, axis.x);
-    const bool has_pole = std::abs(lat) + frame_radius >= kPi / 2;
-    const double az_half = has_pole ? kPi : std::asin(std::sin(frame_radius) / std::cos(lat));
+    const bool has_pole = std::abs(lat) + frame_radius >= std::numbers::pi / 2;
+    const double az_half =
+        has_pole ? std::numbers::pi : std::asin(std::sin(frame_radius) / std::cos(lat));
     for (int tx = 0; tx < bins.tiles_x; ++tx)
       col_ok[tx] =
           has_pole || std::abs(wrapPi(col_azimuth[tx].mid - az)) <= col_azimuth[tx].half + az_half;
@@ -209,7 +210,7 @@ TileBins binFrames(const CompositeJob& job, const Region& region) {
         const TileGeometry& g = tiles[t];
         bool hit = true;
         for (int i = 0; i < 4 && hit; ++i) hit = glm::dot(n[i], g.centre) >= -g.sin_radius;
-        if (hit && cone_test && frame_radius + g.radius < kPi)
+        if (hit && cone_test && frame_radius + g.radius < std::numbers::pi)
           hit = glm::dot(axis, g.centre) >= cos_frame * g.cos_radius - sin_frame * g.sin_radius;
         if (hit) lists[t].push_back(static_cast<std::uint32_t>(k));
       }
