@@ -18,7 +18,7 @@ namespace {
 using detail::parabolicMinimum;
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using detail::kRad;
 constexpr double kPriorBiasRadS2 = 1.0;  ///< prior variance of the bias, (rad/s)^2
 constexpr int kGaussNewtonIterations = 12;
 constexpr int kBiasIterations = 4;
@@ -104,7 +104,7 @@ struct Fit {
 class Problem {
  public:
   Problem(std::vector<PairData> pairs, const Gyro& gyro, const ImuToCameraOptions& o)
-      : pairs_(std::move(pairs)), gyro_(gyro), c_(o.robust_deg * kDeg) {}
+      : pairs_(std::move(pairs)), gyro_(gyro), c_(o.robust_deg * kRad) {}
 
   std::size_t size() const { return pairs_.size(); }
 
@@ -250,7 +250,7 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
   }
   ImuToCamera out;
   out.pairs = usable.size();
-  out.max_rotation_deg = max_rotation / kDeg;
+  out.max_rotation_deg = max_rotation / kRad;
   if (usable.size() < o.min_pairs)
     return Failure{"only " + std::to_string(usable.size()) + " frame pairs with an image " +
                    "rotation and gyro samples over the whole offset search range (need " +
@@ -271,7 +271,7 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
   const std::size_t best_k =
       std::size_t(std::min_element(coarse.begin(), coarse.end()) - coarse.begin());
   const double best_coarse = -o.search_s + double(best_k) * o.coarse_step_s;
-  const double epsilon = 0.5 * std::pow(o.noise_floor_deg * kDeg, 2);
+  const double epsilon = 0.5 * std::pow(o.noise_floor_deg * kRad, 2);
   double other = std::numeric_limits<double>::max();
   for (int k = 0; k < n_coarse; ++k)
     if (std::abs(-o.search_s + k * o.coarse_step_s - best_coarse) > kUniquenessWindowS)
@@ -312,9 +312,9 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
   for (std::size_t k = 0; k < problem.size(); ++k)
     sum_sq += std::pow(problem.norm(k, problem.residual(k, th[k], free.R, free.b)), 2);
   const double n = double(problem.size());
-  out.residual_rms_deg = std::sqrt(sum_sq / n) / kDeg;
+  out.residual_rms_deg = std::sqrt(sum_sq / n) / kRad;
   const double sigma2 =
-      std::max(sum_sq / std::max(1.0, 3 * n - 6), std::pow(o.noise_floor_deg * kDeg, 2) / 3.0);
+      std::max(sum_sq / std::max(1.0, 3 * n - 6), std::pow(o.noise_floor_deg * kRad, 2) / 3.0);
   // A weak prior (a rotation is never more uncertain than ~pi, a bias than ~1 rad/s) instead of
   // a pseudo-inverse: a direction the motion leaves free then gets ~pi of variance without
   // leaking it, through round-off in the eigenvectors, into the directions it fixes.
@@ -323,7 +323,7 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
   const Mat6 covariance = (information / sigma2 + Mat6(prior.asDiagonal())).inverse();
   const Mat3 C = covariance.topLeftCorner<3, 3>();
   for (int a = 0; a < 3; ++a) {
-    out.axis_uncertainty_deg(a) = std::sqrt(std::max(0.0, C.trace() - C(a, a))) / kDeg;
+    out.axis_uncertainty_deg(a) = std::sqrt(std::max(0.0, C.trace() - C(a, a))) / kRad;
     out.constrained[std::size_t(a)] = out.axis_uncertainty_deg(a) < o.constrained_deg;
   }
   if (!out.constrained[0] && !out.constrained[1] && !out.constrained[2])
@@ -350,7 +350,7 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
     if (out.constrained[std::size_t(a)])
       out.mapping_angle_deg =
           std::max(out.mapping_angle_deg,
-                   std::acos(std::clamp(best.R.row(a).dot(free.R.row(a)), -1.0, 1.0)) / kDeg);
+                   std::acos(std::clamp(best.R.row(a).dot(free.R.row(a)), -1.0, 1.0)) / kRad);
   out.mapping_fits = best.cost + epsilon <= o.tie_ratio * (free.cost + epsilon);
   const auto sameOnConstrained = [&](const Mat3& P) {
     for (int a = 0; a < 3; ++a)
