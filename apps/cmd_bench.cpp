@@ -91,7 +91,8 @@ void printRefineRow(const json& r) {
       st["solve"].get<double>(), st["time_offset"].get<double>(), e["prior_mean"].get<double>(),
       e["prior_max"].get<double>(), e["mean"].get<double>(), e["max"].get<double>());
   if (r.contains("psnr_db"))
-    std::printf(", PSNR %.1f -> %.1f dB (truth rotations %.1f dB)",
+    std::printf(", PSNR at %dx%d %.1f -> %.1f dB (truth rotations %.1f dB)",
+                r["psnr_db"]["width"].get<int>(), r["psnr_db"]["height"].get<int>(),
                 r["psnr_db"]["prior"].get<double>(), r["psnr_db"]["refined"].get<double>(),
                 r["psnr_db"]["truth"].get<double>());
   std::printf("\n");
@@ -190,6 +191,12 @@ Action addBenchCommand(CLI::App& app) {
   ref->add_option("--threads", a->refine.threads, "worker threads (0: one per core)")
       ->check(CLI::Range(0u, 256u));
   ref->add_flag("--cpu", a->refine.renderer.cpu, "CPU reference renderer for the PSNR panoramas");
+  ref->add_option("--width", a->refine.width,
+                  "width of the PSNR panoramas (height = width / 2; default: the frames' "
+                  "own resolution, 2 pi fx)")
+      ->check(CLI::Range(64, 16384));
+  ref->add_option("--sharpen", a->refine.sharpen, "their interpolation prefilter amount")
+      ->check(CLI::Range(0.0, 0.45));
   ref->add_option("--images", a->refine.images_dir,
                   "write the panoramas (truth, UKF, refined rotations) and crops here");
   CLI::App* pipe = bench->add_subcommand(

@@ -1,6 +1,7 @@
 // Renderer: geometry properties, conservative binning, and GPU output against the CPU
 // reference of the same math (sizes, projections, camera models, blend modes, batches).
 #include <cmath>
+#include <numbers>
 
 #include "lens_support.hpp"
 #include "render_support.hpp"
@@ -76,6 +77,26 @@ TEST(Geometry, PinholeFollowsTheDataReadme) {
   EXPECT_LT(projectToCamera(cam, glm::normalize(glm::vec3(1, 0, 0.1f)))->y, 119.5f);
   EXPECT_FALSE(projectToCamera(cam, {-1, 0, 0}).has_value());
   EXPECT_FALSE(projectToCamera(cam, {0, 1, 0}).has_value());
+}
+
+/// Even rounding of 2 pi fx moves the width by at most 1 px of about 1700: relative 1e-3.
+constexpr double kNativeWidthRelative = 1e-3;
+
+TEST(Geometry, NativePanoramaWidthSpansOneFramePixelPerPanoramaPixel) {
+  // The equiangular camera sees 60 deg over 320 px: six frame widths round the equator.
+  EXPECT_EQ(nativePanoramaWidth(defaultEquiangular()), 1920);
+  EXPECT_EQ(nativePanoramaWidth(defaultPinhole()), 1742);  // 2 pi 277.128 = 1741.2
+  for (const CameraModel& cam : {defaultPinhole(), defaultEquiangular(), test::wideFisheye(),
+                                 test::sharpFisheye(), test::barrelRadTan()}) {
+    const int w = nativePanoramaWidth(cam);
+    EXPECT_EQ(w % 2, 0) << toString(cam.kind);
+    // One pixel step on the optical axis against one panorama pixel at the equator.
+    const glm::vec3 a = cameraRay(cam, cam.cx, cam.cy), b = cameraRay(cam, cam.cx + 1.0f, cam.cy);
+    const double frame_px_rad =
+        std::atan2(double(glm::length(glm::cross(a, b))), double(glm::dot(a, b)));
+    EXPECT_NEAR(frame_px_rad * w / (2.0 * std::numbers::pi), 1.0, kNativeWidthRelative)
+        << toString(cam.kind);
+  }
 }
 
 /// Lens round trips (pixels): camera pixel -> ray -> pixel through the fixed Newton

@@ -635,11 +635,13 @@ def registration_tables(reg, refine=None):
         L += ["", "ukfpano: `ukfpano bench refine` (the IMU's UKF estimate as the prior, refined "
               "from the frames), %s thread%s; its time is the registration (pairs, detection, "
               "matching, verification, the solve), like the peers'; the camera clock offset, "
-              "estimated from the frames and the UKF before it, is in the notes. PSNR: 2048x1024 "
-              "feather panoramas against the world after removing the one global rotation "
-              "(rendered on %s). Errors as that command reports them. Its prior row is the UKF "
-              "alone." % (refine.get("threads", "?"), "" if refine.get("threads") == 1 else "s",
-                          refine.get("renderer", "?"))]
+              "estimated from the frames and the UKF before it, is in the notes. PSNR: feather "
+              "panoramas at the frames' own resolution (the width in the notes; "
+              "[rendering.md](rendering.md#resolution)) against the world after removing the "
+              "one global rotation (rendered on %s). Errors as that command reports them. Its "
+              "prior row is the UKF alone." % (
+                  refine.get("threads", "?"), "" if refine.get("threads") == 1 else "s",
+                  refine.get("renderer", "?"))]
         ours = {r["name"]: r for r in refine["results"]}
     L += ["", "| frame set | tool | time | frames registered | mean error | max error | notes |",
           "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -658,8 +660,10 @@ def registration_tables(reg, refine=None):
             if "pairs_verified" in r:
                 notes.append("%d of %d pairs verified" % (r["pairs_verified"], r["pairs_tried"]))
             if "psnr_db" in r:
-                notes.append("PSNR %.1f -> %.1f dB (Vicon rotations %.1f dB)" % (
-                    r["psnr_db"]["prior"], r["psnr_db"]["refined"], r["psnr_db"]["truth"]))
+                p = r["psnr_db"]
+                size = ("at %dx%d " % (p["width"], p["height"])) if "width" in p else ""
+                notes.append("PSNR %s%.1f -> %.1f dB (Vicon rotations %.1f dB)" % (
+                    size, p["prior"], p["refined"], p["truth"]))
             L.append("| %s | ukfpano bench refine (IMU prior + images) | %.2f s | %d / %d | "
                      "%.3f deg | %.3f deg | %s |" % (label, r.get("refine_s", r["total_s"]), r["frames_registered"],
                                                     r["frames"], e["mean"], e["max"],

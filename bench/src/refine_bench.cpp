@@ -125,7 +125,8 @@ void degradeFrames(FrameStack& frames, double noise_sigma, int blur_px, unsigned
 }
 
 RegistrationScore scoreRegistration(const RegistrationCase& c, const align::Registration& r,
-                                    double prior_offset_s, render::Renderer* renderer, int width) {
+                                    double prior_offset_s, render::Renderer* renderer,
+                                    std::optional<int> pano_width, float sharpen) {
   std::vector<Quat> truth, prior, refined;
   for (std::size_t k = 0; k < r.frame_index.size(); ++k) {
     const auto q_truth = interpolateRotation(
@@ -141,10 +142,11 @@ RegistrationScore scoreRegistration(const RegistrationCase& c, const align::Regi
   s.prior = gaugeFreeErrors(prior, truth);
   s.refined = gaugeFreeErrors(refined, truth);
   if (!renderer) return s;
+  const int width = pano_width.value_or(render::nativePanoramaWidth(c.camera));
   const Rgba8Image world_small = media::resizeArea(c.world, width, width / 2);
   // As run and render stitch them: sharpened first (render/prefilter.hpp).
   FrameStack sharpened = c.frames;
-  render::sharpenFrames(sharpened, render::kDefaultSharpen);
+  render::sharpenFrames(sharpened, sharpen);
   s.psnr_truth_db =
       psnrOf(*renderer, c, sharpened, c.truth, c.truth_offset_s, world_small, width, s.pano_truth);
   s.psnr_prior_db = psnrOf(*renderer, c, sharpened, inTruthWorld(c.prior, s.prior.q_estimate_truth),
@@ -181,7 +183,8 @@ json refineBenchmark(const RefineBenchOptions& o, const std::function<void(const
     if (!reg) throw std::runtime_error(c.name + ": " + reg.reason());
     const double refine_s = refine_time.seconds();
     const double total_s = total.seconds();
-    const RegistrationScore s = scoreRegistration(c, *reg, offset->offset_s, renderer.get());
+    const RegistrationScore s =
+        scoreRegistration(c, *reg, offset->offset_s, renderer.get(), o.width, o.sharpen);
     const align::RegistrationReport& rep = reg->report;
     json j = {{"name", c.name},
               {"frames", c.frames.count()},
@@ -209,7 +212,9 @@ json refineBenchmark(const RefineBenchOptions& o, const std::function<void(const
     if (s.psnr_refined_db) {
       j["psnr_db"] = {{"truth", *s.psnr_truth_db},
                       {"prior", *s.psnr_prior_db},
-                      {"refined", *s.psnr_refined_db}};
+                      {"refined", *s.psnr_refined_db},
+                      {"width", s.pano_truth.width},
+                      {"height", s.pano_truth.height}};
       if (!o.images_dir.empty()) writeImages(o.images_dir, c.name, s);
     }
     if (row) row(j);

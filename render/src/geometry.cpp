@@ -98,6 +98,11 @@ int naturalHeight(Projection p, int width, float lat_max_rad) {
   return std::max(1, static_cast<int>(std::lround(width * std::tan(lat_max_rad) / kPi)));
 }
 
+int nativePanoramaWidth(const CameraModel& camera) {
+  UKFPANO_ENSURE(camera.fx > 0.0f);
+  return 2 * std::max(1, static_cast<int>(std::lround(kPi * double(camera.fx))));
+}
+
 CameraModel defaultPinhole() { return CameraModel{}; }
 
 CameraModel defaultEquiangular() {

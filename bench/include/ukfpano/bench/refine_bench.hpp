@@ -11,6 +11,7 @@
 
 #include "ukfpano/align/registration.hpp"
 #include "ukfpano/filter/evaluation.hpp"
+#include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/renderer.hpp"
 
 namespace ukfpano::bench {
@@ -42,11 +43,13 @@ struct RegistrationScore {
 };
 
 /// Errors of the prior and of the refined rotations against the truth at the frames' capture
-/// times; with a renderer, also the PSNR of feather panoramas (width x width / 2) against the
-/// world after removing each one's global rotation (with the truth rotations as the reference).
+/// times; with a renderer, also the PSNR of feather panoramas (width x width / 2, by default the
+/// frames' own resolution, render::nativePanoramaWidth) against the world after removing each
+/// one's global rotation (with the truth rotations as the reference).
 RegistrationScore scoreRegistration(const RegistrationCase& c, const align::Registration& r,
                                     double prior_offset_s, render::Renderer* renderer = nullptr,
-                                    int width = 2048);
+                                    std::optional<int> width = {},
+                                    float sharpen = render::kDefaultSharpen);
 
 struct RefineBenchOptions {
   std::filesystem::path data;             ///< dataset folder
@@ -54,6 +57,8 @@ struct RefineBenchOptions {
   bool fixture = true;
   unsigned threads = 0;
   bool psnr = true;
+  std::optional<int> width;                 ///< of the PSNR panoramas; default: native
+  float sharpen = render::kDefaultSharpen;  ///< their interpolation prefilter
   /// When set: each workload's panoramas (truth, UKF, refined rotations) and a crop of each
   /// around the covered region's centre, as PNG files here.
   std::filesystem::path images_dir;

@@ -85,6 +85,13 @@ struct CameraModel {
   float limit = 0.0f;
 };
 
+/// The frames' own resolution as a panorama width: the equirect width whose pixels span at the
+/// equator the angle one frame pixel spans on the optical axis, 2 pi fx (fx in px/rad there
+/// for every kind), rounded to an even width. Wider panoramas hold detail no frame recorded
+/// (measured against a world image, the loss is the camera's, not the stitch's); narrower ones
+/// are minified (docs/rendering.md#resolution).
+int nativePanoramaWidth(const CameraModel& camera);
+
 /// The default camera (docs/conventions.md): pinhole 320 x 240, f = 160 / tan(30 deg).
 CameraModel defaultPinhole();
 /// The course's angle-linear model: 60 x 45 deg over 320 x 240 (angle linear in pixels).
