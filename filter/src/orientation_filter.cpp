@@ -92,15 +92,6 @@ struct OrientationFilter::Impl {
     }
   }
 
-  /// The first record, or one after a re-initialisation: nothing links it to what came before.
-  template <int N>
-  void recordStart(const QuaternionUkf<N>& f) {
-    detail::ForwardStep<N> start;
-    start.x_predicted = f.state();
-    start.P_predicted = f.covariance();
-    recordStep(f, start);
-  }
-
   template <int N>
   std::vector<detail::ForwardStep<N>>& steps(const QuaternionUkf<N>&) {
     if constexpr (N == 3)
@@ -109,12 +100,28 @@ struct OrientationFilter::Impl {
       return pass->steps6;
   }
 
-  /// Records the sample just processed; `link` holds the prediction into it (if any).
+  /// The first record, or one after a re-initialisation: nothing links it to what came before.
   template <int N>
-  void recordStep(const QuaternionUkf<N>& f, detail::ForwardStep<N>& link) {
+  void recordStart(const QuaternionUkf<N>& f) {
+    detail::ForwardStep<N>& start = steps(f).emplace_back();
+    start.x_predicted = start.x_filtered = f.state();
+    start.P_predicted = start.P_filtered = f.covariance();
+  }
+
+  /// One sample through step(): its record is filled in place in the forward pass when one is
+  /// attached (no copy of the ~1 KB record per sample), else in a scratch record.
+  template <int N>
+  StepKind stepAndRecord(QuaternionUkf<N>& f, double dt, const Vec3& gyro, const Vec3& accel,
+                         std::uint8_t faults) {
+    if (!pass) {
+      detail::ForwardStep<N> scratch;
+      return step(f, dt, gyro, accel, faults, scratch);
+    }
+    detail::ForwardStep<N>& link = steps(f).emplace_back();
+    const StepKind kind = step(f, dt, gyro, accel, faults, link);
     link.x_filtered = f.state();
     link.P_filtered = f.covariance();
-    steps(f).push_back(link);
+    return kind;
   }
 
   /// A refused sample changes nothing: the identity link (x_pred = x, C = P, so the smoother
@@ -211,16 +218,10 @@ struct OrientationFilter::Impl {
     }
     const double dt = t - last.t;
     StepKind kind;
-    if (auto* f6 = std::get_if<QuaternionUkf<6>>(&ukf)) {
-      detail::ForwardStep<6> link;
-      kind = step(*f6, dt, gyro, accel, faults, link);
-      if (pass) recordStep(*f6, link);
-    } else {
-      auto& f3 = std::get<QuaternionUkf<3>>(ukf);
-      detail::ForwardStep<3> link;
-      kind = step(f3, dt, gyro, accel, faults, link);
-      if (pass) recordStep(f3, link);
-    }
+    if (auto* f6 = std::get_if<QuaternionUkf<6>>(&ukf))
+      kind = stepAndRecord(*f6, dt, gyro, accel, faults);
+    else
+      kind = stepAndRecord(std::get<QuaternionUkf<3>>(ukf), dt, gyro, accel, faults);
     last.t = t;
     record(kind);
     return last;

@@ -8,76 +8,40 @@
 namespace ukfpano {
 
 namespace {
-/// Below this half-angle (rad) the series below are exact to double round-off (first omitted
-/// term < 1e-18); UKF sigma points and per-sample gyro increments almost always fall here,
-/// and the series are several times cheaper than libm's sin/cos/atan2.
-constexpr double kSeriesLimit = 0.06;
-}  // namespace
-
-Quat expMap(const Vec3& d) {
-  const double theta = d.norm();
-  const double half = 0.5 * theta;
-  double c, k;  // cos(theta/2), sin(theta/2)/theta
-  if (half < kSeriesLimit) {
-    const double x2 = half * half;
-    c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
-    k = 0.5 * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
-  } else {
-    c = std::cos(half);
-    k = std::sin(half) / theta;
-  }
-  return Quat(c, k * d.x(), k * d.y(), k * d.z());
-}
-
-Vec3 logMap(const Quat& q_in) {
-  // q and -q are the same rotation: pick w >= 0 so the angle is in [0, pi].
-  const Quat q = q_in.w() < 0.0 ? Quat(-q_in.w(), -q_in.x(), -q_in.y(), -q_in.z()) : q_in;
-  const Vec3 v = q.vec();
-  const double n = v.norm();
-  const double w = q.w();
-  // k = theta / sin(theta/2) = 2 atan2(n, w) / n; for small r = n / w, atan(r) / r by series.
-  double k;
-  if (n < kSeriesLimit * w) {
-    const double r2 = n * n / (w * w);
-    k = 2.0 / w *
-        (1.0 - r2 * (1.0 / 3 -
-                     r2 * (1.0 / 5 - r2 * (1.0 / 7 - r2 * (1.0 / 9 - r2 * (1.0 / 11 - r2 / 13))))));
-  } else {
-    k = 2.0 * std::atan2(n, w) / n;
-  }
-  return k * v;
-}
-
-Quat boxplus(const Quat& q, const Vec3& d) { return q * expMap(d); }
-
-Vec3 boxminus(const Quat& a, const Quat& b) { return logMap(b.conjugate() * a); }
-
-namespace {
 Mat3 skew(const Vec3& v) {
   Mat3 S;
   S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
   return S;
 }
-/// Below this angle (rad) the second-order Taylor coefficients are exact to round-off.
-constexpr double kJacobianSeriesLimit = 1e-4;
+/// Below this angle (rad) the series of the Jacobians' coefficients, to theta^6, are exact to
+/// double round-off (first omitted term < 5e-17); the smoother's tangent transports fall here.
+constexpr double kJacobianSeriesLimit = 0.06;
 }  // namespace
 
 Mat3 rightJacobian(const Vec3& d) {
   const double theta = d.norm();
   const Mat3 S = skew(d);
-  if (theta < kJacobianSeriesLimit) return Mat3::Identity() - 0.5 * S + S * S / 6.0;
   const double t2 = theta * theta;
-  return Mat3::Identity() - (1.0 - std::cos(theta)) / t2 * S +
-         (theta - std::sin(theta)) / (t2 * theta) * S * S;
+  double a, b;  // (1 - cos theta) / theta^2, (theta - sin theta) / theta^3
+  if (theta < kJacobianSeriesLimit) {
+    a = 0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0));
+    b = 1.0 / 6.0 - t2 / 120.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0));
+  } else {
+    a = (1.0 - std::cos(theta)) / t2;
+    b = (theta - std::sin(theta)) / (t2 * theta);
+  }
+  return Mat3::Identity() - a * S + b * S * S;
 }
 
 Mat3 rightJacobianInverse(const Vec3& d) {
   const double theta = d.norm();
   const Mat3 S = skew(d);
-  if (theta < kJacobianSeriesLimit) return Mat3::Identity() + 0.5 * S + S * S / 12.0;
   const double t2 = theta * theta;
-  return Mat3::Identity() + 0.5 * S +
-         (1.0 / t2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta))) * S * S;
+  // 1 / theta^2 - (1 + cos theta) / (2 theta sin theta) = 1/12 + t2/720 + t2^2/30240 + ...
+  const double c = theta < kJacobianSeriesLimit
+                       ? 1.0 / 12.0 + t2 / 720.0 * (1.0 + t2 / 42.0 * (1.0 + t2 / 40.0))
+                       : 1.0 / t2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  return Mat3::Identity() + 0.5 * S + c * S * S;
 }
 
 double angleBetween(const Quat& a, const Quat& b) {

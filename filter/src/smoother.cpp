@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "ukfpano/filter/detail/column_solve.hpp"
 #include "ukfpano/filter/detail/forward_pass.hpp"
 #include "ukfpano/filter/ukf.hpp"
 
@@ -11,11 +12,18 @@ namespace {
 /// Covariance moved from the tangent space at one mean to the space at another, reached by
 /// the rotation vector `d`: the rotation block by the Jacobian `J`, the bias block unchanged
 /// (Euclidean).
+/// T P T^T with T = diag(J, I), by blocks: the identity's products are left out.
 template <int N>
 Eigen::Matrix<double, N, N> transported(const Eigen::Matrix<double, N, N>& P, const Mat3& J) {
-  Eigen::Matrix<double, N, N> T = Eigen::Matrix<double, N, N>::Identity();
-  T.template topLeftCorner<3, 3>() = J;
-  return T * P * T.transpose();
+  Eigen::Matrix<double, N, N> out;
+  const Mat3 JPrr = J * P.template topLeftCorner<3, 3>();
+  out.template topLeftCorner<3, 3>().noalias() = JPrr * J.transpose();
+  if constexpr (N == 6) {
+    out.template topRightCorner<3, 3>().noalias() = J * P.template topRightCorner<3, 3>();
+    out.template bottomLeftCorner<3, 3>() = out.template topRightCorner<3, 3>().transpose();
+    out.template bottomRightCorner<3, 3>() = P.template bottomRightCorner<3, 3>();
+  }
+  return out;
 }
 
 /// The backward pass of Saerkkae 2008 (eqs. 14-17) over `steps`, from the last record.
@@ -43,7 +51,8 @@ void backwardPass(const std::vector<detail::ForwardStep<N>>& steps,
       x_s = here.x_filtered;
       P_s = here.P_filtered;
     } else {
-      const Cov G = llt.solve(next.cross.transpose()).transpose();  // C P^-1 (P symmetric)
+      const Cov G = detail::solveByColumns(llt, Cov(next.cross.transpose()))
+                        .transpose();  // C P^-1 (P symmetric)
       const typename Ukf::Tangent delta = Ukf::boxminusState(x_s, next.x_predicted);
       const Cov P_next = transported<N>(P_s, rightJacobianInverse(delta.template head<3>().eval()));
       typename Ukf::Tangent step = G * delta;

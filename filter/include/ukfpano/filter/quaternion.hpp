@@ -8,6 +8,7 @@
 /// (Sola et al. 2018, "A micro Lie theory", eqs. 25-28).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <optional>
 #include <span>
 
@@ -17,24 +18,62 @@ using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using Quat = Eigen::Quaterniond;
 
+namespace detail {
+/// Below this half-angle (rad) the series of expMap and logMap are exact to double round-off
+/// (first omitted term < 1e-18); UKF sigma points and per-sample gyro increments almost always
+/// fall here, and the series are several times cheaper than libm's sin/cos/atan2. Inline: the
+/// filter calls these tens of times per sample.
+inline constexpr double kSeriesLimit = 0.06;
+}  // namespace detail
+
 /// Exp: R^3 -> S^3. |d| is the rotation angle in radians; exact to round-off for any |d|,
 /// including |d| < 1e-8 (Taylor branch).
-Quat expMap(const Vec3& d);
+inline Quat expMap(const Vec3& d) {
+  const double theta = d.norm();
+  const double half = 0.5 * theta;
+  double c, k;  // cos(theta/2), sin(theta/2)/theta
+  if (half < detail::kSeriesLimit) {
+    const double x2 = half * half;
+    c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+    k = 0.5 * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
+  } else {
+    c = std::cos(half);
+    k = std::sin(half) / theta;
+  }
+  return Quat(c, k * d.x(), k * d.y(), k * d.z());
+}
 
 /// Log: S^3 -> R^3, the inverse of expMap on the shortest arc. Log(q) == Log(-q); the result
 /// has norm in [0, pi].
-Vec3 logMap(const Quat& q);
+inline Vec3 logMap(const Quat& q_in) {
+  // q and -q are the same rotation: pick w >= 0 so the angle is in [0, pi].
+  const Quat q = q_in.w() < 0.0 ? Quat(-q_in.w(), -q_in.x(), -q_in.y(), -q_in.z()) : q_in;
+  const Vec3 v = q.vec();
+  const double n = v.norm();
+  const double w = q.w();
+  // k = theta / sin(theta/2) = 2 atan2(n, w) / n; for small r = n / w, atan(r) / r by series.
+  double k;
+  if (n < detail::kSeriesLimit * w) {
+    const double r2 = n * n / (w * w);
+    k = 2.0 / w *
+        (1.0 - r2 * (1.0 / 3 -
+                     r2 * (1.0 / 5 - r2 * (1.0 / 7 - r2 * (1.0 / 9 - r2 * (1.0 / 11 - r2 / 13))))));
+  } else {
+    k = 2.0 * std::atan2(n, w) / n;
+  }
+  return k * v;
+}
 
 /// boxplus(q, d) = q * Exp(d).
-Quat boxplus(const Quat& q, const Vec3& d);
+inline Quat boxplus(const Quat& q, const Vec3& d) { return q * expMap(d); }
 
 /// boxminus(a, b) = Log(b^-1 a): the body-frame rotation vector that takes b to a.
-Vec3 boxminus(const Quat& a, const Quat& b);
+inline Vec3 boxminus(const Quat& a, const Quat& b) { return logMap(b.conjugate() * a); }
 
 /// Right Jacobian of SO(3) and its inverse (Sola et al. 2018, eqs. 143-146): for small e,
 /// Exp(d + e) ~ Exp(d) Exp(Jr(d) e) and Log(Exp(d) Exp(e)) ~ d + Jr(d)^-1 e. They move a
 /// covariance from the tangent space at one mean to that at another (the RTS smoother).
-/// Valid for |d| < pi; a Taylor branch for |d| < 1e-4 rad.
+/// Valid for |d| < pi; a Taylor branch for |d| < 0.06 rad.
 Mat3 rightJacobian(const Vec3& d);
 Mat3 rightJacobianInverse(const Vec3& d);
 

@@ -12,6 +12,7 @@
 
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/result.hpp"
+#include "ukfpano/filter/detail/column_solve.hpp"
 #include "ukfpano/filter/models.hpp"
 
 namespace ukfpano {
@@ -56,13 +57,10 @@ class QuaternionUkf {
       sigma_[j + N] = f(boxplusState(x_, -S.col(j)));
     }
     const AttitudeState guess = f(x_);
-    const std::optional<AttitudeState> mean = sigmaMean(guess);
+    const std::optional<AttitudeState> mean = sigmaMean(guess);  // fills deviation_
     if (!mean) return Failure{"the sigma-point mean did not converge"};
     Cov P = Cov::Zero();
-    for (int i = 0; i < kSigmaCount; ++i) {
-      deviation_[i] = boxminusState(sigma_[i], *mean);
-      P.noalias() += deviation_[i] * deviation_[i].transpose();
-    }
+    for (int i = 0; i < kSigmaCount; ++i) P.noalias() += deviation_[i] * deviation_[i].transpose();
     P_prior_ = P_;
     S_ = S;
     x_ = *mean;
@@ -84,8 +82,8 @@ class QuaternionUkf {
     Cov D;
     for (int j = 0; j < N; ++j) D.col(j) = deviation_[j] - deviation_[j + N];
     // S^-T D^T = (D S^-1)^T: one triangular solve.
-    const Cov SinvT_DT =
-        S_.template triangularView<Eigen::Lower>().transpose().solve(Cov(D.transpose()));
+    const Cov SinvT_DT = detail::solveByColumns(
+        S_.template triangularView<Eigen::Lower>().transpose(), Cov(D.transpose()));
     return 0.5 * P_prior_ * SinvT_DT;
   }
 
@@ -127,7 +125,8 @@ class QuaternionUkf {
     const Eigen::LLT<Mat3> llt(Pvv);
     if (llt.info() != Eigen::Success)
       return Failure{"the innovation covariance is not positive definite"};
-    Eigen::Matrix<double, N, 3> K = llt.solve(m.Pxz.transpose()).transpose();
+    Eigen::Matrix<double, N, 3> K =
+        detail::solveByColumns(llt, Eigen::Matrix<double, 3, N>(m.Pxz.transpose())).transpose();
     if (unobservable_axis) {
       const Vec3 u = unobservable_axis->normalized();
       K.template topRows<3>() -= u * (u.transpose() * K.template topRows<3>());
@@ -140,8 +139,12 @@ class QuaternionUkf {
     return {};
   }
 
+  /// A step with no rotation part keeps the quaternion as it is: the bias-only sigma points of
+  /// the 6-D state (columns 3-5 of the lower-triangular S) skip an exponential.
   static AttitudeState boxplusState(const AttitudeState& x, const Tangent& d) {
-    AttitudeState out{boxplus(x.q_world_body, d.template head<3>()).normalized(),
+    AttitudeState out{d.template head<3>().isZero(0.0)
+                          ? x.q_world_body
+                          : boxplus(x.q_world_body, d.template head<3>()).normalized(),
                       x.gyro_bias_rad_s};
     if constexpr (N == 6) out.gyro_bias_rad_s += d.template tail<3>();
     return out;
@@ -159,20 +162,29 @@ class QuaternionUkf {
 
   /// Iterative mean of the sigma set (Kraft sec. 3.4): the gradient-descent quaternion mean,
   /// started at f(x) which is within a few microradians of the answer; biases average linearly.
-  std::optional<AttitudeState> sigmaMean(const AttitudeState& guess) const {
+  /// Also leaves each point's deviation from the mean in deviation_ (Kraft's W'_i): the last
+  /// iteration's e_i = Log(mean_old^-1 q_i) less its step s, which is Log(mean^-1 q_i) to
+  /// O(|e_i| |s|) < 1e-10 rad (|s| < kTolerance), so no further pass of logarithms is needed.
+  std::optional<AttitudeState> sigmaMean(const AttitudeState& guess) {
     AttitudeState mean = guess;
     constexpr int kMaxIterations = 20;
     constexpr double kTolerance = 1e-9;  // rad, far below any attitude noise
     for (int it = 0; it < kMaxIterations; ++it) {
       Vec3 step = Vec3::Zero();
-      for (const AttitudeState& s : sigma_) step += boxminus(s.q_world_body, mean.q_world_body);
+      for (int i = 0; i < kSigmaCount; ++i) {
+        deviation_[i].template head<3>() = boxminus(sigma_[i].q_world_body, mean.q_world_body);
+        step += deviation_[i].template head<3>();
+      }
       step /= kSigmaCount;
       mean.q_world_body = boxplus(mean.q_world_body, step).normalized();
       if (step.squaredNorm() < kTolerance * kTolerance) {
+        for (Tangent& d : deviation_) d.template head<3>() -= step;
         if constexpr (N == 6) {
           mean.gyro_bias_rad_s.setZero();
           for (const AttitudeState& s : sigma_) mean.gyro_bias_rad_s += s.gyro_bias_rad_s;
           mean.gyro_bias_rad_s /= kSigmaCount;
+          for (int i = 0; i < kSigmaCount; ++i)
+            deviation_[i].template tail<3>() = sigma_[i].gyro_bias_rad_s - mean.gyro_bias_rad_s;
         }
         return mean;
       }
