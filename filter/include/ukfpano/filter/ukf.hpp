@@ -161,14 +161,19 @@ class QuaternionUkf {
   static Cov symmetric(const Cov& P) { return 0.5 * (P + P.transpose()); }
 
   /// Iterative mean of the sigma set (Kraft sec. 3.4): the gradient-descent quaternion mean,
-  /// started at f(x) which is within a few microradians of the answer; biases average linearly.
+  /// started at f(x), which is the exact mean for the 3-D state (the pairs +-s_j turned by the
+  /// same increment stay symmetric) and within about a microradian of it for the 6-D one (the
+  /// bias parts of the attitude points turn the pairs by different increments); biases average
+  /// linearly. Stops once a step is below kTolerance: the error left after a step s is of
+  /// order |s| |e|^2 (e the spread, < 0.3 rad), under 1e-7 rad.
   /// Also leaves each point's deviation from the mean in deviation_ (Kraft's W'_i): the last
   /// iteration's e_i = Log(mean_old^-1 q_i) less its step s, which is Log(mean^-1 q_i) to
-  /// O(|e_i| |s|) < 1e-10 rad (|s| < kTolerance), so no further pass of logarithms is needed.
+  /// |e_i x s| / 2 < 2e-7 rad (the first-order BCH term, which averages to zero over the set),
+  /// so no further pass of logarithms is needed.
   std::optional<AttitudeState> sigmaMean(const AttitudeState& guess) {
     AttitudeState mean = guess;
     constexpr int kMaxIterations = 20;
-    constexpr double kTolerance = 1e-9;  // rad, far below any attitude noise
+    constexpr double kTolerance = 1e-6;  // rad, a thousandth of the attitude noise
     for (int it = 0; it < kMaxIterations; ++it) {
       Vec3 step = Vec3::Zero();
       for (int i = 0; i < kSigmaCount; ++i) {
