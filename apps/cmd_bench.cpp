@@ -23,6 +23,7 @@ struct BenchArgs {
   std::string ese650;
   bench::RenderBenchOptions render;
   std::string blend = "feather";
+  std::string upload = "auto";
   bench::RefineBenchOptions refine;
   bench::PipelineBenchOptions pipeline;
   bool in_process = false;
@@ -65,6 +66,7 @@ int runBenchEstimate(const BenchArgs& a) {
 int runBenchRender(const BenchArgs& a) {
   bench::RenderBenchOptions o = a.render;
   o.blend = *render::parseBlend(a.blend);
+  o.upload = *render::parseFrameUpload(a.upload);
   const json report = bench::renderBenchmark(o, a.json ? nullptr : printRenderRow);
   if (a.json) {
     std::printf("%s\n", report.dump(2).c_str());
@@ -179,6 +181,9 @@ Action addBenchCommand(CLI::App& app) {
                 "sizes 1024, 2048, 4096, 16384 x 100, 1000, 2000 frames x both blends (CPU where "
                 "under 1 min)");
   ren->add_option("--device", r.device, "Vulkan device index")->check(CLI::NonNegativeNumber);
+  ren->add_option("--upload", a->upload,
+                  "how frames reach the GPU: auto (default), host-visible or staged")
+      ->check(CLI::IsMember({"auto", "host-visible", "staged"}));
   CLI::App* ref = bench->add_subcommand(
       "refine", "Image registration on Vicon set 8: stage times, error and PSNR against Vicon");
   ref->add_flag("--json", a->json, "machine-readable output");

@@ -118,6 +118,10 @@ void BackendOptions::addOptions(CLI::App& c) {
   c.add_option("--device", device, "Vulkan device index (see `ukfpano devices`)")
       ->check(CLI::NonNegativeNumber);
   c.add_flag("--validation", validation, "enable the Khronos validation layer");
+  c.add_option("--upload", upload,
+               "how frames reach the GPU: auto (default: host-visible where the device has "
+               "host-visible device-local memory, else staged), host-visible or staged")
+      ->check(CLI::IsMember({"auto", "host-visible", "staged"}));
 }
 
 void ProgressLine::restart() {
@@ -139,6 +143,7 @@ std::unique_ptr<render::Renderer> openRenderer(const BackendOptions& o, Progress
   options.device = o.device;
   options.validation = o.validation;
   options.frame_budget_bytes = o.frame_budget_bytes;
+  options.upload = *render::parseFrameUpload(o.upload);
   if (progress)
     options.progress = [progress](std::size_t done, std::size_t total) {
       (*progress)(done, total);

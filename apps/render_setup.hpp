@@ -69,11 +69,12 @@ class ProgressLine {
   int reported_percent_ = 0;
 };
 
-/// --cpu, --device, --validation.
+/// --cpu, --device, --validation, --upload.
 struct BackendOptions {
   bool cpu = false;
   std::optional<int> device;
   bool validation = false;
+  std::string upload = "auto";
   /// Not an option: frame memory per GPU dispatch (streamed renders bound it lower).
   std::uint64_t frame_budget_bytes = 512ull << 20;
   void addOptions(CLI::App& c);

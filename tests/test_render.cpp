@@ -424,6 +424,48 @@ TEST(GpuRenderer, BatchesAndRegionsGiveTheSameImage) {
   expectNoValidationMessages();
 }
 
+/// Both ways frames reach the shader, forced on whatever device the tests run on (lavapipe in
+/// CI, where auto picks the host-visible one): the same image byte for byte, in one batch and in
+/// batches of 3 frames (so the staged path's two slots are each reused several times), with
+/// progress reports that grow to their total.
+TEST(GpuRenderer, StagedAndHostVisibleUploadsGiveTheSameImage) {
+  UKFPANO_REQUIRE_GPU();
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = proceduralWorld(512);
+  const auto R = hardOrientations(13);
+  const FrameStack frames = framesOf(cam, world, R);
+  const CompositeJob job = jobOf({600, 300}, cam, Blend::kFeather, frames, R);
+  EXPECT_EQ(GpuRenderer(*gpuContext()).upload(), gpuContext()->hostVisibleDeviceLocalMemory()
+                                                     ? FrameUpload::kHostVisible
+                                                     : FrameUpload::kStaged);
+  for (std::uint32_t per_batch : {0u, 3u}) {
+    std::vector<Rgba8Image> images;
+    for (FrameUpload upload : {FrameUpload::kHostVisible, FrameUpload::kStaged}) {
+      std::size_t last_done = 0, last_total = 0;
+      GpuRenderOptions options;
+      options.upload = upload;
+      options.max_frames_per_batch = per_batch;
+      options.progress = [&](std::size_t done, std::size_t total) {
+        EXPECT_GT(done, last_done) << toString(upload);
+        last_done = done;
+        last_total = total;
+      };
+      GpuRenderer gpu(*gpuContext(), options);
+      EXPECT_EQ(gpu.upload(), upload);
+      RenderStats stats;
+      images.push_back(gpu.render(job, job.fullRegion(), &stats));
+      EXPECT_EQ(stats.batches, per_batch ? (job.size() + per_batch - 1) / per_batch : 1)
+          << toString(upload);
+      EXPECT_EQ(last_done, last_total) << toString(upload);
+      // Rendered twice with the same renderer: the cached buffers are reused.
+      last_done = 0;
+      EXPECT_EQ(gpu.render(job, job.fullRegion()).pixels, images.back().pixels) << toString(upload);
+    }
+    EXPECT_EQ(images[0].pixels, images[1].pixels) << per_batch << " frames per batch";
+  }
+  expectNoValidationMessages();
+}
+
 TEST(GpuRenderer, NoFramesGivesAnEmptyPanorama) {
   UKFPANO_REQUIRE_GPU();
   FrameStack frames;

@@ -66,8 +66,8 @@ json figures(const Timing& t, double samples) {
 
 class Bench {
  public:
-  Bench(const render::VulkanContext& ctx, int max_frames)
-      : ctx_(ctx), gpu_(ctx), roofline_(ctx, rooflineOptions()) {
+  Bench(const render::VulkanContext& ctx, int max_frames, render::FrameUpload upload)
+      : ctx_(ctx), gpu_(ctx, {.upload = upload}), roofline_(ctx, rooflineOptions(upload)) {
     world_ = sim::proceduralWorld(4096);
     sim::SynthJob s;
     s.camera = render::defaultPinhole();
@@ -152,12 +152,15 @@ class Bench {
             {"frames_per_s_with_snapshot", run(true, std::min<std::size_t>(200, j.size()))}};
   }
 
+  render::FrameUpload upload() const { return gpu_.upload(); }
+
   /// CPU samples/s of the last CPU measurement (0 before any).
   double cpuRate() const { return cpu_rate_; }
 
  private:
-  static render::GpuRenderOptions rooflineOptions() {
+  static render::GpuRenderOptions rooflineOptions(render::FrameUpload upload) {
     render::GpuRenderOptions o;
+    o.upload = upload;
     o.roofline = true;
     return o;
   }
@@ -177,7 +180,7 @@ json renderBenchmark(const RenderBenchOptions& a, const std::function<void(const
   const int max_frames = a.matrix ? counts.back() : a.frames;
   std::fprintf(stderr, "bench render: %d frames of 320x240 from the procedural world on %s\n",
                max_frames, ctx.deviceName().c_str());
-  Bench bench(ctx, max_frames);
+  Bench bench(ctx, max_frames, a.upload);
   json results = json::array();
   auto done = [&](json r) {
     results.push_back(std::move(r));
@@ -208,6 +211,7 @@ json renderBenchmark(const RenderBenchOptions& a, const std::function<void(const
             {"world", "procedural 4096x2048"},
             {"motion", "3 yaw turns, pitch +-46 deg, roll +-17 deg"}}},
           {"device", ctx.deviceName()},
+          {"upload", render::toString(bench.upload())},
           {"warmup_runs", 1},
           {"repeats", a.repeats},
           {"results", results},

@@ -13,7 +13,9 @@ class HeadlessGpuRenderer final : public Renderer {
  public:
   explicit HeadlessGpuRenderer(const RendererOptions& o)
       : context_(ContextOptions{o.device, o.validation}),
-        gpu_(context_, {.frame_budget_bytes = o.frame_budget_bytes, .progress = o.progress}) {}
+        gpu_(context_, {.upload = o.upload,
+                        .frame_budget_bytes = o.frame_budget_bytes,
+                        .progress = o.progress}) {}
   Rgba8Image render(const CompositeJob& job, const Region& region, RenderStats* stats) override {
     return gpu_.render(job, region, stats);
   }
@@ -31,6 +33,24 @@ class HeadlessGpuRenderer final : public Renderer {
 };
 
 }  // namespace
+
+const char* toString(FrameUpload u) {
+  switch (u) {
+    case FrameUpload::kAuto:
+      return "auto";
+    case FrameUpload::kHostVisible:
+      return "host-visible";
+    case FrameUpload::kStaged:
+      return "staged";
+  }
+  return "?";
+}
+
+std::optional<FrameUpload> parseFrameUpload(const std::string& s) {
+  for (FrameUpload u : {FrameUpload::kAuto, FrameUpload::kHostVisible, FrameUpload::kStaged})
+    if (s == toString(u)) return u;
+  return std::nullopt;
+}
 
 std::unique_ptr<Renderer> makeRenderer(const RendererOptions& options) {
   if (options.cpu) return std::make_unique<CpuRenderer>();

@@ -321,18 +321,63 @@ BufferViewHandle VulkanContext::createBufferView(const Buffer& buffer, VkFormat 
   return BufferViewHandle(device(), v);
 }
 
+Submission::Submission(Submission&& o) noexcept
+    : device_(o.device_), pool_(o.pool_), cmd_(o.cmd_), fence_(std::move(o.fence_)) {
+  o.cmd_ = VK_NULL_HANDLE;
+}
+
+Submission& Submission::operator=(Submission&& o) noexcept {
+  if (this != &o) {
+    release();
+    device_ = o.device_;
+    pool_ = o.pool_;
+    cmd_ = o.cmd_;
+    fence_ = std::move(o.fence_);
+    o.cmd_ = VK_NULL_HANDLE;
+  }
+  return *this;
+}
+
+Submission::~Submission() { release(); }
+
+void Submission::release() noexcept {
+  if (cmd_ == VK_NULL_HANDLE) return;
+  // A destructor cannot throw: a failed wait (device lost) still frees the command buffer.
+  VkFence f = fence_.get();
+  vkWaitForFences(device_, 1, &f, VK_TRUE, UINT64_MAX);
+  vkFreeCommandBuffers(device_, pool_, 1, &cmd_);
+  cmd_ = VK_NULL_HANDLE;
+}
+
+void Submission::wait() {
+  if (cmd_ == VK_NULL_HANDLE) return;
+  VkFence f = fence_.get();
+  check(vkWaitForFences(device_, 1, &f, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+  vkFreeCommandBuffers(device_, pool_, 1, &cmd_);
+  cmd_ = VK_NULL_HANDLE;
+}
+
 void VulkanContext::submitAndWait(const std::function<void(VkCommandBuffer)>& record) const {
+  submit(record).wait();
+}
+
+Submission VulkanContext::submit(const std::function<void(VkCommandBuffer)>& record) const {
   VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   alloc.commandPool = command_pool_.get();
   alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   alloc.commandBufferCount = 1;
+  Submission s;
+  s.device_ = device();
+  s.pool_ = command_pool_.get();
   VkCommandBuffer cmd = VK_NULL_HANDLE;
   check(vkAllocateCommandBuffers(device(), &alloc, &cmd), "vkAllocateCommandBuffers");
-  struct Freer {
+  struct Freer {  // until the submission owns it
     VkDevice d;
     VkCommandPool p;
     VkCommandBuffer c;
-    ~Freer() { vkFreeCommandBuffers(d, p, 1, &c); }
+    ~Freer() {
+      if (c != VK_NULL_HANDLE) vkFreeCommandBuffers(d, p, 1, &c);
+    }
   } freer{device(), command_pool_.get(), cmd};
   VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -347,7 +392,18 @@ void VulkanContext::submitAndWait(const std::function<void(VkCommandBuffer)>& re
   submit.commandBufferCount = 1;
   submit.pCommandBuffers = &cmd;
   check(vkQueueSubmit(queue_, 1, &submit, f), "vkQueueSubmit");
-  check(vkWaitForFences(device(), 1, &f, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+  s.cmd_ = cmd;
+  s.fence_ = std::move(fence);
+  freer.c = VK_NULL_HANDLE;
+  return s;
+}
+
+bool VulkanContext::hostVisibleDeviceLocalMemory() const {
+  constexpr VkMemoryPropertyFlags kBoth =
+      VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
+  for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+    if ((memory_.memoryTypes[i].propertyFlags & kBoth) == kBoth) return true;
+  return false;
 }
 
 }  // namespace ukfpano::render

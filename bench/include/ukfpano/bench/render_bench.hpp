@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "ukfpano/render/geometry.hpp"
+#include "ukfpano/render/renderer.hpp"
 
 namespace ukfpano::bench {
 
@@ -20,6 +21,7 @@ struct RenderBenchOptions {
   /// reference only where it takes under a minute).
   bool matrix = false;
   std::optional<int> device;
+  render::FrameUpload upload = render::FrameUpload::kAuto;  ///< for both GPU variants
 };
 
 /// The report (benchmark, workload, device, results[], streaming); `row` is called with each

@@ -1,7 +1,8 @@
 #pragma once
-/// The Vulkan compute renderer (shaders/composite.comp). Frames go to the GPU as one 2-D array
-/// image per batch (one large copy), rotations and tile lists as texel buffers; the panorama
-/// region comes back in one copy. Batches are as large as the device allows.
+/// The Vulkan compute renderer (shaders/composite.comp). Frames, rotations and tile lists go to
+/// the GPU as texel buffers, a batch of frames at a time; the panorama region comes back in one
+/// copy. Batches are as large as the device allows. Frames reach the shader one of two ways
+/// (FrameUpload), picked from the device's memory properties.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -12,6 +13,7 @@
 namespace ukfpano::render {
 
 struct GpuRenderOptions {
+  FrameUpload upload = FrameUpload::kAuto;
   /// Upper bound on frame memory per batch; frames beyond it go to later batches, which add
   /// into a float accumulator image.
   std::uint64_t frame_budget_bytes = 512ull << 20;
@@ -42,6 +44,8 @@ class GpuRenderer final : public Renderer {
                                                std::size_t expected_frames = 0,
                                                RenderStats* stats = nullptr) override;
   std::string description() const override;
+  /// The path in use: kHostVisible or kStaged, never kAuto.
+  FrameUpload upload() const;
   const VulkanContext* context() const override;
 
   struct Impl;  ///< gpu_renderer.cpp (its accumulators share the renderer's buffers)

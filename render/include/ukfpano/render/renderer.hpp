@@ -48,6 +48,23 @@ class Renderer {
   virtual const VulkanContext* context() const { return nullptr; }
 };
 
+/// How frames reach the shader.
+enum class FrameUpload {
+  /// kHostVisible where some memory is both device-local and host-visible, else kStaged.
+  kAuto,
+  /// The host writes the batch into a host-visible texel buffer that the shader reads: one
+  /// memcpy, nothing else (lavapipe, integrated GPUs: there a copy would only add work).
+  kHostVisible,
+  /// The host writes the batch into a host-visible staging buffer, the device copies it into a
+  /// device-local texel buffer and composites from there (discrete GPUs). Two sets of buffers
+  /// take turns, so the host fills one batch while the device copies and composites the
+  /// previous one.
+  kStaged,
+};
+const char* toString(FrameUpload u);
+/// "auto", "host-visible", "staged"; nullopt for anything else.
+std::optional<FrameUpload> parseFrameUpload(const std::string& s);
+
 struct RendererOptions {
   bool cpu = false;           ///< the CPU reference instead of Vulkan
   std::optional<int> device;  ///< Vulkan device index (VulkanContext::listDevices)
@@ -56,6 +73,8 @@ struct RendererOptions {
   std::function<void(std::size_t done, std::size_t total)> progress = {};
   /// GPU only: frame memory per dispatch (GpuRenderOptions::frame_budget_bytes).
   std::uint64_t frame_budget_bytes = 512ull << 20;
+  /// GPU only: how frames reach the shader (GpuRenderOptions::upload).
+  FrameUpload upload = FrameUpload::kAuto;
 };
 
 /// The Vulkan renderer on a headless context of its own, or the CPU reference (options.cpu).

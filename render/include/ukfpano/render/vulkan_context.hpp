@@ -39,6 +39,32 @@ struct Image {
   std::uint32_t layers = 1;
 };
 
+class VulkanContext;
+
+/// A submitted command buffer and its fence: wait() blocks until the device has executed it;
+/// the destructor waits too, so whatever the commands read stays alive until then (declare a
+/// Submission after the buffers it uses).
+class Submission {
+ public:
+  Submission() = default;
+  Submission(Submission&& o) noexcept;
+  Submission& operator=(Submission&& o) noexcept;
+  Submission(const Submission&) = delete;
+  Submission& operator=(const Submission&) = delete;
+  ~Submission();
+  /// Throws VulkanError when the wait fails; a second call returns at once.
+  void wait();
+  bool pending() const { return cmd_ != VK_NULL_HANDLE; }
+
+ private:
+  friend class VulkanContext;
+  void release() noexcept;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  FenceHandle fence_;
+};
+
 class VulkanContext {
  public:
   explicit VulkanContext(const ContextOptions& options = {});
@@ -65,6 +91,13 @@ class VulkanContext {
 
   /// Records commands into a one-time command buffer, submits it and waits for completion.
   void submitAndWait(const std::function<void(VkCommandBuffer)>& record) const;
+  /// The same without waiting: the host goes on while the device works (one thread submits).
+  Submission submit(const std::function<void(VkCommandBuffer)>& record) const;
+
+  /// Whether some memory type is both device-local and host-visible (integrated GPUs, CPU
+  /// devices such as lavapipe, discrete GPUs with a resizable BAR): the host can then write
+  /// what the shader reads. Where not, device-local data goes through a staging buffer.
+  bool hostVisibleDeviceLocalMemory() const;
 
  private:
   std::uint32_t memoryType(std::uint32_t type_bits, VkMemoryPropertyFlags wanted) const;
