@@ -14,6 +14,7 @@ ukfpano_library(align
   src/registration.cpp
   src/registration_report.cpp
   src/frame_agreement.cpp
+  src/frame_digest.cpp
   src/image_rotations.cpp
   src/imu_to_camera.cpp
 )

@@ -14,6 +14,7 @@ add_executable(ukfpano
   cmd_render.cpp
   video_render.cpp
   streamed_render.cpp
+  frame_digest_pass.cpp
   cmd_align.cpp
   refinement.cpp
   lens_calibration.cpp

@@ -5,6 +5,7 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "frame_digest_pass.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "ukfpano/core/stopwatch.hpp"
@@ -20,7 +21,7 @@ constexpr double kSearchAroundGyroOffsetS = 0.3;
 
 }  // namespace
 
-double autoTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
+double autoTimeOffset(const align::FrameDigest& frames, const render::CameraModel& camera,
                       const RotationLog& log, double search_s,
                       std::optional<double> gyro_offset_s) {
   const Stopwatch elapsed;
@@ -65,8 +66,11 @@ struct AlignArgs {
 };
 
 int runAlign(const AlignArgs& a) {
-  const FrameStack frames = loadCameraFrames(a.cam);
-  const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
+  const bool imu_to_cam = !a.source.imu.empty() && a.source.imu_to_cam == "auto";
+  std::unique_ptr<media::FrameReader> reader = media::openFrames(a.cam);
+  const render::CameraModel camera = a.camera.model(reader->width(), reader->height(), a.cam);
+  const align::FrameDigest frames =
+      digestCameraFrames(std::move(reader), a.cam, {.time_offset = true, .imu_to_cam = imu_to_cam});
   const RotationLog log = a.source.load(nullptr, &frames, &camera);
   const Stopwatch elapsed;
   const auto r = align::estimateTimeOffset(frames, camera, log, {.search_s = a.search_s});

@@ -115,7 +115,10 @@ int runDemo(const DemoArgs& a) {
   std::fprintf(stderr, "demo: %zu camera frames of the built-in world at %.0f Hz\n",
                c.frames.count(), a.frame_rate_hz);
   // The frames are stamped on the IMU clock (offset 0); the UKF is the prior.
-  const align::Registration reg = refineWithProgress(c.frames, c.camera, c.prior, 0.0, c.faults);
+  const align::Registration reg = refineWithProgress(
+      align::digestFrames(c.frames,
+                          {.time_offset_levels = false, .features = {align::FeatureSettings{}}}),
+      c.camera, c.prior, 0.0, c.faults);
   const bench::RegistrationScore score =
       bench::scoreRegistration(c, reg, 0.0, renderer.get(), a.width);
   io::writeRotationCsv(dir / "rot_refined.csv", reg.rotations);

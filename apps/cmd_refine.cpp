@@ -3,6 +3,7 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "frame_digest_pass.hpp"
 #include "inputs.hpp"
 #include "lens_calibration.hpp"
 #include "refinement.hpp"
@@ -24,27 +25,38 @@ struct RefineArgs {
 };
 
 int runRefine(const RefineArgs& a) {
-  const FrameStack frames = loadCameraFrames(a.cam);
+  std::unique_ptr<media::FrameReader> reader = media::openFrames(a.cam);
+  const int width = reader->width(), height = reader->height();
   const render::CameraModel camera =
-      a.calibrate_lens.empty() ? a.camera.model(frames.width, frames.height, a.cam)
-                               : calibrationStart(a.camera, frames.width, frames.height, a.cam,
+      a.calibrate_lens.empty() ? a.camera.model(width, height, a.cam)
+                               : calibrationStart(a.camera, width, height, a.cam,
                                                   *align::parseLensFamily(a.calibrate_lens));
+  align::RegistrationOptions o;
+  o.features = *align::parseFeatureKind(a.features);
+  o.threads = a.threads;
+  if (!a.calibrate_lens.empty()) o.calibrate = align::parseLensFamily(a.calibrate_lens);
+  // The frames pass once through a digest (what the estimates read); the seam check streams
+  // them again.
+  align::FrameDigest frames =
+      digestCameraFrames(std::move(reader), a.cam,
+                         {.time_offset = a.time_offset == "auto",
+                          .imu_to_cam = !a.source.imu.empty() && a.source.imu_to_cam == "auto",
+                          .registration = align::featureSettings(o),
+                          .threads = a.threads});
   std::vector<FaultInterval> faults;
   std::optional<double> gyro_offset_s;
   const RotationLog prior = a.source.load(&faults, &frames, &camera, &gyro_offset_s);
   const double offset = a.time_offset == "auto"
                             ? autoTimeOffset(frames, camera, prior, 1.0, gyro_offset_s)
                             : std::stod(a.time_offset);
-  align::RegistrationOptions o;
-  o.features = *align::parseFeatureKind(a.features);
-  o.threads = a.threads;
-  if (!a.calibrate_lens.empty()) o.calibrate = align::parseLensFamily(a.calibrate_lens);
+  frames.releaseLevels();
   const align::Registration r = refineWithProgress(frames, camera, prior, offset, faults, o);
   io::writeRotationCsv(a.out, r.rotations);
   if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, align::lensCameraModel(*r.report.lens));
   // Both seam figures through the lens the frames were registered with.
-  const SeamCheck seams = checkSeams(
-      frames, r.report.lens ? align::lensCameraModel(*r.report.lens) : camera, prior, r, offset);
+  const SeamCheck seams =
+      checkSeams(a.cam, frames.ts, r.report.lens ? align::lensCameraModel(*r.report.lens) : camera,
+                 prior, r, offset);
   writeReport(a.report, r, offset, seams);
   printRegistration(stdout, r);
   printSeams(stdout, seams);

@@ -3,6 +3,7 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "frame_digest_pass.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "streamed_render.hpp"
@@ -55,30 +56,54 @@ render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
   return p;
 }
 
+bool imuToCamFromFrames(const RenderArgs& a) {
+  return !a.source.imu.empty() && a.source.imu_to_cam == "auto";
+}
+
 /// True when only the render pass needs the frames' pixels: no clock offset or IMU-to-camera
 /// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp).
 bool streams(const RenderArgs& a) {
-  const bool imu_to_cam_from_frames = !a.source.imu.empty() && a.source.imu_to_cam == "auto";
-  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imu_to_cam_from_frames;
+  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imuToCamFromFrames(a);
+}
+
+/// What the estimates read from the frames (frame_digest_pass.hpp).
+DigestNeeds digestNeeds(const RenderArgs& a) {
+  return {.time_offset = a.time_offset == "auto", .imu_to_cam = imuToCamFromFrames(a)};
 }
 
 int runRender(const RenderArgs& a) {
   const render::PanoramaSpec pano = panoramaSpec(a);
   media::PanoramaFile out(a.out, pano);
+  const auto streamOptions = [&](double time_offset_s) {
+    return render::StreamOptions{.stitch = {.pano = pano,
+                                            .blend = *render::parseBlend(a.blend),
+                                            .time_offset_s = time_offset_s,
+                                            .max_gap_s = a.max_gap_s},
+                                 .sharpen = a.sharpen};
+  };
   if (streams(a))
     return renderStreamed(a.cam, a.out, out, a.camera, a.source, a.backend,
-                          {.stitch = {.pano = pano,
-                                      .blend = *render::parseBlend(a.blend),
-                                      .time_offset_s = std::stod(a.time_offset),
-                                      .max_gap_s = a.max_gap_s},
-                           .sharpen = a.sharpen},
+                          streamOptions(std::stod(a.time_offset)), a.bands);
+  if (!a.gather && a.video.path.empty()) {
+    // The estimates read the frames' digest (first pass); the panorama streams (second pass).
+    std::unique_ptr<media::FrameReader> reader = media::openFrames(a.cam);
+    const render::CameraModel camera = a.camera.model(reader->width(), reader->height(), a.cam);
+    const align::FrameDigest digest = digestCameraFrames(std::move(reader), a.cam, digestNeeds(a));
+    std::optional<double> gyro_offset_s;
+    const RotationLog log = a.source.load(nullptr, &digest, &camera, &gyro_offset_s);
+    const double time_offset_s = a.time_offset == "auto"
+                                     ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
+                                     : std::stod(a.time_offset);
+    return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
                           a.bands);
+  }
   FrameStack frames = loadCameraFrames(a.cam);
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
   std::optional<double> gyro_offset_s;
-  const RotationLog log = a.source.load(nullptr, &frames, &camera, &gyro_offset_s);
+  const align::FrameDigest digest = align::digestFrames(frames, digestOptions(digestNeeds(a)));
+  const RotationLog log = a.source.load(nullptr, &digest, &camera, &gyro_offset_s);
   const double time_offset_s = a.time_offset == "auto"
-                                   ? autoTimeOffset(frames, camera, log, 1.0, gyro_offset_s)
+                                   ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                    : std::stod(a.time_offset);
   const render::StitchPlan plan = render::planStitch(frames, camera, log,
                                                      {.pano = pano,
@@ -208,8 +233,8 @@ Action addRenderCommand(CLI::App& app) {
       ->check(CLI::Range(16, render::kMaxPanoramaSide));
   c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
   c->add_flag("--gather", a->gather,
-              "load every frame before rendering, as registration does, instead of streaming "
-              "them (the same image; for comparison)");
+              "load every frame before rendering instead of streaming them (the same image; "
+              "for comparison)");
   c->add_option(
       "--video", a->video.path,
       "also write the panorama as it grows, one video frame per camera frame (.mp4, .avi)");

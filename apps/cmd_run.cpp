@@ -2,12 +2,14 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "frame_digest_pass.hpp"
 #include "imu_orientation.hpp"
 #include "inputs.hpp"
 #include "lens_calibration.hpp"
 #include "refinement.hpp"
 #include "render_setup.hpp"
 #include "rpy_plot.hpp"
+#include "streamed_render.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -48,28 +50,38 @@ int runRun(const RunArgs& a) {
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
   if (!a.vicon.empty()) vicon = loadViconChecked(a.vicon, faults);
-  FrameStack frames = loadCameraFrames(a.cam);
+  std::unique_ptr<media::FrameReader> reader = media::openFrames(a.cam);
+  const int width = reader->width(), height = reader->height();
   const std::optional<align::LensFamily> calibrate =
-      lensToCalibrate(a.calibrate_lens, a.camera, frames.width, frames.height);
+      lensToCalibrate(a.calibrate_lens, a.camera, width, height);
   if (!calibrate && !a.lens_out.empty())
     throw io::InputError(a.lens_out,
                          "--lens-out writes a self-calibrated lens, but the lens is given (--lens "
                          "or --fx --fy --cx --cy): nothing to calibrate");
   if (calibrate && a.refine == "off")
-    throw io::InputError(a.cam, "no lens for " + std::to_string(frames.width) + " x " +
-                                    std::to_string(frames.height) +
+    throw io::InputError(a.cam, "no lens for " + std::to_string(width) + " x " +
+                                    std::to_string(height) +
                                     " frames and --refine off, which self-calibrates it: give "
                                     "--lens FILE or --fx --fy --cx --cy");
   if (calibrate && a.calibrate_lens.empty())
     std::fprintf(stderr,
                  "camera: no lens given for %d x %d frames: self-calibrating a fisheye with the "
                  "registration (give --lens FILE or --fx --fy --cx --cy to skip)\n",
-                 frames.width, frames.height);
+                 width, height);
   // While calibrating, the starting model; the calibrated lens replaces it after refine.
-  render::CameraModel camera =
-      calibrate ? calibrationStart(a.camera, frames.width, frames.height, a.cam, *calibrate)
-                : a.camera.model(frames.width, frames.height, a.cam);
-  stages.push_back({"load", t.seconds()});
+  render::CameraModel camera = calibrate
+                                   ? calibrationStart(a.camera, width, height, a.cam, *calibrate)
+                                   : a.camera.model(width, height, a.cam);
+  align::RegistrationOptions options;
+  options.calibrate = calibrate;
+  // First pass: the frames' digest, all that the estimates read (frame_digest_pass.hpp).
+  align::FrameDigest frames = digestCameraFrames(
+      std::move(reader), a.cam,
+      {.time_offset = a.time_offset == "auto",
+       .imu_to_cam = a.imu_to_cam == "auto",
+       .registration =
+           a.refine == "on" ? std::optional(align::featureSettings(options)) : std::nullopt});
+  stages.push_back({"digest", t.seconds()});
 
   // Into the camera frame before anything filters it: every later stage assumes that frame.
   t.restart();
@@ -89,14 +101,12 @@ int runRun(const RunArgs& a) {
   const double offset = a.time_offset == "auto"
                             ? autoTimeOffset(frames, camera, ukf, 1.0, gyro_offset_s)
                             : std::stod(a.time_offset);
+  frames.releaseLevels();
   stages.push_back({"align", t.seconds()});
 
   std::optional<align::Registration> registration;
-  SeamCheck seams;
   if (a.refine == "on") {
     t.restart();
-    align::RegistrationOptions options;
-    options.calibrate = calibrate;
     try {
       registration = refineWithProgress(frames, camera, ukf, offset, imu.faults, options);
     } catch (const AlignmentRefused& e) {
@@ -108,28 +118,64 @@ int runRun(const RunArgs& a) {
       camera = align::lensCameraModel(*registration->report.lens);
       if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, camera);
     }
-    seams = checkSeams(frames, camera, ukf, *registration, offset);
-    writeReport(a.report, *registration, offset, seams);
-    if (a.parallax == "drop" && !registration->report.inconsistent_spans.empty())
-      frames = align::withoutInconsistentSpans(frames, registration->report);
     stages.push_back({"refine", t.seconds()});
   }
   const RotationLog& rotations = registration ? registration->rotations : ukf;
+  // `--parallax drop`: the frames of the rotation-inconsistent spans stay out of the panorama.
+  const bool drop =
+      registration && a.parallax == "drop" && !registration->report.inconsistent_spans.empty();
+  const auto kept = [&](std::size_t k) {
+    return !drop || !align::inInconsistentSpan(registration->report, k);
+  };
+  {
+    std::vector<double> kept_ts;
+    for (std::size_t k = 0; k < frames.count(); ++k)
+      if (kept(k)) kept_ts.push_back(frames.ts[k]);
+    if (render::matchFrames(kept_ts, rotations, offset).frame_index.empty())
+      throw io::InputError(a.cam, "no frame falls within the IMU recording (offset " +
+                                      std::to_string(offset) + " s)");
+  }
 
+  // Second pass: the panorama streams; the seam check reads the same batches.
   t.restart();
-  const render::StitchPlan plan = render::planStitch(
-      frames, camera, rotations,
-      {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset});
-  const render::MatchedFrames& m = plan.matched;
-  const render::CompositeJob& job = plan.job;
-  if (m.frame_index.empty())
-    throw io::InputError(
-        a.cam, "no frame falls within the IMU recording (offset " + std::to_string(offset) + " s)");
-  render::sharpenFrames(frames, render::kDefaultSharpen);
-  ProgressLine progress;
-  const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
-  const double covered = a.video.path.empty() ? stitchToFile(*renderer, job, out, {}, progress)
-                                              : renderVideo(*renderer, job, a.out, a.video).covered;
+  SeamCheck seams;
+  double covered = 0;
+  std::size_t frames_rendered = 0;
+  render::StreamedStitch streamed;
+  if (a.video.path.empty()) {
+    std::optional<align::FrameAgreementStream> seam_stream;
+    if (registration)
+      seam_stream.emplace(seamStream(frames.ts, camera, ukf, *registration, offset));
+    const BatchTap tap = [&](const FrameStack& batch) {
+      if (seam_stream) seam_stream->add(batch);
+    };
+    streamed = streamPanorama(
+        a.cam, camera, rotations, a.backend,
+        {.stitch = {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset},
+         .sharpen = render::kDefaultSharpen},
+        out, {}, tap, drop ? FrameFilter(kept) : FrameFilter{});
+    out.commit();
+    if (seam_stream) seams = seamsOf(*seam_stream);
+    covered = streamed.covered;
+    frames_rendered = streamed.frames_read;
+  } else {
+    // A growing video composites the whole job at once: the frames are gathered.
+    FrameStack all = loadCameraFrames(a.cam);
+    if (registration) seams = checkSeams(all, camera, ukf, *registration, offset);
+    if (drop) all = align::withoutInconsistentSpans(all, registration->report);
+    const render::StitchPlan plan = render::planStitch(
+        all, camera, rotations,
+        {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset});
+    render::sharpenFrames(all, render::kDefaultSharpen);
+    ProgressLine progress;
+    const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
+    covered = renderVideo(*renderer, plan.job, a.out, a.video).covered;
+    streamed.used = plan.matched.frame_index.size();
+    streamed.outside_range = plan.matched.outside_range;
+    streamed.in_gap = plan.matched.in_gap;
+    frames_rendered = all.count();
+  }
+  if (registration) writeReport(a.report, *registration, offset, seams);
   stages.push_back({"render", t.seconds()});
 
   std::optional<Metrics> metrics;
@@ -151,11 +197,10 @@ int runRun(const RunArgs& a) {
     stages.push_back({"evaluate", t.seconds()});
   }
 
-  std::printf("wrote %s: %d x %d, %.1f %% covered%s%s\n", a.out.c_str(), job.pano.width,
-              job.pano.height, 100.0 * covered, a.video.path.empty() ? "" : ", video ",
-              a.video.path.c_str());
+  std::printf("wrote %s: %d x %d, %.1f %% covered%s%s\n", a.out.c_str(), pano.width, pano.height,
+              100.0 * covered, a.video.path.empty() ? "" : ", video ", a.video.path.c_str());
   std::printf("frames: %zu of %zu used (%zu outside the IMU recording, %zu in gaps)\n",
-              m.frame_index.size(), frames.count(), m.outside_range, m.in_gap);
+              streamed.used, frames_rendered, streamed.outside_range, streamed.in_gap);
   std::printf("imu-to-cam: %s (%s)\n", describeImuToCam(R_cam_imu).c_str(), imu_to_cam_how.c_str());
   std::printf("time offset: %+.4f s (%s)\n", offset,
               a.time_offset == "auto" ? "estimated" : "given");

@@ -38,7 +38,7 @@ std::string describeImuToCam(const Mat3& R) {
   return buf;
 }
 
-Mat3 orientImu(PreparedImu& imu, const std::string& option, const FrameStack* frames,
+Mat3 orientImu(PreparedImu& imu, const std::string& option, const align::FrameDigest* frames,
                const render::CameraModel* camera, std::string* how,
                std::optional<double>* gyro_offset_s) {
   Mat3 R = Mat3::Identity();

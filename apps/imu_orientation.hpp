@@ -6,7 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "ukfpano/core/image.hpp"
+#include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/render/geometry.hpp"
 
@@ -20,13 +20,13 @@ std::string imuToCamValidator(const std::string& value);
 CLI::Option* addImuToCamOption(CLI::App& c, std::string& value);
 
 /// Turns `imu` into the camera frame and returns the rotation applied (R_cam_imu). `option` is
-/// "auto" or a rotation (validated). With "auto" and frames, the rotation is estimated from
-/// them and printed on stderr, with a warning where the motion leaves it weak; when the
-/// estimate fails, or with no frames (synth), the IMU's axes are taken as the camera's, with a
-/// warning in the first case. `how` receives "given", "estimated" or "assumed";
-/// `gyro_offset_s`, when estimated, the clock offset found with it (the fallback of
-/// autoTimeOffset).
-Mat3 orientImu(PreparedImu& imu, const std::string& option, const FrameStack* frames,
+/// "auto" or a rotation (validated). With "auto" and frames (their digest, with the default
+/// detector's features), the rotation is estimated from them and printed on stderr, with a warning
+/// where the motion leaves it weak; when the estimate fails, or with no frames (synth), the IMU's
+/// axes are taken as the camera's, with a warning in the first case. `how` receives "given",
+/// "estimated" or "assumed"; `gyro_offset_s`, when estimated, the clock offset found with it (the
+/// fallback of autoTimeOffset).
+Mat3 orientImu(PreparedImu& imu, const std::string& option, const align::FrameDigest* frames,
                const render::CameraModel* camera, std::string* how = nullptr,
                std::optional<double>* gyro_offset_s = nullptr);
 

@@ -4,13 +4,16 @@
 
 #include "alignment.hpp"
 #include "lens_calibration.hpp"
+#include "render_setup.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/io/atomic_file.hpp"
+#include "ukfpano/media/frame_source.hpp"
 
 namespace ukfpano::app {
 
-align::Registration refineWithProgress(const FrameStack& frames, const render::CameraModel& camera,
-                                       const RotationLog& prior, double time_offset_s,
+align::Registration refineWithProgress(const align::FrameDigest& frames,
+                                       const render::CameraModel& camera, const RotationLog& prior,
+                                       double time_offset_s,
                                        const std::vector<FaultInterval>& imu_faults,
                                        align::RegistrationOptions options) {
   const Stopwatch elapsed;
@@ -107,6 +110,33 @@ SeamCheck checkSeams(const FrameStack& frames, const render::CameraModel& camera
       align::frameAgreement(frames, camera, render::matchFrames(frames.ts, prior, time_offset_s)),
       align::frameAgreement(frames, camera,
                             render::matchFrames(frames.ts, r.rotations, time_offset_s))};
+}
+
+align::FrameAgreementStream seamStream(const std::vector<double>& frame_ts,
+                                       const render::CameraModel& camera, const RotationLog& prior,
+                                       const align::Registration& r, double time_offset_s) {
+  return align::FrameAgreementStream(camera,
+                                     {render::matchFrames(frame_ts, prior, time_offset_s),
+                                      render::matchFrames(frame_ts, r.rotations, time_offset_s)});
+}
+
+SeamCheck seamsOf(const align::FrameAgreementStream& stream) {
+  return {stream.result(0), stream.result(1)};
+}
+
+SeamCheck checkSeams(const std::string& cam, const std::vector<double>& frame_ts,
+                     const render::CameraModel& camera, const RotationLog& prior,
+                     const align::Registration& r, double time_offset_s) {
+  align::FrameAgreementStream stream = seamStream(frame_ts, camera, prior, r, time_offset_s);
+  const std::unique_ptr<media::FrameReader> reader = media::openFrames(cam);
+  const std::size_t declared = reader->declaredCount();
+  ProgressLine progress("seams");
+  for (FrameStack batch = reader->next(media::kFrameBatch); batch.count() > 0;
+       batch = reader->next(media::kFrameBatch)) {
+    stream.add(batch);
+    progress(stream.framesSeen(), declared);
+  }
+  return seamsOf(stream);
 }
 
 void writeReport(const std::string& path, const align::Registration& r, double time_offset_s,

@@ -6,14 +6,17 @@
 #include <string>
 
 #include "ukfpano/align/frame_agreement.hpp"
+#include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/align/registration.hpp"
 
 namespace ukfpano::app {
 
-/// align::refineRotations with "refine: ..." progress on stderr; throws AlignmentRefused with
+/// align::refineRotations on the frames' digest (with the features of
+/// featureSettings(options)) with "refine: ..." progress on stderr; throws AlignmentRefused with
 /// the reason when it gives no result.
-align::Registration refineWithProgress(const FrameStack& frames, const render::CameraModel& camera,
-                                       const RotationLog& prior, double time_offset_s,
+align::Registration refineWithProgress(const align::FrameDigest& frames,
+                                       const render::CameraModel& camera, const RotationLog& prior,
+                                       double time_offset_s,
                                        const std::vector<FaultInterval>& imu_faults,
                                        align::RegistrationOptions options = {});
 
@@ -28,6 +31,20 @@ struct SeamCheck {
 };
 SeamCheck checkSeams(const FrameStack& frames, const render::CameraModel& camera,
                      const RotationLog& prior, const align::Registration& r, double time_offset_s);
+
+/// The seam check's stream (both figures at once) for frames stamped `frame_ts` (the input's
+/// order): fed by a streamed pass (run's render) or by checkSeams below.
+align::FrameAgreementStream seamStream(const std::vector<double>& frame_ts,
+                                       const render::CameraModel& camera, const RotationLog& prior,
+                                       const align::Registration& r, double time_offset_s);
+SeamCheck seamsOf(const align::FrameAgreementStream& stream);
+
+/// The same as a streamed pass of its own over `cam` (media::openFrames), "seams: N %"
+/// progress on stderr: two frames gap apart meet in a sliding window, so the figures are those
+/// of the gathered frames.
+SeamCheck checkSeams(const std::string& cam, const std::vector<double>& frame_ts,
+                     const render::CameraModel& camera, const RotationLog& prior,
+                     const align::Registration& r, double time_offset_s);
 
 /// The report JSON with the time offset used and the seam check, written atomically to `path`
 /// (nothing when empty): `refine --report` and `run --report`.

@@ -24,7 +24,8 @@ void RotationSource::addOptions(CLI::App& c) {
   addSmoothOption(c, smooth)->needs(imu_option);
 }
 
-RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults, const FrameStack* frames,
+RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults,
+                                 const align::FrameDigest* frames,
                                  const render::CameraModel* camera,
                                  std::optional<double>* gyro_offset_s) const {
   if (!rotations.empty()) return io::loadRotationCsv(rotations);

@@ -13,6 +13,10 @@
 #include "ukfpano/render/renderer.hpp"
 #include "ukfpano/render/stitch.hpp"
 
+namespace ukfpano::align {
+struct FrameDigest;  // ukfpano/align/frame_digest.hpp
+}
+
 namespace ukfpano::app {
 
 /// Exactly one of --rotations (estimate CSV), --vicon (viconRotN.mat, faults marked invalid),
@@ -25,11 +29,13 @@ struct RotationSource {
   std::string smooth = "on";  ///< --smooth, with --imu
   void addOptions(CLI::App& c);
   /// The log; with --imu, the IMU's fault intervals go to `imu_faults` when given (the
-  /// registration drops its gyro priors across them), and `frames` with `camera`, when given,
+  /// registration drops its gyro priors across them), and `frames` (their digest) with
+  /// `camera`, when given,
   /// let --imu-to-cam auto estimate the rotation (without them the IMU's axes are taken).
   /// `gyro_offset_s` receives the clock offset the IMU-to-camera estimate found, if it ran.
   RotationLog load(std::vector<FaultInterval>* imu_faults = nullptr,
-                   const FrameStack* frames = nullptr, const render::CameraModel* camera = nullptr,
+                   const align::FrameDigest* frames = nullptr,
+                   const render::CameraModel* camera = nullptr,
                    std::optional<double>* gyro_offset_s = nullptr) const;
 };
 

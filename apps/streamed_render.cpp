@@ -2,10 +2,10 @@
 
 #include <cstdio>
 #include <memory>
+#include <utility>
 
 #include "inputs.hpp"
 #include "ukfpano/io/errors.hpp"
-#include "ukfpano/media/frame_source.hpp"
 
 namespace ukfpano::app {
 namespace {
@@ -17,36 +17,70 @@ namespace {
 /// 64 MiB; peak RSS 656, 584 and 480 MiB).
 constexpr std::uint64_t kStreamedFrameBudget = 128ull << 20;
 
+/// The frames of `batch` that `keep` keeps; `first` is the input index of its first frame.
+FrameStack filtered(FrameStack batch, std::size_t first, const FrameFilter& keep) {
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < batch.count(); ++k) {
+    if (!keep(first + k)) continue;
+    if (kept != k) {
+      std::copy(batch.frame(k), batch.frame(k) + batch.frameBytes(), batch.frame(kept));
+      batch.ts[kept] = batch.ts[k];
+    }
+    ++kept;
+  }
+  batch.ts.resize(kept);
+  batch.rgba.resize(kept * batch.frameBytes());
+  return batch;
+}
+
 }  // namespace
 
-int renderStreamed(const std::string& cam, const std::string& out_path, media::PanoramaFile& out,
-                   const CameraOptions& camera_options, const RotationSource& source,
-                   const BackendOptions& backend, render::StreamOptions options,
-                   const render::BandOptions& bands) {
-  // The first pass reads from the reader opened here (its size gives the camera model); a
-  // banded render's later passes open the input again.
-  std::shared_ptr<media::FrameReader> first = media::openFrames(cam);
-  const render::CameraModel camera = camera_options.model(first->width(), first->height(), cam);
-  const RotationLog log = source.load(nullptr, nullptr, &camera, nullptr);
-  options.expected_frames = first->declaredCount();
+render::StreamedStitch streamPanorama(const std::string& cam, const render::CameraModel& camera,
+                                      const RotationLog& log, const BackendOptions& backend,
+                                      render::StreamOptions options, media::PanoramaFile& out,
+                                      const render::BandOptions& bands, const BatchTap& tap,
+                                      const FrameFilter& keep,
+                                      std::unique_ptr<media::FrameReader> first) {
+  std::shared_ptr<media::FrameReader> opened = std::move(first);
+  if (!opened) opened = media::openFrames(cam);
+  options.expected_frames = opened->declaredCount();
   ProgressLine progress;
   options.progress = [&](std::size_t read, std::size_t expected) { progress(read, expected); };
+  bool first_pass = true;
   const render::OpenFrameBatches open = [&]() -> render::FrameBatches {
     std::shared_ptr<media::FrameReader> reader =
-        first ? std::exchange(first, nullptr) : media::openFrames(cam);
-    return [reader] { return reader->next(media::kFrameBatch); };
+        opened ? std::exchange(opened, nullptr) : media::openFrames(cam);
+    // Only the first pass feeds the tap (a banded render reads the input once per band).
+    const BatchTap* pass_tap = first_pass && tap ? &tap : nullptr;
+    first_pass = false;
+    if (!pass_tap && !keep) return [reader] { return reader->next(media::kFrameBatch); };
+    return [reader, pass_tap, &keep, index = std::size_t(0)]() mutable {
+      FrameStack batch = reader->next(media::kFrameBatch);
+      if (pass_tap) (*pass_tap)(batch);
+      const std::size_t at = index;
+      index += batch.count();
+      return keep ? filtered(std::move(batch), at, keep) : batch;
+    };
   };
   BackendOptions bounded = backend;
   bounded.frame_budget_bytes = kStreamedFrameBudget;
   const std::unique_ptr<render::Renderer> renderer = openRenderer(bounded);
   progress.restart();
-  const render::StreamedStitch r = render::stitchStreamed(
-      *renderer, open, camera, log, options, out, bands,
-      [&](int band, int count, int y0, int height) {
-        progress.restart();
-        std::fprintf(stderr, "render: band %d/%d (rows %d-%d of %d)\n", band + 1, count, y0,
-                     y0 + height - 1, options.stitch.pano.height);
-      });
+  return render::stitchStreamed(*renderer, open, camera, log, options, out, bands,
+                                [&](int band, int count, int y0, int height) {
+                                  progress.restart();
+                                  std::fprintf(stderr, "render: band %d/%d (rows %d-%d of %d)\n",
+                                               band + 1, count, y0, y0 + height - 1,
+                                               options.stitch.pano.height);
+                                });
+}
+
+int renderStreamed(const std::string& cam, const std::string& out_path, media::PanoramaFile& out,
+                   const render::CameraModel& camera, const RotationLog& log,
+                   const BackendOptions& backend, const render::StreamOptions& options,
+                   const render::BandOptions& bands, std::unique_ptr<media::FrameReader> first) {
+  const render::StreamedStitch r =
+      streamPanorama(cam, camera, log, backend, options, out, bands, {}, {}, std::move(first));
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", r.frames_read, cam.c_str(),
                r.used);
   if (r.outside_range + r.in_gap > 0)
@@ -71,6 +105,16 @@ int renderStreamed(const std::string& cam, const std::string& out_path, media::P
       render::toString(options.stitch.blend), r.used, 100.0 * r.covered, t.wall_s, t.read_s,
       t.prefilter_s, t.composite_s, t.write_s, double(r.stats.samples) / r.stats.total_s() / 1e6);
   return kExitOk;
+}
+
+int renderStreamed(const std::string& cam, const std::string& out_path, media::PanoramaFile& out,
+                   const CameraOptions& camera_options, const RotationSource& source,
+                   const BackendOptions& backend, const render::StreamOptions& options,
+                   const render::BandOptions& bands) {
+  std::unique_ptr<media::FrameReader> first = media::openFrames(cam);
+  const render::CameraModel camera = camera_options.model(first->width(), first->height(), cam);
+  const RotationLog log = source.load(nullptr, nullptr, &camera, nullptr);
+  return renderStreamed(cam, out_path, out, camera, log, backend, options, bands, std::move(first));
 }
 
 }  // namespace ukfpano::app

@@ -89,22 +89,31 @@ void centreAlignOrbLevels(std::vector<cv::KeyPoint>& keypoints, int width, int h
 
 }  // namespace
 
-FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
-                             const RegistrationOptions& o) {
+DetectedFeatures detectRaw(const std::uint8_t* rgba, int width, int height,
+                           const RegistrationOptions& o) {
   const cv::Mat frame(height, width, CV_8UC4, const_cast<std::uint8_t*>(rgba));
   cv::Mat grey;
   cv::cvtColor(frame, grey, cv::COLOR_RGBA2GRAY);
-  std::vector<cv::KeyPoint> keypoints;
-  FrameFeatures f;
+  DetectedFeatures d;
+  d.width = width;
+  d.height = height;
   makeDetector(o, o.fast_threshold)
-      ->detectAndCompute(grey, cv::noArray(), keypoints, f.descriptors);
+      ->detectAndCompute(grey, cv::noArray(), d.keypoints, d.descriptors);
   // A low-texture frame (sky, water, a dark forest) gets a second, more sensitive pass.
-  if (o.features == FeatureKind::kOrb && int(keypoints.size()) < o.max_features / 2 &&
+  if (o.features == FeatureKind::kOrb && int(d.keypoints.size()) < o.max_features / 2 &&
       o.low_texture_fast_threshold < o.fast_threshold) {
-    keypoints.clear();
+    d.keypoints.clear();
     makeDetector(o, o.low_texture_fast_threshold)
-        ->detectAndCompute(grey, cv::noArray(), keypoints, f.descriptors);
+        ->detectAndCompute(grey, cv::noArray(), d.keypoints, d.descriptors);
   }
+  return d;
+}
+
+FrameFeatures finishFeatures(const DetectedFeatures& d, const RegistrationOptions& o) {
+  const int width = d.width, height = d.height;
+  std::vector<cv::KeyPoint> keypoints = d.keypoints;
+  FrameFeatures f;
+  f.descriptors = d.descriptors;
   // Only where the lens is estimated, for now: elsewhere it would move today's figures
   // (docs/registration.md#lens-self-calibration).
   if (o.features == FeatureKind::kOrb && o.calibrate)
@@ -142,6 +151,11 @@ FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
                   std::size_t(f.descriptors.cols));
   }
   return f;
+}
+
+FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
+                             const RegistrationOptions& o) {
+  return finishFeatures(detectRaw(rgba, width, height, o), o);
 }
 
 std::vector<std::pair<int, int>> matchFeatures(

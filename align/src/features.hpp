@@ -26,7 +26,29 @@ struct FrameFeatures {
   std::size_t size() const { return px.size(); }
 };
 
-/// Keypoints and descriptors of one RGBA frame (grey by OpenCV's luma weights).
+/// What the detector found on one frame, in its order, before the keypoints are corrected
+/// and sorted into cells (finishFeatures): what a FrameDigest keeps per frame.
+struct DetectedFeatures {
+  int width = 0, height = 0;  ///< of the frame
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;  ///< one row per keypoint
+  /// Heap bytes held (for the digest's memory figure).
+  std::size_t bytes() const {
+    return keypoints.capacity() * sizeof(cv::KeyPoint) +
+           descriptors.total() * descriptors.elemSize();
+  }
+};
+
+/// The detector's pass(es) over one RGBA frame (grey by OpenCV's luma weights); only the
+/// detector settings of `o` matter (FeatureSettings).
+DetectedFeatures detectRaw(const std::uint8_t* rgba, int width, int height,
+                           const RegistrationOptions& o);
+
+/// The keypoints of `d` corrected for ORB's pyramid levels when o.calibrate is set, sorted
+/// into cells, descriptors packed for matching.
+FrameFeatures finishFeatures(const DetectedFeatures& d, const RegistrationOptions& o);
+
+/// Keypoints and descriptors of one RGBA frame: finishFeatures(detectRaw(...)).
 FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
                              const RegistrationOptions& o);
 

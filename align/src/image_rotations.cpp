@@ -7,7 +7,9 @@
 
 #include "features.hpp"
 #include "ukfpano/align/detail/rotation_ransac.hpp"
+#include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/align/imu_to_camera.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/parallel.hpp"
 
 namespace ukfpano::align {
@@ -47,13 +49,25 @@ detail::Rays raysOf(const render::CameraModel& camera, const detail::FrameFeatur
 std::vector<ImageRotation> measureImageRotations(const FrameStack& frames,
                                                  const render::CameraModel& camera,
                                                  const ImageRotationOptions& o) {
+  return measureImageRotations(
+      digestFrames(frames, {.time_offset_levels = false,
+                            .features = {featureSettings(RegistrationOptions{})},
+                            .threads = o.threads}),
+      camera, o);
+}
+
+std::vector<ImageRotation> measureImageRotations(const FrameDigest& frames,
+                                                 const render::CameraModel& camera,
+                                                 const ImageRotationOptions& o) {
   const std::size_t n = frames.count();
   const std::size_t step = pairStep(frames.ts, o.pair_dt_s);
   if (n <= step) return {};
   const RegistrationOptions detect;  // registration's detector settings
+  const auto* detected = frames.featuresFor(featureSettings(detect));
+  UKFPANO_ENSURE(detected != nullptr);
   std::vector<detail::FrameFeatures> features(n);
   parallelFor(n, o.threads, [&](std::size_t k) {
-    features[k] = detail::detectFeatures(frames.frame(k), frames.width, frames.height, detect);
+    features[k] = detail::finishFeatures(*(*detected)[k], detect);
   });
   const double f_px = 0.5 * double(camera.fx + camera.fy);
   const float radius_px = float(f_px * o.max_angle_deg * 3.14159265358979323846 / 180.0);

@@ -9,6 +9,7 @@
 
 #include "parabolic_minimum.hpp"
 #include "text_format.hpp"
+#include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/filter/imu_to_camera.hpp"
 
@@ -380,6 +381,13 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
 
 Result<ImuToCamera> estimateImuToCamera(const FrameStack& frames, const render::CameraModel& camera,
                                         const ImuLog& gyro, const ImuToCameraOptions& o,
+                                        const ImageRotationOptions& image) {
+  return estimateImuToCamera(measureImageRotations(frames, camera, image), frames.ts, gyro, o);
+}
+
+Result<ImuToCamera> estimateImuToCamera(const FrameDigest& frames,
+                                        const render::CameraModel& camera, const ImuLog& gyro,
+                                        const ImuToCameraOptions& o,
                                         const ImageRotationOptions& image) {
   return estimateImuToCamera(measureImageRotations(frames, camera, image), frames.ts, gyro, o);
 }

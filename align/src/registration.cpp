@@ -14,6 +14,8 @@
 #include "rotation_solve.hpp"
 #include "stage_progress.hpp"
 #include "text_format.hpp"
+#include "ukfpano/align/frame_digest.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/interpolation.hpp"
@@ -215,7 +217,8 @@ Status motionConstrainsLens(const std::vector<PairLink>& links, const LensEstima
 /// covariance, a focal length at its bound or less certain than calibration_max_focal_sigma).
 Status finishLensEstimate(const detail::SolveOutput& solved,
                           const std::optional<Eigen::Matrix2d>& covariance,
-                          const FrameStack& frames, const RegistrationOptions& o, LensEstimate& e) {
+                          const FrameDigest& frames, const RegistrationOptions& o,
+                          LensEstimate& e) {
   const detail::LensIntrinsics& l = *solved.lens;
   e.family = l.family;
   e.width = frames.width;
@@ -264,7 +267,7 @@ RotationLog correctedLog(const RotationLog& prior, const std::vector<double>& fr
 
 /// Registration of every frame with a prior, in one pass (calibrating on all of them when
 /// RegistrationOptions::calibrate is set).
-Result<Registration> registerFrames(const FrameStack& frames, const render::CameraModel& camera,
+Result<Registration> registerFrames(const FrameDigest& frames, const render::CameraModel& camera,
                                     const RotationLog& prior, double time_offset_s,
                                     const std::vector<FaultInterval>& gyro_faults,
                                     const RegistrationOptions& o) {
@@ -328,12 +331,13 @@ Result<Registration> registerFrames(const FrameStack& frames, const render::Came
   rep.stages.pairs_s = watch.seconds();
 
   watch.restart();
+  const auto* detected = frames.featuresFor(featureSettings(o));
+  UKFPANO_ENSURE(detected != nullptr);
   std::vector<detail::FrameFeatures> features(n);
   parallelFor(n, threads, [&](std::size_t k) {
     // Calibrating, the starting lens may see overlaps where there are none and miss others.
     if (overlapping[k] || o.calibrate)
-      features[k] =
-          detail::detectFeatures(frames.frame(out.frame_index[k]), frames.width, frames.height, o);
+      features[k] = detail::finishFeatures(*(*detected)[out.frame_index[k]], o);
   });
   std::size_t feature_total = 0;
   for (const auto& f : features) feature_total += f.size();
@@ -423,17 +427,6 @@ Result<Registration> registerFrames(const FrameStack& frames, const render::Came
   return out;
 }
 
-FrameStack subset(const FrameStack& frames, const std::vector<std::size_t>& keep) {
-  FrameStack out;
-  out.width = frames.width;
-  out.height = frames.height;
-  for (std::size_t k : keep) {
-    out.ts.push_back(frames.ts[k]);
-    out.rgba.insert(out.rgba.end(), frames.frame(k), frames.frame(k) + frames.frameBytes());
-  }
-  return out;
-}
-
 }  // namespace
 
 render::CameraModel lensCameraModel(const LensEstimate& lens) {
@@ -447,6 +440,16 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
                                      const RotationLog& prior, double time_offset_s,
                                      const std::vector<FaultInterval>& gyro_faults,
                                      const RegistrationOptions& o) {
+  return refineRotations(digestFrames(frames, {.time_offset_levels = false,
+                                               .features = {featureSettings(o)},
+                                               .threads = o.threads}),
+                         camera, prior, time_offset_s, gyro_faults, o);
+}
+
+Result<Registration> refineRotations(const FrameDigest& frames, const render::CameraModel& camera,
+                                     const RotationLog& prior, double time_offset_s,
+                                     const std::vector<FaultInterval>& gyro_faults,
+                                     const RegistrationOptions& o) {
   if (!o.calibrate || o.hold_lens)
     return registerFrames(frames, camera, prior, time_offset_s, gyro_faults, o);
   const std::optional<std::vector<std::size_t>> turning =
@@ -454,7 +457,7 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
   if (!turning) return registerFrames(frames, camera, prior, time_offset_s, gyro_faults, o);
   // The lens from the frames where the prior turns, then every frame through that lens.
   Result<Registration> calibrated =
-      registerFrames(subset(frames, *turning), camera, prior, time_offset_s, gyro_faults, o);
+      registerFrames(frames.subset(*turning), camera, prior, time_offset_s, gyro_faults, o);
   if (!calibrated)
     return Failure{calibrated.reason() + " (calibrating on the " + std::to_string(turning->size()) +
                    " of " + std::to_string(frames.count()) +

@@ -69,16 +69,18 @@ std::string RegistrationReport::summary() const {
   return line;
 }
 
-FrameStack withoutInconsistentSpans(const FrameStack& frames, const RegistrationReport& report) {
-  std::vector<bool> drop(frames.count(), false);
+bool inInconsistentSpan(const RegistrationReport& report, std::size_t frame) {
   for (const InconsistentSpan& s : report.inconsistent_spans)
-    for (std::size_t k = s.first_frame; k < s.first_frame + s.frames && k < drop.size(); ++k)
-      drop[k] = true;
+    if (frame >= s.first_frame && frame < s.first_frame + s.frames) return true;
+  return false;
+}
+
+FrameStack withoutInconsistentSpans(const FrameStack& frames, const RegistrationReport& report) {
   FrameStack out;
   out.width = frames.width;
   out.height = frames.height;
   for (std::size_t k = 0; k < frames.count(); ++k) {
-    if (drop[k]) continue;
+    if (inInconsistentSpan(report, k)) continue;
     out.ts.push_back(frames.ts[k]);
     out.rgba.insert(out.rgba.end(), frames.frame(k), frames.frame(k) + frames.frameBytes());
   }

@@ -9,6 +9,8 @@
 
 #include "parabolic_minimum.hpp"
 #include "text_format.hpp"
+#include "ukfpano/align/frame_digest.hpp"
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/filter/interpolation.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
@@ -33,15 +35,16 @@ constexpr double kQuickCheckS = 0.12;
 constexpr double kMinOverlap = 0.10;  ///< of the grid; less counts as uncorrelated
 constexpr int kGroups = 8;
 
-/// A grey pyramid level of every frame, with the camera model scaled to it.
+/// A grey pyramid level of every frame (the digest's), with the camera model scaled to it.
 struct Level {
   int w = 0, h = 0;
   CameraModel cam;
-  std::vector<std::vector<float>> grey;  ///< per frame, row-major
-  std::vector<glm::vec3> rays;           ///< camera-frame ray of each pixel centre
+  const std::vector<std::vector<float>>* grey = nullptr;  ///< per frame, row-major
+  std::vector<glm::vec3> rays;                            ///< camera-frame ray of each pixel centre
 };
 
-Level makeLevel(const FrameStack& frames, const CameraModel& cam, int factor) {
+Level makeLevel(const FrameDigest& frames, const std::vector<std::vector<float>>& grey,
+                const CameraModel& cam, int factor) {
   Level L;
   L.w = frames.width / factor;
   L.h = frames.height / factor;
@@ -52,19 +55,7 @@ Level makeLevel(const FrameStack& frames, const CameraModel& cam, int factor) {
   L.cam.fy = cam.fy / float(factor);
   L.cam.cx = (cam.cx + 0.5f) / float(factor) - 0.5f;
   L.cam.cy = (cam.cy + 0.5f) / float(factor) - 0.5f;
-  L.grey.resize(frames.count());
-  for (std::size_t k = 0; k < frames.count(); ++k) {
-    std::vector<float>& g = L.grey[k];
-    g.assign(std::size_t(L.w) * L.h, 0.0f);
-    const std::uint8_t* f = frames.frame(k);
-    for (int y = 0; y < L.h * factor; ++y)
-      for (int x = 0; x < L.w * factor; ++x) {
-        const std::uint8_t* p = f + (std::size_t(y) * frames.width + x) * 4;
-        g[std::size_t(y / factor) * L.w + x / factor] +=
-            0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
-      }
-    for (float& v : g) v /= float(factor * factor);
-  }
+  L.grey = &grey;
   for (int y = 0; y < L.h; ++y)
     for (int x = 0; x < L.w; ++x) L.rays.push_back(cameraRay(L.cam, float(x), float(y)));
   return L;
@@ -82,8 +73,8 @@ float sampleGrey(const std::vector<float>& g, int w, int h, float u, float v) {
 /// overlap has no texture.
 float pairCost(const Level& L, std::size_t i, std::size_t j, const glm::mat3& R_j_i) {
   double n = 0, sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
-  const std::vector<float>& gi = L.grey[i];
-  const std::vector<float>& gj = L.grey[j];
+  const std::vector<float>& gi = (*L.grey)[i];
+  const std::vector<float>& gj = (*L.grey)[j];
   for (std::size_t p = 0; p < L.rays.size(); ++p) {
     const auto uv = projectToCamera(L.cam, R_j_i * L.rays[p]);
     if (!uv ||
@@ -111,7 +102,7 @@ struct Pair {
 
 class Problem {
  public:
-  Problem(const FrameStack& f, const RotationLog& log, const TimeOffsetOptions& o)
+  Problem(const FrameDigest& f, const RotationLog& log, const TimeOffsetOptions& o)
       : frames_(f), log_(log), o_(o) {}
 
   /// Per-pair costs at offset d on level L.
@@ -131,7 +122,7 @@ class Problem {
   std::size_t evaluations = 0;
 
  private:
-  const FrameStack& frames_;
+  const FrameDigest& frames_;
   const RotationLog& log_;
   const TimeOffsetOptions& o_;
 };
@@ -140,7 +131,7 @@ double mean(const std::vector<float>& v) {
   return std::accumulate(v.begin(), v.end(), 0.0) / double(std::max<std::size_t>(1, v.size()));
 }
 
-std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
+std::vector<Pair> choosePairs(const FrameDigest& frames, const RotationLog& log,
                               const TimeOffsetOptions& o, double centre) {
   // Only frames with a rotation at every candidate offset: a pair that lost a frame at some
   // offsets would make the cost reward offsets that keep frames inside the log.
@@ -174,6 +165,14 @@ std::vector<Pair> choosePairs(const FrameStack& frames, const RotationLog& log,
 
 Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraModel& camera,
                                       const RotationLog& rotations, const TimeOffsetOptions& o) {
+  return estimateTimeOffset(
+      digestFrames(frames, {.time_offset_levels = true, .features = {}, .threads = o.threads}),
+      camera, rotations, o);
+}
+
+Result<TimeOffset> estimateTimeOffset(const FrameDigest& frames, const CameraModel& camera,
+                                      const RotationLog& rotations, const TimeOffsetOptions& o) {
+  UKFPANO_ENSURE(frames.hasLevels());
   TimeOffset r;
   const double centre = kCoarseStep * std::round(o.centre_s / kCoarseStep);
   const std::vector<Pair> pairs = choosePairs(frames, rotations, o, centre);
@@ -184,7 +183,8 @@ Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const CameraMode
                    "search range (need 8): too few frames, or a rotation log that does not reach "
                    "the search range beyond them"};
   Problem problem(frames, rotations, o);
-  const Level coarse = makeLevel(frames, camera, 4), fine = makeLevel(frames, camera, 2);
+  const Level coarse = makeLevel(frames, frames.grey_coarse, camera, FrameDigest::kCoarseFactor);
+  const Level fine = makeLevel(frames, frames.grey_fine, camera, FrameDigest::kFineFactor);
 
   const int n_coarse = int(std::floor(2 * o.search_s / kCoarseStep + 1e-9)) + 1;
   std::vector<double> coarse_cost(static_cast<std::size_t>(n_coarse), -1.0);

@@ -6,7 +6,10 @@
 /// Rotations that agree with the images give a high figure; parallax, moving water and exposure
 /// changes lower it for every rotation alike, so compare figures of the same frames only.
 #include <cstddef>
+#include <cstdint>
+#include <deque>
 #include <optional>
+#include <vector>
 
 #include "ukfpano/core/image.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
@@ -34,5 +37,44 @@ std::optional<FrameAgreement> frameAgreement(const FrameStack& frames,
                                              const render::CameraModel& camera,
                                              const render::MatchedFrames& matched,
                                              const FrameAgreementOptions& options = {});
+
+/// frameAgreement over a stream of batches (a second pass over the input, media::FrameReader),
+/// for several sets of matched rotations at once (the seam check's prior and refined ones):
+/// frames k and k + gap meet in a sliding window of the last `gap` frames' luma (2 bytes a
+/// pixel), so the figures are frameAgreement's on the gathered frames, bit for bit, without
+/// holding the recording.
+class FrameAgreementStream {
+ public:
+  /// `matched[s]` from render::matchFrames on the frames' times (indices of the stream).
+  FrameAgreementStream(const render::CameraModel& camera,
+                       std::vector<render::MatchedFrames> matched,
+                       const FrameAgreementOptions& options = {});
+  /// The next frames of the stream (the camera's size).
+  void add(const FrameStack& batch);
+  std::size_t framesSeen() const { return seen_; }
+  /// frameAgreement's result for matched[s] over the frames added so far.
+  std::optional<FrameAgreement> result(std::size_t s) const;
+
+  struct PairSums {
+    double squared = 0, absolute = 0;
+    std::size_t samples = 0, grid = 0;
+  };
+  struct Sample {
+    int x = 0, y = 0;
+    glm::vec3 ray = {};
+  };
+
+ private:
+  render::CameraModel camera_;
+  std::vector<render::MatchedFrames> matched_;
+  FrameAgreementOptions options_;
+  std::vector<std::vector<std::ptrdiff_t>> entry_;  ///< [s][stream index]: entry in matched[s]
+  std::vector<Sample> grid_;
+  /// The last `gap` frames' luma sums 77 R + 150 G + 29 B (their stream indices follow on to
+  /// seen_).
+  std::deque<std::vector<std::uint16_t>> window_;
+  std::size_t seen_ = 0;
+  std::vector<std::vector<PairSums>> sums_;  ///< [s]: per pair, in stream order
+};
 
 }  // namespace ukfpano::align

@@ -20,6 +20,8 @@
 
 namespace ukfpano::align {
 
+struct FrameDigest;  // frame_digest.hpp
+
 /// The relative rotation of frames i < j measured from the images alone.
 struct ImageRotation {
   std::size_t i = 0, j = 0;
@@ -47,6 +49,11 @@ struct ImageRotationOptions {
 /// Frame k paired with frame k + step (step from pair_dt_s and the median frame interval);
 /// pairs whose matches fit no rotation are left out.
 std::vector<ImageRotation> measureImageRotations(const FrameStack& frames,
+                                                 const render::CameraModel& camera,
+                                                 const ImageRotationOptions& o = {});
+/// The same from a digest that holds the default detector's features (FeatureSettings{};
+/// contract), bit for bit: the FrameStack version digests the stack and calls this.
+std::vector<ImageRotation> measureImageRotations(const FrameDigest& frames,
                                                  const render::CameraModel& camera,
                                                  const ImageRotationOptions& o = {});
 
@@ -111,6 +118,10 @@ Result<ImuToCamera> estimateImuToCamera(const std::vector<ImageRotation>& rotati
 /// measureImageRotations, then the estimate.
 Result<ImuToCamera> estimateImuToCamera(const FrameStack& frames, const render::CameraModel& camera,
                                         const ImuLog& gyro, const ImuToCameraOptions& o = {},
+                                        const ImageRotationOptions& image = {});
+Result<ImuToCamera> estimateImuToCamera(const FrameDigest& frames,
+                                        const render::CameraModel& camera, const ImuLog& gyro,
+                                        const ImuToCameraOptions& o = {},
                                         const ImageRotationOptions& image = {});
 
 }  // namespace ukfpano::align

@@ -32,6 +32,8 @@
 
 namespace ukfpano::align {
 
+struct FrameDigest;  // frame_digest.hpp
+
 enum class FeatureKind { kOrb, kAkaze, kSift };
 std::optional<FeatureKind> parseFeatureKind(const std::string& s);
 const char* toString(FeatureKind f);
@@ -217,8 +219,19 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
                                      const RotationLog& prior, double time_offset_s,
                                      const std::vector<FaultInterval>& gyro_faults = {},
                                      const RegistrationOptions& options = {});
+/// The same from a digest that holds the features of featureSettings(options) (contract), bit
+/// for bit: the FrameStack version digests the stack and calls this. frame_index then indexes
+/// the digest's frames.
+Result<Registration> refineRotations(const FrameDigest& frames, const render::CameraModel& camera,
+                                     const RotationLog& prior, double time_offset_s,
+                                     const std::vector<FaultInterval>& gyro_faults = {},
+                                     const RegistrationOptions& options = {});
 
 /// The frames outside the report's rotation-inconsistent spans (`run --parallax drop`).
 FrameStack withoutInconsistentSpans(const FrameStack& frames, const RegistrationReport& report);
+
+/// True when frame `frame` (an index of the registered frames) lies in one of the report's
+/// rotation-inconsistent spans: the frame filter of a streamed render with `--parallax drop`.
+bool inInconsistentSpan(const RegistrationReport& report, std::size_t frame);
 
 }  // namespace ukfpano::align

@@ -19,6 +19,8 @@
 
 namespace ukfpano::align {
 
+struct FrameDigest;  // frame_digest.hpp
+
 struct TimeOffsetOptions {
   double search_s = 1.0;  ///< offsets in [centre_s - search_s, centre_s + search_s]
   /// The middle of the search, rounded to the coarse step (20 ms), so the candidate offsets are
@@ -49,6 +51,12 @@ struct TimeOffset {
 /// motion that does not constrain it, a minimum at the edge of the search range, too uncertain).
 /// The first two gates are checked after the coarse pass, so a refusal costs no fine pass.
 Result<TimeOffset> estimateTimeOffset(const FrameStack& frames, const render::CameraModel& camera,
+                                      const RotationLog& rotations,
+                                      const TimeOffsetOptions& o = {});
+
+/// The same from a digest with its grey levels (DigestOptions::time_offset_levels; contract),
+/// bit for bit: the FrameStack version digests the stack and calls this.
+Result<TimeOffset> estimateTimeOffset(const FrameDigest& frames, const render::CameraModel& camera,
                                       const RotationLog& rotations,
                                       const TimeOffsetOptions& o = {});
 

@@ -1,0 +1,37 @@
+#include "frame_digest_pass.hpp"
+
+#include <memory>
+
+#include "render_setup.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/frame_source.hpp"
+
+namespace ukfpano::app {
+
+align::DigestOptions digestOptions(const DigestNeeds& needs) {
+  align::DigestOptions o;
+  o.time_offset_levels = needs.time_offset;
+  o.threads = needs.threads;
+  o.features.clear();
+  if (needs.imu_to_cam) o.features.push_back(align::FeatureSettings{});
+  if (needs.registration && !(needs.imu_to_cam && *needs.registration == align::FeatureSettings{}))
+    o.features.push_back(*needs.registration);
+  return o;
+}
+
+align::FrameDigest digestCameraFrames(const std::string& cam, const DigestNeeds& needs) {
+  return digestCameraFrames(media::openFrames(cam), cam, needs);
+}
+
+align::FrameDigest digestCameraFrames(std::unique_ptr<media::FrameReader> reader,
+                                      const std::string& cam, const DigestNeeds& needs) {
+  const std::size_t declared = reader->declaredCount();
+  ProgressLine progress("digest");
+  align::FrameDigest digest =
+      align::digestBatches([&] { return reader->next(media::kFrameBatch); }, digestOptions(needs),
+                           [&](std::size_t read) { progress(read, declared); });
+  if (digest.count() == 0) throw io::InputError(cam, "holds no frame");
+  return digest;
+}
+
+}  // namespace ukfpano::app
