@@ -126,6 +126,8 @@ ukfpano_tests(test_registration LABELS unit FILTER "-RegistrationSet8.*:FrameAgr
 ukfpano_tests(test_registration LABELS unit slow FILTER "FrameAgreement.True*")
 ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.SharedFixture*")
 ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.TenHertz*")
+ukfpano_test(test_frame_digest LIBS ukfpano::align ukfpano::sim)
+ukfpano_tests(test_frame_digest LABELS unit)
 ukfpano_test(test_self_calibration LIBS ukfpano::align ukfpano::media ukfpano::opencv)
 add_dependencies(test_self_calibration ukfpano)
 # The two refusals at the gate are quick; every case that runs the calibration is slow.
