@@ -51,11 +51,14 @@ int runRefine(const RefineArgs& a) {
                             : std::stod(a.time_offset);
   frames.releaseLevels();
   const align::Registration r = refineWithProgress(frames, camera, prior, offset, faults, o);
+  // The seam check streams the frames again: of the digest only the times stay.
+  const std::vector<double> frame_ts = std::move(frames.ts);
+  frames = align::FrameDigest{};
   io::writeRotationCsv(a.out, r.rotations);
   if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, align::lensCameraModel(*r.report.lens));
   // Both seam figures through the lens the frames were registered with.
   const SeamCheck seams =
-      checkSeams(a.cam, frames.ts, r.report.lens ? align::lensCameraModel(*r.report.lens) : camera,
+      checkSeams(a.cam, frame_ts, r.report.lens ? align::lensCameraModel(*r.report.lens) : camera,
                  prior, r, offset);
   writeReport(a.report, r, offset, seams);
   printRegistration(stdout, r);

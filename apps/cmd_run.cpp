@@ -136,7 +136,10 @@ int runRun(const RunArgs& a) {
                                       std::to_string(offset) + " s)");
   }
 
-  // Second pass: the panorama streams; the seam check reads the same batches.
+  // Second pass: the panorama streams; the seam check reads the same batches. The digest's
+  // features are no longer needed: only the frame times stay.
+  const std::vector<double> frame_ts = std::move(frames.ts);
+  frames = align::FrameDigest{};
   t.restart();
   SeamCheck seams;
   double covered = 0;
@@ -144,8 +147,7 @@ int runRun(const RunArgs& a) {
   render::StreamedStitch streamed;
   if (a.video.path.empty()) {
     std::optional<align::FrameAgreementStream> seam_stream;
-    if (registration)
-      seam_stream.emplace(seamStream(frames.ts, camera, ukf, *registration, offset));
+    if (registration) seam_stream.emplace(seamStream(frame_ts, camera, ukf, *registration, offset));
     const BatchTap tap = [&](const FrameStack& batch) {
       if (seam_stream) seam_stream->add(batch);
     };

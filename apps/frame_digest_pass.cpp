@@ -1,5 +1,6 @@
 #include "frame_digest_pass.hpp"
 
+#include <cstdio>
 #include <memory>
 
 #include "render_setup.hpp"
@@ -26,11 +27,16 @@ align::FrameDigest digestCameraFrames(const std::string& cam, const DigestNeeds&
 align::FrameDigest digestCameraFrames(std::unique_ptr<media::FrameReader> reader,
                                       const std::string& cam, const DigestNeeds& needs) {
   const std::size_t declared = reader->declaredCount();
+  const std::size_t batch_frames = media::streamBatchFrames(reader->width(), reader->height());
   ProgressLine progress("digest");
   align::FrameDigest digest =
-      align::digestBatches([&] { return reader->next(media::kFrameBatch); }, digestOptions(needs),
+      align::digestBatches([&] { return reader->next(batch_frames); }, digestOptions(needs),
                            [&](std::size_t read) { progress(read, declared); });
   if (digest.count() == 0) throw io::InputError(cam, "holds no frame");
+  const double pixels = double(digest.count()) * digest.width * digest.height * 4;
+  std::fprintf(stderr, "digest: %zu frames of %d x %d: %.1f MiB (%.0f %% of their RGBA)\n",
+               digest.count(), digest.width, digest.height, double(digest.bytes()) / 1048576.0,
+               100.0 * double(digest.bytes()) / pixels);
   return digest;
 }
 

@@ -131,8 +131,9 @@ SeamCheck checkSeams(const std::string& cam, const std::vector<double>& frame_ts
   const std::unique_ptr<media::FrameReader> reader = media::openFrames(cam);
   const std::size_t declared = reader->declaredCount();
   ProgressLine progress("seams");
-  for (FrameStack batch = reader->next(media::kFrameBatch); batch.count() > 0;
-       batch = reader->next(media::kFrameBatch)) {
+  const std::size_t batch_frames = media::streamBatchFrames(reader->width(), reader->height());
+  for (FrameStack batch = reader->next(batch_frames); batch.count() > 0;
+       batch = reader->next(batch_frames)) {
     stream.add(batch);
     progress(stream.framesSeen(), declared);
   }

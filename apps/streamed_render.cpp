@@ -53,9 +53,10 @@ render::StreamedStitch streamPanorama(const std::string& cam, const render::Came
     // Only the first pass feeds the tap (a banded render reads the input once per band).
     const BatchTap* pass_tap = first_pass && tap ? &tap : nullptr;
     first_pass = false;
-    if (!pass_tap && !keep) return [reader] { return reader->next(media::kFrameBatch); };
-    return [reader, pass_tap, &keep, index = std::size_t(0)]() mutable {
-      FrameStack batch = reader->next(media::kFrameBatch);
+    const std::size_t batch_frames = media::streamBatchFrames(reader->width(), reader->height());
+    if (!pass_tap && !keep) return [reader, batch_frames] { return reader->next(batch_frames); };
+    return [reader, batch_frames, pass_tap, &keep, index = std::size_t(0)]() mutable {
+      FrameStack batch = reader->next(batch_frames);
       if (pass_tap) (*pass_tap)(batch);
       const std::size_t at = index;
       index += batch.count();

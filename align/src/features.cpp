@@ -97,21 +97,37 @@ DetectedFeatures detectRaw(const std::uint8_t* rgba, int width, int height,
   DetectedFeatures d;
   d.width = width;
   d.height = height;
+  std::vector<cv::KeyPoint> keypoints;
   makeDetector(o, o.fast_threshold)
-      ->detectAndCompute(grey, cv::noArray(), d.keypoints, d.descriptors);
+      ->detectAndCompute(grey, cv::noArray(), keypoints, d.descriptors);
   // A low-texture frame (sky, water, a dark forest) gets a second, more sensitive pass.
-  if (o.features == FeatureKind::kOrb && int(d.keypoints.size()) < o.max_features / 2 &&
+  if (o.features == FeatureKind::kOrb && int(keypoints.size()) < o.max_features / 2 &&
       o.low_texture_fast_threshold < o.fast_threshold) {
-    d.keypoints.clear();
+    keypoints.clear();
     makeDetector(o, o.low_texture_fast_threshold)
-        ->detectAndCompute(grey, cv::noArray(), d.keypoints, d.descriptors);
+        ->detectAndCompute(grey, cv::noArray(), keypoints, d.descriptors);
+  }
+  d.x.reserve(keypoints.size());
+  d.y.reserve(keypoints.size());
+  d.size.reserve(keypoints.size());
+  d.octave.reserve(keypoints.size());
+  for (const cv::KeyPoint& k : keypoints) {
+    d.x.push_back(k.pt.x);
+    d.y.push_back(k.pt.y);
+    d.size.push_back(k.size);
+    d.octave.push_back(k.octave);
   }
   return d;
 }
 
 FrameFeatures finishFeatures(const DetectedFeatures& d, const RegistrationOptions& o) {
   const int width = d.width, height = d.height;
-  std::vector<cv::KeyPoint> keypoints = d.keypoints;
+  std::vector<cv::KeyPoint> keypoints(d.count());
+  for (std::size_t k = 0; k < d.count(); ++k) {
+    keypoints[k].pt = {d.x[k], d.y[k]};
+    keypoints[k].size = d.size[k];
+    keypoints[k].octave = d.octave[k];
+  }
   FrameFeatures f;
   f.descriptors = d.descriptors;
   // Only where the lens is estimated, for now: elsewhere it would move today's figures

@@ -30,12 +30,16 @@ struct FrameFeatures {
 /// and sorted into cells (finishFeatures): what a FrameDigest keeps per frame.
 struct DetectedFeatures {
   int width = 0, height = 0;  ///< of the frame
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat descriptors;  ///< one row per keypoint
+  /// What finishFeatures reads of the detector's cv::KeyPoints, one entry per keypoint (16
+  /// bytes of its 28: angle, response and class id are not used after detection).
+  std::vector<float> x, y, size;
+  std::vector<int> octave;  ///< cv::KeyPoint::octave (SIFT packs more than the level in it)
+  cv::Mat descriptors;      ///< one row per keypoint
+  std::size_t count() const { return x.size(); }
   /// Heap bytes held (for the digest's memory figure).
   std::size_t bytes() const {
-    return keypoints.capacity() * sizeof(cv::KeyPoint) +
-           descriptors.total() * descriptors.elemSize();
+    return (x.capacity() + y.capacity() + size.capacity()) * sizeof(float) +
+           octave.capacity() * sizeof(int) + descriptors.total() * descriptors.elemSize();
   }
 };
 

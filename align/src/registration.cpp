@@ -440,10 +440,17 @@ Result<Registration> refineRotations(const FrameStack& frames, const render::Cam
                                      const RotationLog& prior, double time_offset_s,
                                      const std::vector<FaultInterval>& gyro_faults,
                                      const RegistrationOptions& o) {
-  return refineRotations(digestFrames(frames, {.time_offset_levels = false,
-                                               .features = {featureSettings(o)},
-                                               .threads = o.threads}),
-                         camera, prior, time_offset_s, gyro_faults, o);
+  const Stopwatch watch;
+  const FrameDigest digest = digestFrames(
+      frames,
+      {.time_offset_levels = false, .features = {featureSettings(o)}, .threads = o.threads});
+  const double detect_s = watch.seconds();
+  Result<Registration> r = refineRotations(digest, camera, prior, time_offset_s, gyro_faults, o);
+  if (!r) return r;
+  // The detection ran in the digest here (every frame's, once).
+  Registration out = std::move(r).value();
+  out.report.stages.detect_s += detect_s;
+  return out;
 }
 
 Result<Registration> refineRotations(const FrameDigest& frames, const render::CameraModel& camera,

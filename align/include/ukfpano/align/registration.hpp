@@ -192,6 +192,8 @@ struct RegistrationReport {
   std::vector<std::size_t> frames_in_gyro_faults;  ///< frames whose relative prior was dropped
   std::optional<LensEstimate> lens;                ///< with RegistrationOptions::calibrate
   struct Stages {
+    /// detect_s: readying the digest's features for matching; with the FrameStack entry point
+    /// also the detection itself (the digest's, of every frame).
     double pairs_s = 0, detect_s = 0, match_s = 0, verify_s = 0, solve_s = 0;
     double calibrate_s = 0;  ///< the coarse focal estimate (the rounds count in the others)
   } stages;

@@ -3,6 +3,7 @@
 /// camera file (.mat), a video file (OpenCV videoio; each frame's time is its presentation
 /// time in the container, never index / fps), or a folder of images with a `times.csv`.
 /// Frames are read in batches: a reader holds one batch, whatever the recording's length.
+#include <algorithm>
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -33,6 +34,17 @@ std::unique_ptr<FrameReader> openFrames(const std::filesystem::path& path);
 
 /// Frames per batch of loadFrames.
 constexpr std::size_t kFrameBatch = 64;
+
+/// Frames per batch of the streamed passes (the commands' digest, seam and render passes):
+/// kFrameBatch of 320 x 240 (19.7 MB of RGBA), and as many larger frames as fit the same bytes
+/// (at least one): a streamed render holds up to five batches, which at 64 frames of 854 x 480
+/// would be 525 MB.
+constexpr std::size_t kStreamBatchBytes = kFrameBatch * 320 * 240 * 4;
+constexpr std::size_t streamBatchFrames(int width, int height) {
+  const std::size_t frame = std::size_t(width) * std::size_t(height) * 4;
+  return frame == 0 ? kFrameBatch
+                    : std::max<std::size_t>(1, std::min(kFrameBatch, kStreamBatchBytes / frame));
+}
 
 /// Called after each batch: frames read so far, frames declared.
 using FrameProgress = std::function<void(std::size_t read, std::size_t declared)>;
