@@ -432,10 +432,18 @@ TEST_F(CliRender, AlignReportsTheFixtureOffsetAndRenderUsesIt) {
   EXPECT_NEAR(j["offset_s"].get<double>(), 0.120, test::fixture_offset::kMaxErrorS);
   EXPECT_LT(j["uncertainty_s"].get<double>(), test::fixture_offset::kMaxUncertaintyS);
   EXPECT_GT(j["confidence"].get<double>(), test::fixture_offset::kMinConfidence);
-  const CliRun r = runCli("render --time-offset auto --cam " + fixture.string() + " --vicon " +
-                          vicon + " --out " + path("p.png") + " --width 512");
+  const std::string render_auto =
+      "render --time-offset auto --cam " + fixture.string() + " --vicon " + vicon + " --width 512";
+  const CliRun r = runCli(render_auto + " --out " + path("p.png"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("time offset: +0.12"), std::string::npos) << r.output;
+  // The offset from the digest pass, the panorama a second, streamed pass: the same image as
+  // the render that gathers every frame first.
+  EXPECT_NE(r.output.find("streamed in"), std::string::npos) << r.output;
+  const CliRun g = runCli(render_auto + " --gather --out " + path("g.png"));
+  ASSERT_EQ(g.exit_code, 0) << g.output;
+  EXPECT_EQ(g.output.find("streamed in"), std::string::npos) << g.output;
+  EXPECT_TRUE(media::readImage(path("p.png")).pixels == media::readImage(path("g.png")).pixels);
 }
 
 TEST_F(CliRender, AlignRefusesWhenTheCameraDoesNotTurn) {
