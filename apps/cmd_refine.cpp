@@ -54,6 +54,7 @@ int runRefine(const RefineArgs& a) {
   // The seam check streams the frames again: of the digest only the times stay.
   const std::vector<double> frame_ts = std::move(frames.ts);
   frames = align::FrameDigest{};
+  releaseFreedMemory();
   io::writeRotationCsv(a.out, r.rotations);
   if (!a.lens_out.empty()) media::writeLensFile(a.lens_out, align::lensCameraModel(*r.report.lens));
   // Both seam figures through the lens the frames were registered with.

@@ -140,6 +140,7 @@ int runRun(const RunArgs& a) {
   // features are no longer needed: only the frame times stay.
   const std::vector<double> frame_ts = std::move(frames.ts);
   frames = align::FrameDigest{};
+  releaseFreedMemory();
   t.restart();
   SeamCheck seams;
   double covered = 0;

@@ -1,6 +1,9 @@
 #include "frame_digest_pass.hpp"
 
 #include <cstdio>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <memory>
 
 #include "render_setup.hpp"
@@ -8,6 +11,12 @@
 #include "ukfpano/media/frame_source.hpp"
 
 namespace ukfpano::app {
+
+void releaseFreedMemory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
 
 align::DigestOptions digestOptions(const DigestNeeds& needs) {
   align::DigestOptions o;

@@ -33,4 +33,10 @@ align::FrameDigest digestCameraFrames(const std::string& cam, const DigestNeeds&
 align::FrameDigest digestCameraFrames(std::unique_ptr<media::FrameReader> reader,
                                       const std::string& cam, const DigestNeeds& needs);
 
+/// Hands the heap that the estimates freed (the digest, the registration's solve) back to the
+/// system before a streamed pass: glibc keeps freed blocks in its arenas, so without this the
+/// process's peak would be the estimates' heap plus the render's (karma: 760 MB instead of
+/// the measured figure in docs/benchmarks.md).
+void releaseFreedMemory();
+
 }  // namespace ukfpano::app
