@@ -74,13 +74,16 @@ int runRun(const RunArgs& a) {
                                    : a.camera.model(width, height, a.cam);
   align::RegistrationOptions options;
   options.calibrate = calibrate;
-  // First pass: the frames' digest, all that the estimates read (frame_digest_pass.hpp).
-  align::FrameDigest frames = digestCameraFrames(
-      std::move(reader), a.cam,
-      {.time_offset = a.time_offset == "auto",
-       .imu_to_cam = a.imu_to_cam == "auto",
-       .registration =
-           a.refine == "on" ? std::optional(align::featureSettings(options)) : std::nullopt});
+  // First pass: the frames' digest, all that the estimates read (frame_digest_pass.hpp); with
+  // nothing to estimate from the frames the render pass is the only one.
+  const DigestNeeds needs{.time_offset = a.time_offset == "auto",
+                          .imu_to_cam = a.imu_to_cam == "auto",
+                          .registration = a.refine == "on"
+                                              ? std::optional(align::featureSettings(options))
+                                              : std::nullopt};
+  align::FrameDigest frames = needs.time_offset || needs.imu_to_cam || needs.registration
+                                  ? digestCameraFrames(std::move(reader), a.cam, needs)
+                                  : align::FrameDigest{};
   stages.push_back({"digest", t.seconds()});
 
   // Into the camera frame before anything filters it: every later stage assumes that frame.
@@ -127,13 +130,15 @@ int runRun(const RunArgs& a) {
   const auto kept = [&](std::size_t k) {
     return !drop || !align::inInconsistentSpan(registration->report, k);
   };
-  {
+  const auto noFrame = [&] {
+    return io::InputError(
+        a.cam, "no frame falls within the IMU recording (offset " + std::to_string(offset) + " s)");
+  };
+  if (frames.count() > 0) {  // else the render pass finds out
     std::vector<double> kept_ts;
     for (std::size_t k = 0; k < frames.count(); ++k)
       if (kept(k)) kept_ts.push_back(frames.ts[k]);
-    if (render::matchFrames(kept_ts, rotations, offset).frame_index.empty())
-      throw io::InputError(a.cam, "no frame falls within the IMU recording (offset " +
-                                      std::to_string(offset) + " s)");
+    if (render::matchFrames(kept_ts, rotations, offset).frame_index.empty()) throw noFrame();
   }
 
   // Second pass: the panorama streams; the seam check reads the same batches. The digest's
@@ -156,19 +161,22 @@ int runRun(const RunArgs& a) {
         a.cam, camera, rotations, a.backend,
         {.stitch = {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset},
          .sharpen = render::kDefaultSharpen},
-        out, {}, tap, drop ? FrameFilter(kept) : FrameFilter{});
+        out, {}, tap, drop ? FrameFilter(kept) : FrameFilter{}, std::move(reader));
+    if (streamed.used == 0) throw noFrame();  // nothing written
     out.commit();
     if (seam_stream) seams = seamsOf(*seam_stream);
     covered = streamed.covered;
     frames_rendered = streamed.frames_read;
   } else {
     // A growing video composites the whole job at once: the frames are gathered.
+    reader.reset();
     FrameStack all = loadCameraFrames(a.cam);
     if (registration) seams = checkSeams(all, camera, ukf, *registration, offset);
     if (drop) all = align::withoutInconsistentSpans(all, registration->report);
     const render::StitchPlan plan = render::planStitch(
         all, camera, rotations,
         {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset});
+    if (plan.matched.frame_index.empty()) throw noFrame();
     render::sharpenFrames(all, render::kDefaultSharpen);
     ProgressLine progress;
     const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
