@@ -89,22 +89,47 @@ void centreAlignOrbLevels(std::vector<cv::KeyPoint>& keypoints, int width, int h
 
 }  // namespace
 
-FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
-                             const RegistrationOptions& o) {
+DetectedFeatures detectRaw(const std::uint8_t* rgba, int width, int height,
+                           const RegistrationOptions& o) {
   const cv::Mat frame(height, width, CV_8UC4, const_cast<std::uint8_t*>(rgba));
   cv::Mat grey;
   cv::cvtColor(frame, grey, cv::COLOR_RGBA2GRAY);
+  DetectedFeatures d;
+  d.width = width;
+  d.height = height;
   std::vector<cv::KeyPoint> keypoints;
-  FrameFeatures f;
   makeDetector(o, o.fast_threshold)
-      ->detectAndCompute(grey, cv::noArray(), keypoints, f.descriptors);
+      ->detectAndCompute(grey, cv::noArray(), keypoints, d.descriptors);
   // A low-texture frame (sky, water, a dark forest) gets a second, more sensitive pass.
   if (o.features == FeatureKind::kOrb && int(keypoints.size()) < o.max_features / 2 &&
       o.low_texture_fast_threshold < o.fast_threshold) {
     keypoints.clear();
     makeDetector(o, o.low_texture_fast_threshold)
-        ->detectAndCompute(grey, cv::noArray(), keypoints, f.descriptors);
+        ->detectAndCompute(grey, cv::noArray(), keypoints, d.descriptors);
   }
+  d.x.reserve(keypoints.size());
+  d.y.reserve(keypoints.size());
+  d.size.reserve(keypoints.size());
+  d.octave.reserve(keypoints.size());
+  for (const cv::KeyPoint& k : keypoints) {
+    d.x.push_back(k.pt.x);
+    d.y.push_back(k.pt.y);
+    d.size.push_back(k.size);
+    d.octave.push_back(k.octave);
+  }
+  return d;
+}
+
+FrameFeatures finishFeatures(const DetectedFeatures& d, const RegistrationOptions& o) {
+  const int width = d.width, height = d.height;
+  std::vector<cv::KeyPoint> keypoints(d.count());
+  for (std::size_t k = 0; k < d.count(); ++k) {
+    keypoints[k].pt = {d.x[k], d.y[k]};
+    keypoints[k].size = d.size[k];
+    keypoints[k].octave = d.octave[k];
+  }
+  FrameFeatures f;
+  f.descriptors = d.descriptors;
   // Only where the lens is estimated, for now: elsewhere it would move today's figures
   // (docs/registration.md#lens-self-calibration).
   if (o.features == FeatureKind::kOrb && o.calibrate)
@@ -142,6 +167,11 @@ FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
                   std::size_t(f.descriptors.cols));
   }
   return f;
+}
+
+FrameFeatures detectFeatures(const std::uint8_t* rgba, int width, int height,
+                             const RegistrationOptions& o) {
+  return finishFeatures(detectRaw(rgba, width, height, o), o);
 }
 
 std::vector<std::pair<int, int>> matchFeatures(
