@@ -4,6 +4,7 @@ project(ukfpano VERSION 0.1.0 LANGUAGES CXX)
 option(UKFPANO_WERROR "Treat compiler warnings as errors" OFF)
 option(UKFPANO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(UKFPANO_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+option(UKFPANO_PYTHON "Build the Python module (python/; `pip install .` turns it on)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(UkfpanoWarnings)
@@ -23,6 +24,9 @@ add_subdirectory(apps)
 
 add_subdirectory(examples/embed_stage)
 include(UkfpanoInstall)
+if(UKFPANO_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(UKFPANO_BUILD_TESTS)
   enable_testing()

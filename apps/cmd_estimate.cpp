@@ -9,6 +9,7 @@
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
 
 namespace ukfpano::app {
 namespace {
@@ -26,7 +27,7 @@ int runEstimate(const EstimateArgs& a) {
   const PreparedImu imu = loadImu(a.imu, cal);
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
-  if (!a.vicon.empty()) vicon = loadViconChecked(a.vicon, faults);
+  if (!a.vicon.empty()) vicon = io::loadViconChecked(a.vicon, faults);
   const double t0 = imu.samples.front().t;
   printFaultSummary(a.imu, faults, t0);
 

@@ -23,7 +23,7 @@ struct EvaluateArgs {
 int runEvaluate(const EvaluateArgs& a) {
   const RotationLog estimate = io::loadRotationCsv(a.rotations);
   std::vector<FaultInterval> faults;
-  const RotationLog vicon = loadViconChecked(a.vicon, faults);
+  const RotationLog vicon = io::loadViconChecked(a.vicon, faults);
   double lag = a.lag_s.value_or(0.0);
   if (!a.lag_s && !a.imu.empty())
     lag = estimateViconLag(loadImu(a.imu, Calibration::shipped()).samples, vicon, 1.0);

@@ -12,6 +12,7 @@
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/lens_file.hpp"
 #include "ukfpano/media/panorama_file.hpp"
 #include "ukfpano/render/prefilter.hpp"
@@ -47,7 +48,7 @@ int runRun(const RunArgs& a) {
   PreparedImu imu = loadImu(a.imu, Calibration::shipped());
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
-  if (!a.vicon.empty()) vicon = loadViconChecked(a.vicon, faults);
+  if (!a.vicon.empty()) vicon = io::loadViconChecked(a.vicon, faults);
   FrameStack frames = loadCameraFrames(a.cam);
   const std::optional<align::LensFamily> calibrate =
       lensToCalibrate(a.calibrate_lens, a.camera, frames.width, frames.height);

@@ -38,17 +38,9 @@ FrameStack loadCameraFrames(const std::filesystem::path& path) {
       path, [&](std::size_t read, std::size_t declared) { progress(read, declared); });
 }
 
-RotationLog loadViconChecked(const std::filesystem::path& path,
-                             std::vector<FaultInterval>& faults) {
-  io::ViconLog v = io::loadVicon(path);
-  const auto found = detectViconFaults(v.rotations, v.matrices);
-  faults.insert(faults.end(), found.begin(), found.end());
-  return std::move(v.rotations);
-}
-
 TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesystem::path& vicon) {
   std::vector<FaultInterval> ignored;
-  return {imu.stem().string(), io::loadEse650Imu(imu), loadViconChecked(vicon, ignored)};
+  return {imu.stem().string(), io::loadEse650Imu(imu), io::loadViconChecked(vicon, ignored)};
 }
 
 Calibration calibrationOrDefault(const std::string& path) {

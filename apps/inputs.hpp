@@ -33,9 +33,6 @@ inline constexpr const char* kImuFormatsHelp =
 /// "load: N %" progress on stderr for long reads.
 FrameStack loadCameraFrames(const std::filesystem::path& path);
 
-/// Vicon file with NaN frames, non-rotations and jumps marked invalid; faults appended.
-RotationLog loadViconChecked(const std::filesystem::path& path, std::vector<FaultInterval>& faults);
-
 /// A raw ESE650 IMU file paired with its Vicon file.
 TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesystem::path& vicon);
 

@@ -9,6 +9,7 @@
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/lens_file.hpp"
 
 namespace ukfpano::app {
@@ -30,7 +31,7 @@ RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults, const F
   if (!rotations.empty()) return io::loadRotationCsv(rotations);
   if (!vicon.empty()) {
     std::vector<FaultInterval> faults;
-    RotationLog log = loadViconChecked(vicon, faults);
+    RotationLog log = io::loadViconChecked(vicon, faults);
     if (!faults.empty()) printFaultSummary("vicon", faults, log.t.front());
     return log;
   }

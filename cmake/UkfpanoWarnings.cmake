@@ -36,4 +36,10 @@ function(ukfpano_library name)
   # A file whose anonymous-namespace types end up in a class of the batch opts out with
   # SKIP_UNITY_BUILD_INCLUSION; helpers two files need live in one private header instead.
   set_target_properties(ukfpano_${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  # Position-independent in every build, so the Python module (a shared object, python/)
+  # links the same archives: `pip install .` then reuses the release build tree instead of
+  # recompiling the libraries with other flags. -fno-semantic-interposition keeps calls
+  # inside a library inlinable, as without -fPIC (these archives are never interposed).
+  set_target_properties(ukfpano_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(ukfpano_${name} PRIVATE -fno-semantic-interposition)
 endfunction()

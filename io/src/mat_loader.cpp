@@ -4,6 +4,7 @@
 #include <string>
 
 #include "mat_file.hpp"
+#include "ukfpano/filter/faults.hpp"
 #include "ukfpano/io/errors.hpp"
 
 namespace ukfpano::io {
@@ -75,6 +76,14 @@ ViconLog loadVicon(const std::filesystem::path& path) {
     v.rotations.valid[k] = true;
   }
   return v;
+}
+
+RotationLog loadViconChecked(const std::filesystem::path& path,
+                             std::vector<FaultInterval>& faults) {
+  ViconLog v = loadVicon(path);
+  const auto found = detectViconFaults(v.rotations, v.matrices);
+  faults.insert(faults.end(), found.begin(), found.end());
+  return std::move(v.rotations);
 }
 
 }  // namespace ukfpano::io

@@ -22,4 +22,8 @@ struct ViconLog {
 /// are allowed (tracking lost) and returned invalid; fault detection marks the rest.
 ViconLog loadVicon(const std::filesystem::path& path);
 
+/// loadVicon, then detectViconFaults: NaN frames, non-rotations and marker swaps marked
+/// invalid, their intervals appended to `faults`. What the commands and the Python module read.
+RotationLog loadViconChecked(const std::filesystem::path& path, std::vector<FaultInterval>& faults);
+
 }  // namespace ukfpano::io
