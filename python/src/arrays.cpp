@@ -9,6 +9,9 @@
 namespace ukfpano::python {
 namespace {
 
+/// A quaternion whose norm is this close to 1 is taken as it is.
+constexpr double kUnitNormTolerance = 1e-12;
+
 std::string shapeText(nb::handle array) { return text(nb::str(array.attr("shape"))); }
 
 /// "(N, 3)" from the expected shape: free extents named by `dims`, one letter each.
@@ -120,7 +123,9 @@ RotationLog rotationLog(nb::handle t, nb::handle q, nb::handle valid, const char
       throw nb::value_error((std::string(q_name) + ": row " + std::to_string(i) +
                              " is not a rotation (not finite or zero); mark it invalid")
                                 .c_str());
-    log.q_world_body[i] = qi.normalized();
+    // Unit quaternions pass unchanged (bit for bit what the CLI's loaders give); others are
+    // normalised.
+    log.q_world_body[i] = std::abs(norm - 1.0) > kUnitNormTolerance ? qi.normalized() : qi;
   }
   return log;
 }

@@ -226,11 +226,11 @@ void bindFilter(nb::module_& m) {
             q.data()[3] = e.q_world_body.z();
             return q;
           },
-          "(4,) w, x, y, z: rotates body vectors into the world frame")
+          nb::rv_policy::move, "(4,) w, x, y, z: rotates body vectors into the world frame")
       .def_prop_ro(
           "gyro_bias_rad_s",
           [](const OrientationEstimate& e) { return vec3Array(e.gyro_bias_rad_s); },
-          "(3,) rad/s, zero unless FilterParams.bias_state")
+          nb::rv_policy::move, "(3,) rad/s, zero unless FilterParams.bias_state")
       .def_ro("attitude_covariance", &OrientationEstimate::attitude_covariance,
               "(3, 3) rad^2 of the body-frame rotation vector")
       .def_prop_ro(

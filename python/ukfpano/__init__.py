@@ -29,11 +29,6 @@ from ._ukfpano import (
     estimate,
     evaluate,
     frame_rotations,
-    load_euroc_imu,
-    load_gcsv,
-    load_gopro_imu,
-    load_imu,
-    load_imu_csv,
     load_rotations,
     roll_pitch_yaw,
 )
@@ -109,6 +104,32 @@ class CameraFrames(NamedTuple):
 def load_ese650_imu(path: PathLike) -> RawImuLog:
     """ESE650 ``imuRawN.mat``: raw counts, for ``estimate(..., calibration=Calibration.shipped())``."""
     return RawImuLog(*_ukfpano.load_ese650_imu(path))
+
+
+def load_imu(path: PathLike) -> ImuLog:
+    """Any IMU log in physical units (CSV, Gyroflow .gcsv, EuRoC imu0/data.csv, GoPro MP4),
+    detected from its first bytes as the CLI's ``--imu`` does (the .mat: ``load_ese650_imu``)."""
+    return ImuLog(*_ukfpano.load_imu(path))
+
+
+def load_imu_csv(path: PathLike) -> ImuLog:
+    """CSV ``t,gx,gy,gz,ax,ay,az`` (rad/s, m/s^2, as ``ukfpano export-imu`` writes it)."""
+    return ImuLog(*_ukfpano.load_imu_csv(path))
+
+
+def load_gcsv(path: PathLike) -> ImuLog:
+    """Gyroflow ``.gcsv``, in the camera axes its ``orientation`` names."""
+    return ImuLog(*_ukfpano.load_gcsv(path))
+
+
+def load_euroc_imu(path: PathLike) -> ImuLog:
+    """EuRoC/ASL ``imu0/data.csv`` (sensor frame taken as the body frame)."""
+    return ImuLog(*_ukfpano.load_euroc_imu(path))
+
+
+def load_gopro_imu(path: PathLike) -> ImuLog:
+    """The GPMF telemetry of a GoPro MP4, on the MP4 timeline."""
+    return ImuLog(*_ukfpano.load_gopro_imu(path))
 
 
 def load_vicon(path: PathLike) -> ViconLog:
