@@ -20,7 +20,7 @@ using nlohmann::json;
 struct BenchArgs {
   bool json = false;
   bench::EstimateBenchOptions estimate;
-  std::string ese650;
+  std::string ese650, imu;
   bench::RenderBenchOptions render;
   std::string blend = "feather";
   bench::RefineBenchOptions refine;
@@ -57,6 +57,7 @@ void printRenderRow(const json& r) {
 int runBenchEstimate(const BenchArgs& a) {
   bench::EstimateBenchOptions o = a.estimate;
   o.ese650 = a.ese650;
+  o.imu = a.imu;
   const json report = bench::estimateBenchmark(o, a.json ? nullptr : printEstimateRow);
   if (a.json) std::printf("%s\n", report.dump(2).c_str());
   return kExitOk;
@@ -159,6 +160,10 @@ Action addBenchCommand(CLI::App& app) {
   est->add_option("--smooth-samples", a->estimate.smooth_samples,
                   "samples of the simulated recording the smoothed variants time (memory)")
       ->check(CLI::Range(1e3, 1e8));
+  est->add_option("--imu", a->imu,
+                  std::string("also time this recording, filtered whole (every variant): ") +
+                      kImuFormatsHelp)
+      ->check(CLI::ExistingFile);
   est->add_option("--repeats", a->estimate.repeats, "timed runs after one warm-up")
       ->check(CLI::Range(1, 100));
   CLI::App* ren = bench->add_subcommand(

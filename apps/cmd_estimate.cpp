@@ -8,6 +8,7 @@
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 
@@ -24,7 +25,7 @@ int runEstimate(const EstimateArgs& a) {
   const Calibration cal = calibrationOrDefault(a.calib);
   const FilterParams params = filterParamsOrDefault(a.params);
   const FilterMode mode = a.mode == "predict" ? FilterMode::kPredict : FilterMode::kUkf;
-  const PreparedImu imu = loadImu(a.imu, cal);
+  const PreparedImu imu = io::loadPreparedImu(a.imu, cal);
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
   if (!a.vicon.empty()) vicon = io::loadViconChecked(a.vicon, faults);

@@ -7,6 +7,7 @@
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 
@@ -26,7 +27,7 @@ int runEvaluate(const EvaluateArgs& a) {
   const RotationLog vicon = io::loadViconChecked(a.vicon, faults);
   double lag = a.lag_s.value_or(0.0);
   if (!a.lag_s && !a.imu.empty())
-    lag = estimateViconLag(loadImu(a.imu, Calibration::shipped()).samples, vicon, 1.0);
+    lag = estimateViconLag(io::loadPreparedImu(a.imu, Calibration::shipped()).samples, vicon, 1.0);
   const auto m = evaluate(estimate, vicon, {.vicon_lag_s = lag});
   if (!m) throw io::InputError(a.vicon, "no valid Vicon frame overlaps the estimate");
   nlohmann::json j = io::toJson(*m);
@@ -44,7 +45,7 @@ struct ExportArgs {
 
 int runExport(const ExportArgs& a) {
   const Calibration cal = a.datasheet ? Calibration::datasheet() : calibrationOrDefault(a.calib);
-  const PreparedImu imu = loadImu(a.imu, cal);
+  const PreparedImu imu = io::loadPreparedImu(a.imu, cal);
   io::writeImuCsv(a.out, imu.samples);
   std::fprintf(stderr, "wrote %s: %zu samples, %s calibration\n", a.out.c_str(), imu.samples.size(),
                a.datasheet ? "datasheet" : "learned");

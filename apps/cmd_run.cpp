@@ -11,6 +11,7 @@
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/lens_file.hpp"
@@ -45,7 +46,7 @@ int runRun(const RunArgs& a) {
   };
   std::vector<Stage> stages;
   Stopwatch t;
-  PreparedImu imu = loadImu(a.imu, Calibration::shipped());
+  PreparedImu imu = io::loadPreparedImu(a.imu, Calibration::shipped());
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
   if (!a.vicon.empty()) vicon = io::loadViconChecked(a.vicon, faults);

@@ -21,17 +21,6 @@ CLI::Option* addSmoothOption(CLI::App& c, std::string& value) {
       ->check(CLI::IsMember({"on", "off"}));
 }
 
-PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration) {
-  if (io::detectImuFormat(path) != io::ImuFileFormat::kEse650Mat) {
-    const ImuLog log = io::loadImuAnyFormat(path);
-    if (log.size() < 2) throw io::InputError(path.string(), "needs at least 2 samples");
-    return prepareCalibratedImu(log);
-  }
-  const RawImuLog raw = io::loadEse650Imu(path);
-  if (raw.size() < 2) throw io::InputError(path.string(), "needs at least 2 samples");
-  return prepareImu(raw, calibration);
-}
-
 FrameStack loadCameraFrames(const std::filesystem::path& path) {
   ProgressLine progress("load");
   return media::loadFrames(

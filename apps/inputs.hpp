@@ -20,11 +20,7 @@ enum ExitCode : int {
   kExitNoDevice = 4,   ///< no usable Vulkan device (use --cpu)
 };
 
-/// An ESE650 .mat (raw counts, calibrated with `calibration`) or a log in physical units (CSV,
-/// Gyroflow .gcsv, EuRoC imu0/data.csv, GoPro MP4), picked by io::detectImuFormat.
-PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration);
-
-/// The `--imu` formats loadImu reads, for the help texts.
+/// The `--imu` formats io::loadPreparedImu reads, for the help texts.
 inline constexpr const char* kImuFormatsHelp =
     "imuRawN.mat (raw counts), CSV t,gx,gy,gz,ax,ay,az, Gyroflow .gcsv, EuRoC imu0/data.csv or "
     "GoPro MP4 (GPMF telemetry)";

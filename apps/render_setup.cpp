@@ -8,6 +8,7 @@
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/lens_file.hpp"
@@ -35,7 +36,7 @@ RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults, const F
     if (!faults.empty()) printFaultSummary("vicon", faults, log.t.front());
     return log;
   }
-  PreparedImu prepared = loadImu(imu, Calibration::shipped());
+  PreparedImu prepared = io::loadPreparedImu(imu, Calibration::shipped());
   orientImu(prepared, imu_to_cam, frames, camera, nullptr, gyro_offset_s);
   if (!prepared.faults.empty())
     printFaultSummary("imu", prepared.faults, prepared.samples.front().t);

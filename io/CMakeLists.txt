@@ -20,6 +20,7 @@ ukfpano_library(io
   src/gcsv.cpp
   src/euroc_csv.cpp
   src/imu_any.cpp
+  src/prepared_imu.cpp
 )
 target_link_libraries(ukfpano_io PUBLIC ukfpano::core ukfpano::filter nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::MATIO ZLIB::ZLIB)

@@ -12,6 +12,7 @@
 #include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/filter/smoother.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
 #include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/sim/imu_simulator.hpp"
@@ -109,6 +110,9 @@ json estimateBenchmark(const EstimateBenchOptions& a, const std::function<void(c
                    row);
     }
   }
+  if (!a.imu.empty())
+    timeVariants("file " + a.imu.filename().string(),
+                 io::loadPreparedImu(a.imu, Calibration::shipped()), a.repeats, results, row);
   sim::SimulatorOptions so;
   so.duration_s = a.samples / so.rate_hz;
   const sim::SimulatedRecording recording = sim::simulateImu(so);

@@ -102,9 +102,9 @@ nb::tuple refine(nb::handle frames, nb::handle ts, nb::handle t, nb::handle q, n
 void bindAlign(nb::module_& m) {
   nb::exception<AlignmentRefused>(m, "AlignmentRefused", PyExc_RuntimeError);
   m.def("_align", &timeOffset, nb::arg("frames"), nb::arg("ts"), nb::arg("t"),
-        nb::arg("q_world_body"), nb::arg("valid"), nb::arg("camera"), nb::arg("search_s"));
+        nb::arg("q_world_body"), nb::arg("valid").none(), nb::arg("camera"), nb::arg("search_s"));
   m.def("_refine", &refine, nb::arg("frames"), nb::arg("ts"), nb::arg("t"), nb::arg("q_world_body"),
-        nb::arg("valid"), nb::arg("camera"), nb::arg("time_offset_s"));
+        nb::arg("valid").none(), nb::arg("camera"), nb::arg("time_offset_s"));
 }
 
 }  // namespace ukfpano::python

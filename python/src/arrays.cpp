@@ -130,4 +130,20 @@ RotationLog rotationLog(nb::handle t, nb::handle q, nb::handle valid, const char
   return log;
 }
 
+nb::list faultList(const std::vector<FaultInterval>& faults) {
+  nb::list list;
+  for (const FaultInterval& f : faults) {
+    nb::dict d;
+    d["source"] = f.source;
+    d["channel"] = f.channel;
+    d["kind"] = f.kind;
+    d["t_start"] = f.t_start;
+    d["t_end"] = f.t_end;
+    d["first"] = f.first;
+    d["count"] = f.count;
+    list.append(d);
+  }
+  return list;
+}
+
 }  // namespace ukfpano::python

@@ -74,4 +74,7 @@ nb::ndarray<nb::numpy, double> quatArray(const std::vector<Quat>& q);
 RotationLog rotationLog(nb::handle t, nb::handle q, nb::handle valid, const char* t_name,
                         const char* q_name, const char* valid_name);
 
+/// One dict per interval: source, channel, kind, t_start, t_end (s), first, count.
+nb::list faultList(const std::vector<FaultInterval>& faults);
+
 }  // namespace ukfpano::python

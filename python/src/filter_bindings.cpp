@@ -122,12 +122,11 @@ PreparedImu prepareArrays(nb::handle t, nb::handle gyro, nb::handle accel,
   return prepareCalibratedImu(log);
 }
 
-nb::tuple estimate(nb::handle t, nb::handle gyro, nb::handle accel, nb::handle calibration,
-                   nb::handle params, bool smooth, const std::string& mode) {
-  const std::optional<Calibration> cal = calibrationArg(calibration);
+/// runFilter's result as (q_world_body (N, 4), attitude_covariance (N, 3, 3)).
+nb::tuple filterRun(const PreparedImu& imu, nb::handle params, bool smooth,
+                    const std::string& mode) {
   const FilterParams p = paramsArg(params);
   const FilterMode m = parseMode(mode);
-  const PreparedImu imu = prepareArrays(t, gyro, accel, cal);
   FilterResult r;
   {
     nb::gil_scoped_release unlocked;
@@ -138,6 +137,15 @@ nb::tuple estimate(nb::handle t, nb::handle gyro, nb::handle accel, nb::handle c
   return nb::make_tuple(
       quatArray(r.q_world_body),
       ownedArray<double, Mat3>(std::move(r.attitude_covariance), {n, 3, 3}, {9, 1, 3}));
+}
+
+nb::tuple estimate(nb::handle t, nb::handle gyro, nb::handle accel, nb::handle calibration,
+                   nb::handle params, bool smooth, const std::string& mode) {
+  const std::optional<Calibration> cal = calibrationArg(calibration);
+  // Bad options are refused before the work.
+  static_cast<void>(paramsArg(params));
+  static_cast<void>(parseMode(mode));
+  return filterRun(prepareArrays(t, gyro, accel, cal), params, smooth, mode);
 }
 
 nb::dict metricsDict(const Metrics& m) {
@@ -247,7 +255,7 @@ void bindFilter(nb::module_& m) {
           [](OrientationFilter* f, nb::handle params, const std::string& mode) {
             new (f) OrientationFilter(paramsArg(params), parseMode(mode));
           },
-          nb::arg("params") = nb::none(), nb::arg("mode") = "ukf")
+          nb::arg("params").none() = nb::none(), nb::arg("mode") = "ukf")
       .def(
           "initialize",
           [](OrientationFilter& f, double t, nb::handle q) {
@@ -274,8 +282,37 @@ void bindFilter(nb::module_& m) {
       .def_prop_ro("resets", &OrientationFilter::resets)
       .def_prop_ro("skipped", &OrientationFilter::skipped);
 
+  nb::class_<PreparedImu>(m, "PreparedImu",
+                          "A recording ready for the filter (prepare_imu): calibrated samples, "
+                          "the static start, the gyro bias removed and the stuck channels found.")
+      .def("__len__", [](const PreparedImu& p) { return p.samples.size(); })
+      .def_prop_ro(
+          "static_interval",
+          [](const PreparedImu& p) -> nb::object {
+            if (!p.static_interval) return nb::none();
+            return nb::make_tuple(p.static_interval->t_start, p.static_interval->t_end);
+          },
+          "(t_start, t_end) s of the static start, or None")
+      .def_prop_ro(
+          "faults", [](const PreparedImu& p) { return faultList(p.faults); },
+          "the stuck-channel intervals found (dicts, as load_vicon's faults)");
+
+  m.def(
+      "prepare_imu",
+      [](nb::handle t, nb::handle gyro, nb::handle accel, nb::handle calibration) {
+        return prepareArrays(t, gyro, accel, calibrationArg(calibration));
+      },
+      nb::arg("t"), nb::arg("gyro"), nb::arg("accel"), nb::kw_only(),
+      nb::arg("calibration").none() = nb::none(),
+      "The first half of estimate(): the recording as the CLI prepares it (same arguments).");
+  m.def("run_filter", &filterRun, nb::arg("imu"), nb::kw_only(),
+        nb::arg("params").none() = nb::none(), nb::arg("smooth") = true, nb::arg("mode") = "ukf",
+        "The second half of estimate(): runFilter over a prepared recording, (q_world_body "
+        "(N, 4), attitude_covariance (N, 3, 3)); run it again with other params on the same "
+        "recording.");
+
   m.def("estimate", &estimate, nb::arg("t"), nb::arg("gyro"), nb::arg("accel"), nb::kw_only(),
-        nb::arg("calibration") = nb::none(), nb::arg("params") = nb::none(),
+        nb::arg("calibration").none() = nb::none(), nb::arg("params").none() = nb::none(),
         nb::arg("smooth") = true, nb::arg("mode") = "ukf",
         "Orientation of a whole recording, as `ukfpano estimate`: t (N,) s; with calibration "
         "(a Calibration or a JSON path) gyro and accel are raw ESE650 counts (N, 3) in the "
@@ -312,7 +349,7 @@ void bindFilter(nb::module_& m) {
         return metricsDict(*r);
       },
       nb::arg("t"), nb::arg("q_world_body"), nb::arg("vicon_t"), nb::arg("vicon_q"),
-      nb::arg("vicon_valid") = nb::none(), nb::kw_only(), nb::arg("vicon_lag_s") = 0.0,
+      nb::arg("vicon_valid").none() = nb::none(), nb::kw_only(), nb::arg("vicon_lag_s") = 0.0,
       "Errors against Vicon after the heading alignment (docs/filter.md#evaluation), as "
       "`ukfpano estimate --metrics`; None when no valid Vicon frame overlaps.");
 }

@@ -53,22 +53,6 @@ nb::tuple loadPhysical(const Path& path) {
   return imuArrays(std::move(log));
 }
 
-nb::list faultList(const std::vector<FaultInterval>& faults) {
-  nb::list list;
-  for (const FaultInterval& f : faults) {
-    nb::dict d;
-    d["source"] = f.source;
-    d["channel"] = f.channel;
-    d["kind"] = f.kind;
-    d["t_start"] = f.t_start;
-    d["t_end"] = f.t_end;
-    d["first"] = f.first;
-    d["count"] = f.count;
-    list.append(d);
-  }
-  return list;
-}
-
 }  // namespace
 
 void bindIo(nb::module_& m) {

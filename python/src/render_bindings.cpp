@@ -199,8 +199,9 @@ void bindRender(nb::module_& m) {
                 render::CameraModel(makeCamera(kind, width, height, fx, fy, cx, cy, distortion));
           },
           nb::arg("kind") = "pinhole", nb::arg("width") = 320, nb::arg("height") = 240,
-          nb::arg("fx") = nb::none(), nb::arg("fy") = nb::none(), nb::arg("cx") = nb::none(),
-          nb::arg("cy") = nb::none(), nb::arg("distortion") = nb::none())
+          nb::arg("fx").none() = nb::none(), nb::arg("fy").none() = nb::none(),
+          nb::arg("cx").none() = nb::none(), nb::arg("cy").none() = nb::none(),
+          nb::arg("distortion").none() = nb::none())
       .def_static("from_lens_file", &media::readLensFile, nb::arg("path"),
                   "An OpenCV calibration file (YAML, JSON or XML), as the CLI's --lens.")
       .def_prop_ro(
@@ -240,7 +241,7 @@ void bindRender(nb::module_& m) {
         }
         return nb::make_tuple(index, R);
       },
-      nb::arg("ts"), nb::arg("t"), nb::arg("q_world_body"), nb::arg("valid") = nb::none(),
+      nb::arg("ts"), nb::arg("t"), nb::arg("q_world_body"), nb::arg("valid").none() = nb::none(),
       nb::kw_only(), nb::arg("time_offset_s") = 0.0, nb::arg("max_gap_s") = 0.1,
       "The rotation of each frame stamped ts (captured at ts - time_offset_s on the log's "
       "clock), slerped from the log as the CLI's render does: (index (M,) of the frames that "
@@ -248,9 +249,10 @@ void bindRender(nb::module_& m) {
       "max_gap_s are left out.");
 
   m.def("_render", &renderPanorama, nb::arg("frames"), nb::arg("R_world_cam"), nb::kw_only(),
-        nb::arg("width") = 2048, nb::arg("height") = nb::none(), nb::arg("projection") = "equirect",
-        nb::arg("lat_max_deg") = 75.0, nb::arg("camera"), nb::arg("blend") = "feather",
-        nb::arg("sharpen") = render::kDefaultSharpen, nb::arg("device") = nb::none(),
+        nb::arg("width") = 2048, nb::arg("height").none() = nb::none(),
+        nb::arg("projection") = "equirect", nb::arg("lat_max_deg") = 75.0, nb::arg("camera"),
+        nb::arg("blend") = "feather", nb::arg("sharpen") = render::kDefaultSharpen,
+        nb::arg("device").none() = nb::none(),
         "The panorama (H, W, 4) uint8 RGBA (alpha 0 where no frame lands) of frames (K, H, W, "
         "3 or 4) uint8 with R_world_cam (K, 3, 3): the CLI's render after its prefilter. "
         "device: None (Vulkan, else the CPU reference), 'cpu', or a Vulkan device index.");

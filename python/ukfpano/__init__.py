@@ -25,12 +25,15 @@ from ._ukfpano import (
     NoVulkanDevice,
     OrientationEstimate,
     OrientationFilter,
+    PreparedImu,
     VulkanError,
     estimate,
     evaluate,
     frame_rotations,
     load_rotations,
+    prepare_imu,
     roll_pitch_yaw,
+    run_filter,
 )
 from . import _ukfpano
 
@@ -45,6 +48,7 @@ __all__ = [
     "NoVulkanDevice",
     "OrientationEstimate",
     "OrientationFilter",
+    "PreparedImu",
     "RawImuLog",
     "ViconLog",
     "VulkanError",
@@ -61,9 +65,11 @@ __all__ = [
     "load_imu_csv",
     "load_rotations",
     "load_vicon",
+    "prepare_imu",
     "refine",
     "render",
     "roll_pitch_yaw",
+    "run_filter",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]

@@ -3,6 +3,7 @@
 /// entry point that picks the reader. Formats and axes: docs/conventions.md.
 #include <filesystem>
 
+#include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/filter/imu_types.hpp"
 
 namespace ukfpano::io {
@@ -36,5 +37,11 @@ ImuLog loadEurocImuCsv(const std::filesystem::path& path);
 /// A log in physical units of any format above but the .mat (which holds raw counts and
 /// throws InputError here: it needs a calibration, app::loadImu).
 ImuLog loadImuAnyFormat(const std::filesystem::path& path);
+
+/// What `--imu` reads, ready for the filter: an ESE650 .mat calibrated with `calibration`
+/// (prepareImu), any other format through prepareCalibratedImu. InputError for a recording of
+/// fewer than 2 samples. The one path of the commands, `bench estimate --imu` and the Python
+/// module's estimate.
+PreparedImu loadPreparedImu(const std::filesystem::path& path, const Calibration& calibration);
 
 }  // namespace ukfpano::io
