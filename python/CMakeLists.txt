@@ -23,6 +23,9 @@ set_target_properties(ukfpano_python PROPERTIES OUTPUT_NAME _ukfpano)
 target_link_libraries(ukfpano_python PRIVATE ukfpano::filter ukfpano::io ukfpano::render
   ukfpano::align ukfpano::media)
 ukfpano_warnings(ukfpano_python)
+# Two unity batches: each parses nanobind, Eigen and the library headers once, and the two
+# run side by side on CI's 2 cores.
+set_target_properties(ukfpano_python PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 3)
 # nanobind's own sources (the nanobind-static target) are not written to our warning set:
 # -Wpedantic and -Wextra flag them, so only that target gets them relaxed (our bindings keep
 # -Wall -Wextra -Wpedantic -Werror).
