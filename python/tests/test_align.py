@@ -11,6 +11,9 @@ import ukfpano
 FIXTURE_OFFSET_S = 0.120
 #: What the CLI's tests accept for an offset estimate of the fixture (one 100 Hz Vicon step / 4).
 OFFSET_TOLERANCE_S = 2.5e-3
+#: Offsets searched, s either side of 0: wide enough to hold the fixture's, narrow to keep the
+#: two runs (CLI and Python) short.
+SEARCH_S = 0.3
 
 
 @pytest.fixture(scope="module")
@@ -23,10 +26,10 @@ def fixture(dataset):
 @pytest.mark.dataset
 def test_align_equals_cli(cli, fixture):
     cam, vicon_path, (frames, ts), vicon = fixture
-    r = cli("align", "--cam", cam, "--vicon", vicon_path, "--json")
+    r = cli("align", "--cam", cam, "--vicon", vicon_path, "--json", "--search", SEARCH_S)
     assert r.returncode == 0, r.stderr
     expected = json.loads(r.stdout)
-    found = ukfpano.align(frames, ts, vicon.t, vicon.q_world_body, vicon.valid)
+    found = ukfpano.align(frames, ts, vicon.t, vicon.q_world_body, vicon.valid, search_s=SEARCH_S)
     assert found["offset_s"] == pytest.approx(FIXTURE_OFFSET_S, abs=OFFSET_TOLERANCE_S)
     for key in ("offset_s", "uncertainty_s", "confidence", "pairs", "evaluations"):
         assert found[key] == expected[key], key
