@@ -302,16 +302,29 @@ void bindFilter(nb::module_& m) {
       [](nb::handle t, nb::handle gyro, nb::handle accel, nb::handle calibration) {
         return prepareArrays(t, gyro, accel, calibrationArg(calibration));
       },
+      nb::sig("def prepare_imu(t: numpy.typing.ArrayLike, gyro: numpy.typing.ArrayLike, accel: "
+              "numpy.typing.ArrayLike, *, calibration: Calibration | str | os.PathLike | None = "
+              "None) -> PreparedImu"),
       nb::arg("t"), nb::arg("gyro"), nb::arg("accel"), nb::kw_only(),
       nb::arg("calibration").none() = nb::none(),
       "The first half of estimate(): the recording as the CLI prepares it (same arguments).");
-  m.def("run_filter", &filterRun, nb::arg("imu"), nb::kw_only(),
-        nb::arg("params").none() = nb::none(), nb::arg("smooth") = true, nb::arg("mode") = "ukf",
+  m.def("run_filter", &filterRun,
+        nb::sig("def run_filter(imu: PreparedImu, *, params: FilterParams | str | os.PathLike | "
+                "None = None, smooth: bool = True, mode: str = 'ukf') -> "
+                "tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]"),
+        nb::arg("imu"), nb::kw_only(), nb::arg("params").none() = nb::none(),
+        nb::arg("smooth") = true, nb::arg("mode") = "ukf",
         "The second half of estimate(): runFilter over a prepared recording, (q_world_body "
         "(N, 4), attitude_covariance (N, 3, 3)); run it again with other params on the same "
         "recording.");
 
-  m.def("estimate", &estimate, nb::arg("t"), nb::arg("gyro"), nb::arg("accel"), nb::kw_only(),
+  m.def("estimate", &estimate,
+        nb::sig("def estimate(t: numpy.typing.ArrayLike, gyro: numpy.typing.ArrayLike, accel: "
+                "numpy.typing.ArrayLike, *, calibration: Calibration | str | os.PathLike | None = "
+                "None, params: FilterParams | str | os.PathLike | None = None, smooth: bool = "
+                "True, mode: str = 'ukf') -> tuple[numpy.typing.NDArray[numpy.float64], "
+                "numpy.typing.NDArray[numpy.float64]]"),
+        nb::arg("t"), nb::arg("gyro"), nb::arg("accel"), nb::kw_only(),
         nb::arg("calibration").none() = nb::none(), nb::arg("params").none() = nb::none(),
         nb::arg("smooth") = true, nb::arg("mode") = "ukf",
         "Orientation of a whole recording, as `ukfpano estimate`: t (N,) s; with calibration "
@@ -334,6 +347,8 @@ void bindFilter(nb::module_& m) {
         }
         return out;
       },
+      nb::sig("def roll_pitch_yaw(q_world_body: numpy.typing.ArrayLike) -> "
+              "numpy.typing.NDArray[numpy.float64]"),
       nb::arg("q_world_body"),
       "(N, 3) roll, pitch, yaw in rad (z-y-x, docs/conventions.md) of (N, 4) w, x, y, z.");
 
@@ -348,6 +363,9 @@ void bindFilter(nb::module_& m) {
         if (!r) return nb::none();
         return metricsDict(*r);
       },
+      nb::sig("def evaluate(t: numpy.typing.ArrayLike, q_world_body: numpy.typing.ArrayLike, "
+              "vicon_t: numpy.typing.ArrayLike, vicon_q: numpy.typing.ArrayLike, vicon_valid: "
+              "numpy.typing.ArrayLike | None = None, *, vicon_lag_s: float = 0.0) -> dict | None"),
       nb::arg("t"), nb::arg("q_world_body"), nb::arg("vicon_t"), nb::arg("vicon_q"),
       nb::arg("vicon_valid").none() = nb::none(), nb::kw_only(), nb::arg("vicon_lag_s") = 0.0,
       "Errors against Vicon after the heading alignment (docs/filter.md#evaluation), as "

@@ -74,20 +74,41 @@ void bindIo(nb::module_& m) {
           }
         return nb::make_tuple(timeArray(std::move(raw.t)), gyro, accel);
       },
+      nb::sig("def load_ese650_imu(path: str | os.PathLike) -> "
+              "tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], "
+              "numpy.typing.NDArray[numpy.float64]]"),
       nb::arg("path"),
       "ESE650 imuRawN.mat: (t (N,) s, gyro (N, 3) raw counts Wx Wy Wz, accel (N, 3) raw "
       "counts Ax Ay Az), for estimate(..., calibration=...).");
-  m.def("load_imu", &loadPhysical<io::loadImuAnyFormat>, nb::arg("path"),
-        "Any IMU log in physical units (CSV, Gyroflow .gcsv, EuRoC imu0/data.csv, GoPro MP4), "
-        "detected as `--imu` does: (t (N,) s, gyro (N, 3) rad/s, accel (N, 3) g).");
-  m.def("load_imu_csv", &loadPhysical<io::loadImuCsv>, nb::arg("path"),
-        "CSV t,gx,gy,gz,ax,ay,az (rad/s, m/s^2): (t, gyro rad/s, accel g).");
-  m.def("load_gcsv", &loadPhysical<io::loadGyroflowGcsv>, nb::arg("path"),
+  m.def(
+      "load_imu", &loadPhysical<io::loadImuAnyFormat>,
+      nb::sig("def load_imu(path: str | os.PathLike) -> tuple[numpy.typing.NDArray[numpy.float64], "
+              "numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]"),
+      nb::arg("path"),
+      "Any IMU log in physical units (CSV, Gyroflow .gcsv, EuRoC imu0/data.csv, GoPro MP4), "
+      "detected as `--imu` does: (t (N,) s, gyro (N, 3) rad/s, accel (N, 3) g).");
+  m.def(
+      "load_imu_csv", &loadPhysical<io::loadImuCsv>,
+      nb::sig(
+          "def load_imu_csv(path: str | os.PathLike) -> tuple[numpy.typing.NDArray[numpy.float64], "
+          "numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]"),
+      nb::arg("path"), "CSV t,gx,gy,gz,ax,ay,az (rad/s, m/s^2): (t, gyro rad/s, accel g).");
+  m.def("load_gcsv", &loadPhysical<io::loadGyroflowGcsv>,
+        nb::sig(
+            "def load_gcsv(path: str | os.PathLike) -> tuple[numpy.typing.NDArray[numpy.float64], "
+            "numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]"),
+        nb::arg("path"),
         "Gyroflow .gcsv: (t, gyro rad/s, accel g) in the camera axes of its orientation.");
-  m.def("load_euroc_imu", &loadPhysical<io::loadEurocImuCsv>, nb::arg("path"),
-        "EuRoC/ASL imu0/data.csv: (t, gyro rad/s, accel g) in the sensor frame.");
-  m.def("load_gopro_imu", &loadPhysical<io::loadGoproImu>, nb::arg("path"),
-        "GoPro MP4 GPMF telemetry: (t on the MP4 timeline, gyro rad/s, accel g).");
+  m.def("load_euroc_imu", &loadPhysical<io::loadEurocImuCsv>,
+        nb::sig("def load_euroc_imu(path: str | os.PathLike) -> "
+                "tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], "
+                "numpy.typing.NDArray[numpy.float64]]"),
+        nb::arg("path"), "EuRoC/ASL imu0/data.csv: (t, gyro rad/s, accel g) in the sensor frame.");
+  m.def("load_gopro_imu", &loadPhysical<io::loadGoproImu>,
+        nb::sig("def load_gopro_imu(path: str | os.PathLike) -> "
+                "tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], "
+                "numpy.typing.NDArray[numpy.float64]]"),
+        nb::arg("path"), "GoPro MP4 GPMF telemetry: (t on the MP4 timeline, gyro rad/s, accel g).");
   m.def(
       "load_vicon",
       [](const Path& path) {

@@ -241,6 +241,10 @@ void bindRender(nb::module_& m) {
         }
         return nb::make_tuple(index, R);
       },
+      nb::sig("def frame_rotations(ts: numpy.typing.ArrayLike, t: numpy.typing.ArrayLike, "
+              "q_world_body: numpy.typing.ArrayLike, valid: numpy.typing.ArrayLike | None = None, "
+              "*, time_offset_s: float = 0.0, max_gap_s: float = 0.1) -> "
+              "tuple[numpy.typing.NDArray[numpy.int64], numpy.typing.NDArray[numpy.float64]]"),
       nb::arg("ts"), nb::arg("t"), nb::arg("q_world_body"), nb::arg("valid").none() = nb::none(),
       nb::kw_only(), nb::arg("time_offset_s") = 0.0, nb::arg("max_gap_s") = 0.1,
       "The rotation of each frame stamped ts (captured at ts - time_offset_s on the log's "
