@@ -35,7 +35,7 @@ ImuLog loadGyroflowGcsv(const std::filesystem::path& path);
 ImuLog loadEurocImuCsv(const std::filesystem::path& path);
 
 /// A log in physical units of any format above but the .mat (which holds raw counts and
-/// throws InputError here: it needs a calibration, app::loadImu).
+/// throws InputError here: it needs a calibration, loadPreparedImu).
 ImuLog loadImuAnyFormat(const std::filesystem::path& path);
 
 /// What `--imu` reads, ready for the filter: an ESE650 .mat calibrated with `calibration`
