@@ -11,6 +11,7 @@
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/calibration.hpp"
 #include "ukfpano/filter/estimator.hpp"
+#include "ukfpano/filter/prepare.hpp"
 #include "ukfpano/filter/smoother.hpp"
 #include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
@@ -97,6 +98,40 @@ void timeVariants(const std::string& workload, const PreparedImu& imu, int repea
   }
 }
 
+/// The preparation of a file's samples before the filter (static start, bias, stuck channels:
+/// prepareImu or prepareCalibratedImu, what io::loadPreparedImu does after reading), timed as
+/// the variants are: a row with variant "prepare", so that preparation plus a variant is the
+/// whole path of `ukfpano estimate` (and of the Python module's estimate) after the reading.
+void timePreparation(const std::string& workload, const std::filesystem::path& path, int repeats,
+                     json& results, const std::function<void(const json&)>& row) {
+  const bool raw = io::detectImuFormat(path) == io::ImuFileFormat::kEse650Mat;
+  const RawImuLog counts = raw ? io::loadEse650Imu(path) : RawImuLog{};
+  const ImuLog log = raw ? ImuLog{} : io::loadImuAnyFormat(path);
+  const auto prepare = [&] {
+    return raw ? prepareImu(counts, Calibration::shipped()) : prepareCalibratedImu(log);
+  };
+  const double n = static_cast<double>(raw ? counts.size() : log.size());
+  std::vector<double> rates, cpu_rates;
+  prepare();  // warm-up
+  for (int r = 0; r < repeats; ++r) {
+    const double cpu0 = threadCpuSeconds();
+    const Stopwatch t0;
+    prepare();
+    rates.push_back(n / t0.seconds());
+    cpu_rates.push_back(n / (threadCpuSeconds() - cpu0));
+  }
+  std::sort(rates.begin(), rates.end());
+  std::sort(cpu_rates.begin(), cpu_rates.end());
+  results.push_back({{"workload", workload},
+                     {"variant", "prepare"},
+                     {"samples", static_cast<std::size_t>(n)},
+                     {"samples_per_s_median", rates[rates.size() / 2]},
+                     {"samples_per_s_min", rates.front()},
+                     {"samples_per_s_max", rates.back()},
+                     {"samples_per_cpu_s_median", cpu_rates[cpu_rates.size() / 2]}});
+  if (row) row(results.back());
+}
+
 }  // namespace
 
 json estimateBenchmark(const EstimateBenchOptions& a, const std::function<void(const json&)>& row) {
@@ -110,9 +145,12 @@ json estimateBenchmark(const EstimateBenchOptions& a, const std::function<void(c
                    row);
     }
   }
-  if (!a.imu.empty())
-    timeVariants("file " + a.imu.filename().string(),
-                 io::loadPreparedImu(a.imu, Calibration::shipped()), a.repeats, results, row);
+  if (!a.imu.empty()) {
+    const std::string workload = "file " + a.imu.filename().string();
+    timePreparation(workload, a.imu, a.repeats, results, row);
+    timeVariants(workload, io::loadPreparedImu(a.imu, Calibration::shipped()), a.repeats, results,
+                 row);
+  }
   sim::SimulatorOptions so;
   so.duration_s = a.samples / so.rate_hz;
   const sim::SimulatedRecording recording = sim::simulateImu(so);

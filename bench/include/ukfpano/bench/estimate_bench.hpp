@@ -17,7 +17,8 @@ struct EstimateBenchOptions {
   int repeats = 3;               ///< timed runs after one warm-up
   std::filesystem::path ese650;  ///< dataset folder (ese650/): also time imuRaw1-13
   /// Also time this recording (io::loadPreparedImu, shipped calibration), every variant on the
-  /// whole of it: the input `bench/python_estimate.py` gives the Python module too.
+  /// whole of it, and its preparation alone (variant "prepare"): the input
+  /// `bench/python_estimate.py` gives the Python module too.
   std::filesystem::path imu;
 };
 
