@@ -9,11 +9,11 @@ have no bias state: variants ukf_3d and ukf_3d_rts, filter and smoother); Python
 the same samples (load_imu_csv), run_filter (the same runFilter on the prepared recording,
 numpy out: what the bench's variants time) and the whole estimate() call (numpy in, the
 preparation of prepare_imu, then run_filter), which compares with the bench's "prepare" row
-plus its variant: the path of `ukfpano estimate` after reading the file. Each the median of `repeats`
-runs after a warm-up, one thread. On a machine shared with other work the rates drift from
-minute to minute, so the two sides alternate: `rounds` times one bench run (1 timed run
-after its warm-up) then one Python run of each call, and each figure is the median over the
-rounds. Figures: docs/python.md#speed.
+plus its variant: the path of `ukfpano estimate` after reading the file. One thread. On a
+machine shared with other work the rates drift from minute to minute, so the two sides
+alternate: `rounds` times one bench run (one timed run after its warm-up), then one timed
+Python run of each call after its warm-up; each figure is the median over the rounds.
+Figures: docs/python.md#speed.
 """
 
 import argparse

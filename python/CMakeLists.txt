@@ -26,9 +26,9 @@ ukfpano_warnings(ukfpano_python)
 # Two unity batches: each parses nanobind, Eigen and the library headers once, and the two
 # run side by side on CI's 2 cores.
 set_target_properties(ukfpano_python PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 3)
-# nanobind's own sources (the nanobind-static target) are not written to our warning set:
-# -Wpedantic and -Wextra flag them, so only that target gets them relaxed (our bindings keep
-# -Wall -Wextra -Wpedantic -Werror).
+# Warnings: the bindings get the project's -Wall -Wextra -Wpedantic (-Werror in the presets
+# and in pyproject.toml). nanobind's own sources (its nanobind-static target) are not written
+# to that set and are not ours to fix, so that target alone gets no warning flags and -w.
 target_compile_options(nanobind-static PRIVATE -w)
 
 install(TARGETS ukfpano_python LIBRARY DESTINATION ukfpano COMPONENT python)
