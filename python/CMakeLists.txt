@@ -31,12 +31,15 @@ set_target_properties(ukfpano_python PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH
 # to that set and are not ours to fix, so that target alone gets no warning flags and -w.
 target_compile_options(nanobind-static PRIVATE -w)
 
-install(TARGETS ukfpano_python LIBRARY DESTINATION ukfpano COMPONENT python)
-install(FILES ukfpano/__init__.py DESTINATION ukfpano COMPONENT python)
+# EXCLUDE_FROM_ALL: `cmake --install` installs what it did without the module (README);
+# scikit-build-core asks for the component by name.
+install(TARGETS ukfpano_python LIBRARY DESTINATION ukfpano COMPONENT python EXCLUDE_FROM_ALL)
+install(FILES ukfpano/__init__.py DESTINATION ukfpano COMPONENT python EXCLUDE_FROM_ALL)
 # Type stubs from the installed module, so editors complete it (nanobind's stubgen).
 nanobind_add_stub(ukfpano_python_stub INSTALL_TIME
   MODULE ukfpano._ukfpano
   OUTPUT ukfpano/_ukfpano.pyi
   MARKER_FILE ukfpano/py.typed
   PYTHON_PATH "."
-  COMPONENT python)
+  COMPONENT python
+  EXCLUDE_FROM_ALL)
