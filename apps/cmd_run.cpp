@@ -13,7 +13,9 @@
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/filter/evaluation.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/lens_file.hpp"
 #include "ukfpano/media/panorama_file.hpp"
 #include "ukfpano/render/prefilter.hpp"
@@ -46,10 +48,10 @@ int runRun(const RunArgs& a) {
   };
   std::vector<Stage> stages;
   Stopwatch t;
-  PreparedImu imu = loadImu(a.imu, Calibration::shipped());
+  PreparedImu imu = io::loadPreparedImu(a.imu, Calibration::shipped());
   std::vector<FaultInterval> faults = imu.faults;
   RotationLog vicon;
-  if (!a.vicon.empty()) vicon = loadViconChecked(a.vicon, faults);
+  if (!a.vicon.empty()) vicon = io::loadViconChecked(a.vicon, faults);
   std::unique_ptr<media::FrameReader> reader = media::openFrames(a.cam);
   const int width = reader->width(), height = reader->height();
   const std::optional<align::LensFamily> calibrate =

@@ -21,34 +21,15 @@ CLI::Option* addSmoothOption(CLI::App& c, std::string& value) {
       ->check(CLI::IsMember({"on", "off"}));
 }
 
-PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration) {
-  if (io::detectImuFormat(path) != io::ImuFileFormat::kEse650Mat) {
-    const ImuLog log = io::loadImuAnyFormat(path);
-    if (log.size() < 2) throw io::InputError(path.string(), "needs at least 2 samples");
-    return prepareCalibratedImu(log);
-  }
-  const RawImuLog raw = io::loadEse650Imu(path);
-  if (raw.size() < 2) throw io::InputError(path.string(), "needs at least 2 samples");
-  return prepareImu(raw, calibration);
-}
-
 FrameStack loadCameraFrames(const std::filesystem::path& path) {
   ProgressLine progress("load");
   return media::loadFrames(
       path, [&](std::size_t read, std::size_t declared) { progress(read, declared); });
 }
 
-RotationLog loadViconChecked(const std::filesystem::path& path,
-                             std::vector<FaultInterval>& faults) {
-  io::ViconLog v = io::loadVicon(path);
-  const auto found = detectViconFaults(v.rotations, v.matrices);
-  faults.insert(faults.end(), found.begin(), found.end());
-  return std::move(v.rotations);
-}
-
 TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesystem::path& vicon) {
   std::vector<FaultInterval> ignored;
-  return {imu.stem().string(), io::loadEse650Imu(imu), loadViconChecked(vicon, ignored)};
+  return {imu.stem().string(), io::loadEse650Imu(imu), io::loadViconChecked(vicon, ignored)};
 }
 
 Calibration calibrationOrDefault(const std::string& path) {

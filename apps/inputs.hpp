@@ -20,11 +20,7 @@ enum ExitCode : int {
   kExitNoDevice = 4,   ///< no usable Vulkan device (use --cpu)
 };
 
-/// An ESE650 .mat (raw counts, calibrated with `calibration`) or a log in physical units (CSV,
-/// Gyroflow .gcsv, EuRoC imu0/data.csv, GoPro MP4), picked by io::detectImuFormat.
-PreparedImu loadImu(const std::filesystem::path& path, const Calibration& calibration);
-
-/// The `--imu` formats loadImu reads, for the help texts.
+/// The `--imu` formats io::loadPreparedImu reads, for the help texts.
 inline constexpr const char* kImuFormatsHelp =
     "imuRawN.mat (raw counts), CSV t,gx,gy,gz,ax,ay,az, Gyroflow .gcsv, EuRoC imu0/data.csv or "
     "GoPro MP4 (GPMF telemetry)";
@@ -32,9 +28,6 @@ inline constexpr const char* kImuFormatsHelp =
 /// Camera frames (media::loadFrames: camN.mat, a video, an image folder with times.csv), with
 /// "load: N %" progress on stderr for long reads.
 FrameStack loadCameraFrames(const std::filesystem::path& path);
-
-/// Vicon file with NaN frames, non-rotations and jumps marked invalid; faults appended.
-RotationLog loadViconChecked(const std::filesystem::path& path, std::vector<FaultInterval>& faults);
 
 /// A raw ESE650 IMU file paired with its Vicon file.
 TrainingSet loadTrainingSet(const std::filesystem::path& imu, const std::filesystem::path& vicon);

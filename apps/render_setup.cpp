@@ -8,7 +8,9 @@
 #include "ukfpano/filter/estimator.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/io/imu_formats.hpp"
 #include "ukfpano/io/json_io.hpp"
+#include "ukfpano/io/mat_loader.hpp"
 #include "ukfpano/media/lens_file.hpp"
 
 namespace ukfpano::app {
@@ -31,11 +33,11 @@ RotationLog RotationSource::load(std::vector<FaultInterval>* imu_faults,
   if (!rotations.empty()) return io::loadRotationCsv(rotations);
   if (!vicon.empty()) {
     std::vector<FaultInterval> faults;
-    RotationLog log = loadViconChecked(vicon, faults);
+    RotationLog log = io::loadViconChecked(vicon, faults);
     if (!faults.empty()) printFaultSummary("vicon", faults, log.t.front());
     return log;
   }
-  PreparedImu prepared = loadImu(imu, Calibration::shipped());
+  PreparedImu prepared = io::loadPreparedImu(imu, Calibration::shipped());
   orientImu(prepared, imu_to_cam, frames, camera, nullptr, gyro_offset_s);
   if (!prepared.faults.empty())
     printFaultSummary("imu", prepared.faults, prepared.samples.front().t);
