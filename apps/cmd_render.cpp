@@ -61,7 +61,8 @@ bool imuToCamFromFrames(const RenderArgs& a) {
 }
 
 /// True when only the render pass needs the frames' pixels: no clock offset or IMU-to-camera
-/// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp).
+/// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp)
+/// from the input opened once for the camera model.
 bool streams(const RenderArgs& a) {
   return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imuToCamFromFrames(a);
 }
@@ -69,6 +70,14 @@ bool streams(const RenderArgs& a) {
 /// What the estimates read from the frames (frame_digest_pass.hpp).
 DigestNeeds digestNeeds(const RenderArgs& a) {
   return {.time_offset = a.time_offset == "auto", .imu_to_cam = imuToCamFromFrames(a)};
+}
+
+void printVideo(const RenderArgs& a, const StreamResult& r) {
+  std::printf(
+      "wrote %s (%d video frames) and %s: %zu frames streamed at %.0f frames/s, %.1f %% "
+      "covered\n",
+      a.video.path.c_str(), r.video_frames, a.out.c_str(), r.used,
+      double(r.used) / std::max(r.add_frames_s, 1e-9), 100.0 * r.covered);
 }
 
 int runRender(const RenderArgs& a) {
@@ -84,18 +93,35 @@ int runRender(const RenderArgs& a) {
   if (streams(a))
     return renderStreamed(a.cam, a.out, out, a.camera, a.source, a.backend,
                           streamOptions(std::stod(a.time_offset)), a.bands);
-  if (!a.gather && a.video.path.empty()) {
-    // The estimates read the frames' digest (first pass); the panorama streams (second pass).
+  if (!a.gather) {
+    // The estimates read the frames' digest (first pass, when there are any); the panorama or
+    // its growing video streams (second pass).
     std::unique_ptr<media::FrameReader> reader = media::openFrames(a.cam);
     const render::CameraModel camera = a.camera.model(reader->width(), reader->height(), a.cam);
-    const align::FrameDigest digest = digestCameraFrames(std::move(reader), a.cam, digestNeeds(a));
+    const DigestNeeds needs = digestNeeds(a);
+    align::FrameDigest digest;
+    if (needs.time_offset || needs.imu_to_cam)
+      digest = digestCameraFrames(std::move(reader), a.cam, needs);
     std::optional<double> gyro_offset_s;
     const RotationLog log = a.source.load(nullptr, &digest, &camera, &gyro_offset_s);
     const double time_offset_s = a.time_offset == "auto"
                                      ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                      : std::stod(a.time_offset);
-    return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
-                          a.bands);
+    digest = align::FrameDigest{};
+    if (a.video.path.empty())
+      return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
+                            a.bands, std::move(reader));
+    if (!reader) reader = media::openFrames(a.cam);
+    const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend);
+    const StreamResult r =
+        renderVideo(*renderer, *reader, camera, log, streamOptions(time_offset_s).stitch, a.sharpen,
+                    a.out, a.video);
+    if (r.used == 0)
+      throw io::InputError(a.cam,
+                           "no frame has a rotation: the frame times minus the time offset (" +
+                               std::to_string(time_offset_s) + " s) miss the rotation log");
+    printVideo(a, r);
+    return kExitOk;
   }
   FrameStack frames = loadCameraFrames(a.cam);
   const render::CameraModel camera = a.camera.model(frames.width, frames.height, a.cam);
@@ -132,12 +158,7 @@ int runRender(const RenderArgs& a) {
   const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
   const render::CompositeJob& job = plan.job;
   if (!a.video.path.empty()) {
-    const StreamResult r = renderVideo(*renderer, job, a.out, a.video);
-    std::printf(
-        "wrote %s (%d video frames) and %s: %zu frames streamed at %.0f frames/s, %.1f %% "
-        "covered\n",
-        a.video.path.c_str(), r.video_frames, a.out.c_str(), job.size(),
-        double(job.size()) / r.add_frames_s, 100.0 * r.covered);
+    printVideo(a, renderVideo(*renderer, job, a.out, a.video));
     return kExitOk;
   }
   render::RenderStats stats;

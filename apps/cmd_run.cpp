@@ -153,41 +153,36 @@ int runRun(const RunArgs& a) {
   double covered = 0;
   std::size_t frames_rendered = 0;
   render::StreamedStitch streamed;
+  std::optional<align::FrameAgreementStream> seam_stream;
+  if (registration) seam_stream.emplace(seamStream(frame_ts, camera, ukf, *registration, offset));
+  const BatchTap tap = [&](const FrameStack& batch) {
+    if (seam_stream) seam_stream->add(batch);
+  };
+  const render::StitchOptions stitch{
+      .pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset};
   if (a.video.path.empty()) {
-    std::optional<align::FrameAgreementStream> seam_stream;
-    if (registration) seam_stream.emplace(seamStream(frame_ts, camera, ukf, *registration, offset));
-    const BatchTap tap = [&](const FrameStack& batch) {
-      if (seam_stream) seam_stream->add(batch);
-    };
-    streamed = streamPanorama(
-        a.cam, camera, rotations, a.backend,
-        {.stitch = {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset},
-         .sharpen = render::kDefaultSharpen},
-        out, {}, tap, drop ? FrameFilter(kept) : FrameFilter{}, std::move(reader));
+    streamed = streamPanorama(a.cam, camera, rotations, a.backend,
+                              {.stitch = stitch, .sharpen = render::kDefaultSharpen}, out, {}, tap,
+                              drop ? FrameFilter(kept) : FrameFilter{}, std::move(reader));
     if (streamed.used == 0) throw noFrame();  // nothing written
     out.commit();
-    if (seam_stream) seams = seamsOf(*seam_stream);
     covered = streamed.covered;
     frames_rendered = streamed.frames_read;
   } else {
-    // A growing video composites the whole job at once: the frames are gathered.
-    reader.reset();
-    FrameStack all = loadCameraFrames(a.cam);
-    if (registration) seams = checkSeams(all, camera, ukf, *registration, offset);
-    if (drop) all = align::withoutInconsistentSpans(all, registration->report);
-    const render::StitchPlan plan = render::planStitch(
-        all, camera, rotations,
-        {.pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset});
-    if (plan.matched.frame_index.empty()) throw noFrame();
-    render::sharpenFrames(all, render::kDefaultSharpen);
-    ProgressLine progress;
-    const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend, &progress);
-    covered = renderVideo(*renderer, plan.job, a.out, a.video).covered;
-    streamed.used = plan.matched.frame_index.size();
-    streamed.outside_range = plan.matched.outside_range;
-    streamed.in_gap = plan.matched.in_gap;
-    frames_rendered = all.count();
+    // The growing video streams the input too, one batch of frames at a time.
+    if (!reader) reader = media::openFrames(a.cam);
+    const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend);
+    const StreamResult r =
+        renderVideo(*renderer, *reader, camera, rotations, stitch, render::kDefaultSharpen, a.out,
+                    a.video, tap, drop ? FrameFilter(kept) : FrameFilter{});
+    if (r.used == 0) throw noFrame();  // nothing written
+    covered = r.covered;
+    streamed.used = r.used;
+    streamed.outside_range = r.outside_range;
+    streamed.in_gap = r.in_gap;
+    frames_rendered = r.frames_read;
   }
+  if (seam_stream) seams = seamsOf(*seam_stream);
   if (registration) writeReport(a.report, *registration, offset, seams);
   stages.push_back({"render", t.seconds()});
 

@@ -104,14 +104,6 @@ nlohmann::json agreementJson(const std::optional<align::FrameAgreement>& a) {
 
 }  // namespace
 
-SeamCheck checkSeams(const FrameStack& frames, const render::CameraModel& camera,
-                     const RotationLog& prior, const align::Registration& r, double time_offset_s) {
-  return {
-      align::frameAgreement(frames, camera, render::matchFrames(frames.ts, prior, time_offset_s)),
-      align::frameAgreement(frames, camera,
-                            render::matchFrames(frames.ts, r.rotations, time_offset_s))};
-}
-
 align::FrameAgreementStream seamStream(const std::vector<double>& frame_ts,
                                        const render::CameraModel& camera, const RotationLog& prior,
                                        const align::Registration& r, double time_offset_s) {

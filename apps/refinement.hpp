@@ -29,11 +29,9 @@ nlohmann::json reportJson(const align::Registration& r);
 struct SeamCheck {
   std::optional<align::FrameAgreement> prior, refined;
 };
-SeamCheck checkSeams(const FrameStack& frames, const render::CameraModel& camera,
-                     const RotationLog& prior, const align::Registration& r, double time_offset_s);
 
 /// The seam check's stream (both figures at once) for frames stamped `frame_ts` (the input's
-/// order): fed by a streamed pass (run's render) or by checkSeams below.
+/// order): fed by a streamed pass (run's render or video) or by checkSeams below.
 align::FrameAgreementStream seamStream(const std::vector<double>& frame_ts,
                                        const render::CameraModel& camera, const RotationLog& prior,
                                        const align::Registration& r, double time_offset_s);

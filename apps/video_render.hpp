@@ -1,10 +1,14 @@
 #pragma once
-/// `render --video`: stitches frame by frame with render::Panorama (the streaming renderer)
-/// and writes the growing panorama as a video, then the final panorama as an image.
+/// `render --video` and `run --video`: stitches frame by frame with render::Panorama (the
+/// streaming renderer) and writes the growing panorama as a video, then the final panorama as
+/// an image. The frames come from a gathered job or straight from the input, batch by batch.
 #include <filesystem>
 #include <string>
 
+#include "streamed_render.hpp"
+#include "ukfpano/media/frame_source.hpp"
 #include "ukfpano/render/renderer.hpp"
+#include "ukfpano/render/stitch.hpp"
 
 namespace ukfpano::app {
 
@@ -19,11 +23,23 @@ struct StreamResult {
   double covered = 0;       ///< fraction of the final panorama
   double add_frames_s = 0;  ///< time in Panorama::addFrame
   int video_frames = 0;
+  std::size_t frames_read = 0;                          ///< streamed input: frames read
+  std::size_t used = 0, outside_range = 0, in_gap = 0;  ///< as render::MatchedFrames counts
 };
 
-/// Needs a Vulkan renderer (its device streams the frames) and a panorama of at most 16384 x 8192
-/// (InputError otherwise).
+/// The job's frames in order. Needs a Vulkan renderer (its device streams the frames) and a
+/// panorama of at most 16384 x 8192 (InputError otherwise).
 StreamResult renderVideo(const render::Renderer& renderer, const render::CompositeJob& job,
                          const std::filesystem::path& out, const VideoOptions& video);
+
+/// The same from `reader`, one batch of frames in memory at a time: each batch's frames get
+/// their rotations (render::planStitch with `options`), the prefilter (`sharpen`) and go in,
+/// oldest first. `tap` sees every batch as read, `keep` drops input frames (by their index in
+/// the input). Nothing is written when no frame has a rotation (used == 0).
+StreamResult renderVideo(const render::Renderer& renderer, media::FrameReader& reader,
+                         const render::CameraModel& camera, const RotationLog& log,
+                         const render::StitchOptions& options, float sharpen,
+                         const std::filesystem::path& out, const VideoOptions& video,
+                         const BatchTap& tap = {}, const FrameFilter& keep = {});
 
 }  // namespace ukfpano::app

@@ -173,6 +173,14 @@ TEST_F(CliRender, VideoGrowsFrameByFrame) {
   // The streamed final panorama equals the batch render for `latest`.
   ASSERT_EQ(render(path("cam.mat"), path("batch.png"), "--blend latest").exit_code, 0);
   EXPECT_EQ(media::readImage(path("final.png")).pixels, media::readImage(path("batch.png")).pixels);
+  // The video streams the input batch by batch; gathering every frame first gives the same.
+  const CliRun gathered =
+      render(path("cam.mat"), path("gathered.png"),
+             "--gather --video " + path("grow2.mp4") + " --fps 10 --blend latest");
+  ASSERT_EQ(gathered.exit_code, 0) << gathered.output;
+  EXPECT_NE(gathered.output.find("(11 video frames)"), std::string::npos) << gathered.output;
+  EXPECT_EQ(media::readImage(path("gathered.png")).pixels,
+            media::readImage(path("final.png")).pixels);
   const CliRun cpu = render(path("cam.mat"), path("x.png"), "--cpu --video " + path("x.mp4"));
   EXPECT_EQ(cpu.exit_code, 2) << cpu.output;
   EXPECT_NE(cpu.output.find("--video needs the Vulkan renderer"), std::string::npos);
