@@ -22,29 +22,12 @@ class AlignmentRefused : public std::runtime_error {
 
 /// Frames (K, H, W, 3 or 4) uint8 with their stamps (K,) as a FrameStack of the camera's size.
 FrameStack frameStack(nb::handle frames, nb::handle ts, const render::CameraModel& camera) {
-  const InArray<std::uint8_t> f = asArray<std::uint8_t>(frames, "frames", {-1, -1, -1, -1}, "KHWC");
-  const std::size_t k = f.shape(0), h = f.shape(1), w = f.shape(2), c = f.shape(3);
-  if (c != 3 && c != 4)
-    throw nb::value_error(("frames: expected shape (K, H, W, 3) or (K, H, W, 4), got " +
-                           text(nb::str(frames.attr("shape"))))
-                              .c_str());
-  requireFramesFit("frames", h, w, camera);
+  const InArray<std::uint8_t> f = cameraFrames(frames, camera);
   const InArray<double> t = asArray<double>(ts, "ts", {-1}, "K");
-  requireRows("ts", t.shape(0), "frames", k);
+  requireRows("ts", t.shape(0), "frames", f.shape(0));
   FrameStack stack;
-  stack.width = int(w);
-  stack.height = int(h);
-  stack.ts.assign(t.data(), t.data() + k);
-  const std::uint8_t* src = f.data();
-  if (c == 4) {
-    stack.rgba.assign(src, src + k * h * w * 4);
-  } else {
-    stack.rgba.resize(k * h * w * 4);
-    for (std::size_t p = 0; p < k * h * w; ++p) {
-      std::copy(src + 3 * p, src + 3 * p + 3, stack.rgba.begin() + std::ptrdiff_t(4 * p));
-      stack.rgba[4 * p + 3] = 255;
-    }
-  }
+  copyFrames(f, stack);
+  stack.ts.assign(t.data(), t.data() + f.shape(0));
   return stack;
 }
 

@@ -15,13 +15,35 @@ void bindErrors(nb::module_& m) {
   nb::exception<render::VulkanError>(m, "VulkanError", PyExc_RuntimeError);
 }
 
-void requireFramesFit(const char* name, std::size_t height, std::size_t width,
-                      const render::CameraModel& camera) {
-  if (height != std::size_t(camera.height) || width != std::size_t(camera.width))
-    throw nb::value_error((std::string(name) + ": frames are " + std::to_string(width) + " x " +
-                           std::to_string(height) + " but the camera model is for " +
-                           std::to_string(camera.width) + " x " + std::to_string(camera.height))
+InArray<std::uint8_t> cameraFrames(nb::handle frames, const render::CameraModel& camera) {
+  InArray<std::uint8_t> f = asArray<std::uint8_t>(frames, "frames", {-1, -1, -1, -1}, "KHWC");
+  const std::size_t h = f.shape(1), w = f.shape(2), c = f.shape(3);
+  if (c != 3 && c != 4)
+    throw nb::value_error(("frames: expected shape (K, H, W, 3) or (K, H, W, 4), got " +
+                           text(nb::str(frames.attr("shape"))))
                               .c_str());
+  if (h != std::size_t(camera.height) || w != std::size_t(camera.width))
+    throw nb::value_error(("frames: frames are " + std::to_string(w) + " x " + std::to_string(h) +
+                           " but the camera model is for " + std::to_string(camera.width) + " x " +
+                           std::to_string(camera.height))
+                              .c_str());
+  return f;
+}
+
+void copyFrames(const InArray<std::uint8_t>& f, FrameStack& stack) {
+  const std::size_t k = f.shape(0), h = f.shape(1), w = f.shape(2);
+  stack.width = int(w);
+  stack.height = int(h);
+  const std::uint8_t* src = f.data();
+  if (f.shape(3) == 4) {
+    stack.rgba.assign(src, src + k * h * w * 4);
+    return;
+  }
+  stack.rgba.resize(k * h * w * 4);
+  for (std::size_t p = 0; p < k * h * w; ++p) {
+    std::copy(src + 3 * p, src + 3 * p + 3, stack.rgba.begin() + std::ptrdiff_t(4 * p));
+    stack.rgba[4 * p + 3] = 255;
+  }
 }
 
 }  // namespace ukfpano::python

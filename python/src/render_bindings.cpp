@@ -105,13 +105,8 @@ nb::ndarray<nb::numpy, std::uint8_t> renderPanorama(
     nb::handle frames, nb::handle rotations, int width, std::optional<int> height,
     const std::string& projection, double lat_max_deg, const render::CameraModel& camera,
     const std::string& blend, float sharpen, nb::handle device) {
-  const InArray<std::uint8_t> f = asArray<std::uint8_t>(frames, "frames", {-1, -1, -1, -1}, "KHWC");
-  const std::size_t k = f.shape(0), h = f.shape(1), w = f.shape(2), c = f.shape(3);
-  if (c != 3 && c != 4)
-    throw nb::value_error(("frames: expected shape (K, H, W, 3) or (K, H, W, 4), got " +
-                           text(nb::str(frames.attr("shape"))))
-                              .c_str());
-  requireFramesFit("frames", h, w, camera);
+  const InArray<std::uint8_t> f = cameraFrames(frames, camera);
+  const std::size_t k = f.shape(0);
   const InArray<double> R = asArray<double>(rotations, "R_world_cam", {-1, 3, 3}, "K");
   requireRows("R_world_cam", R.shape(0), "frames", k);
   const std::optional<render::Projection> proj = render::parseProjection(projection);
@@ -139,29 +134,18 @@ nb::ndarray<nb::numpy, std::uint8_t> renderPanorama(
                               .c_str());
 
   FrameStack stack;
-  stack.width = int(w);
-  stack.height = int(h);
   stack.ts.assign(k, 0.0);
   render::CompositeJob job;
   job.pano = pano;
   job.camera = camera;
   job.blend = *bl;
   job.frames = &stack;
-  const std::uint8_t* src = f.data();
   const double* r = R.data();
   std::unique_ptr<render::Renderer> renderer = openRenderer(device);
   Rgba8Image image;
   {
     nb::gil_scoped_release unlocked;
-    if (c == 4) {
-      stack.rgba.assign(src, src + k * h * w * 4);
-    } else {
-      stack.rgba.resize(k * h * w * 4);
-      for (std::size_t p = 0; p < k * h * w; ++p) {
-        std::copy(src + 3 * p, src + 3 * p + 3, stack.rgba.begin() + std::ptrdiff_t(4 * p));
-        stack.rgba[4 * p + 3] = 255;
-      }
-    }
+    copyFrames(f, stack);
     render::sharpenFrames(stack, sharpen);
     for (std::uint32_t i = 0; i < k; ++i) {
       glm::mat3 m;
