@@ -112,10 +112,11 @@ int runRender(const RenderArgs& a) {
       return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
                             a.bands, std::move(reader));
     if (!reader) reader = media::openFrames(a.cam);
+    const std::size_t declared = reader->declaredCount();
     const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend);
     const StreamResult r =
-        renderVideo(*renderer, *reader, camera, log, streamOptions(time_offset_s).stitch, a.sharpen,
-                    a.out, a.video);
+        renderVideo(*renderer, inputBatches(std::move(reader), nullptr, {}), declared, camera, log,
+                    streamOptions(time_offset_s).stitch, a.sharpen, a.out, a.video);
     if (r.used == 0)
       throw io::InputError(a.cam,
                            "no frame has a rotation: the frame times minus the time offset (" +

@@ -171,10 +171,12 @@ int runRun(const RunArgs& a) {
   } else {
     // The growing video streams the input too, one batch of frames at a time.
     if (!reader) reader = media::openFrames(a.cam);
+    const std::size_t declared = reader->declaredCount();
+    const FrameFilter keep = drop ? FrameFilter(kept) : FrameFilter{};
     const std::unique_ptr<render::Renderer> renderer = openRenderer(a.backend);
     const StreamResult r =
-        renderVideo(*renderer, *reader, camera, rotations, stitch, render::kDefaultSharpen, a.out,
-                    a.video, tap, drop ? FrameFilter(kept) : FrameFilter{});
+        renderVideo(*renderer, inputBatches(std::move(reader), &tap, keep), declared, camera,
+                    rotations, stitch, render::kDefaultSharpen, a.out, a.video);
     if (r.used == 0) throw noFrame();  // nothing written
     covered = r.covered;
     streamed.used = r.used;

@@ -35,6 +35,19 @@ FrameStack filtered(FrameStack batch, std::size_t first, const FrameFilter& keep
 
 }  // namespace
 
+render::FrameBatches inputBatches(std::shared_ptr<media::FrameReader> reader, const BatchTap* tap,
+                                  const FrameFilter& keep) {
+  const std::size_t batch_frames = media::streamBatchFrames(reader->width(), reader->height());
+  if (!tap && !keep) return [reader, batch_frames] { return reader->next(batch_frames); };
+  return [reader, batch_frames, tap, keep, index = std::size_t(0)]() mutable {
+    FrameStack batch = reader->next(batch_frames);
+    if (tap) (*tap)(batch);
+    const std::size_t at = index;
+    index += batch.count();
+    return keep ? filtered(std::move(batch), at, keep) : batch;
+  };
+}
+
 render::StreamedStitch streamPanorama(const std::string& cam, const render::CameraModel& camera,
                                       const RotationLog& log, const BackendOptions& backend,
                                       render::StreamOptions options, media::PanoramaFile& out,
@@ -53,15 +66,7 @@ render::StreamedStitch streamPanorama(const std::string& cam, const render::Came
     // Only the first pass feeds the tap (a banded render reads the input once per band).
     const BatchTap* pass_tap = first_pass && tap ? &tap : nullptr;
     first_pass = false;
-    const std::size_t batch_frames = media::streamBatchFrames(reader->width(), reader->height());
-    if (!pass_tap && !keep) return [reader, batch_frames] { return reader->next(batch_frames); };
-    return [reader, batch_frames, pass_tap, &keep, index = std::size_t(0)]() mutable {
-      FrameStack batch = reader->next(batch_frames);
-      if (pass_tap) (*pass_tap)(batch);
-      const std::size_t at = index;
-      index += batch.count();
-      return keep ? filtered(std::move(batch), at, keep) : batch;
-    };
+    return inputBatches(std::move(reader), pass_tap, keep);
   };
   BackendOptions bounded = backend;
   bounded.frame_budget_bytes = kStreamedFrameBudget;

@@ -20,6 +20,12 @@ using FrameFilter = std::function<bool(std::size_t frame)>;
 /// of `run`: align::FrameAgreementStream).
 using BatchTap = std::function<void(const FrameStack& batch)>;
 
+/// The batches of `reader` (media::streamBatchFrames frames each; an empty stack at the end),
+/// each shown to `tap` when given (it must outlive the batches), then filtered by `keep` when
+/// set.
+render::FrameBatches inputBatches(std::shared_ptr<media::FrameReader> reader, const BatchTap* tap,
+                                  const FrameFilter& keep);
+
 /// Renders `cam` through `camera` with `log` into `out` (not committed), with "render: N %"
 /// progress and band lines on stderr; `first`, when given, is `cam` already opened (the first
 /// pass reads it; a banded render's later passes open the input again). options.expected_frames

@@ -100,32 +100,16 @@ StreamResult renderVideo(const render::Renderer& renderer, const render::Composi
   return r;
 }
 
-StreamResult renderVideo(const render::Renderer& renderer, media::FrameReader& reader,
-                         const render::CameraModel& camera, const RotationLog& log,
-                         const render::StitchOptions& options, float sharpen,
-                         const std::filesystem::path& out, const VideoOptions& video,
-                         const BatchTap& tap, const FrameFilter& keep) {
+StreamResult renderVideo(const render::Renderer& renderer, const render::FrameBatches& next,
+                         std::size_t declared, const render::CameraModel& camera,
+                         const RotationLog& log, const render::StitchOptions& options,
+                         float sharpen, const std::filesystem::path& out,
+                         const VideoOptions& video) {
   VideoSink sink(renderer, options.pano, camera, options.blend, video);
   Percent percent;
   StreamResult counts;
-  const std::size_t batch_frames = media::streamBatchFrames(reader.width(), reader.height());
-  for (FrameStack batch = reader.next(batch_frames); batch.count() > 0;
-       batch = reader.next(batch_frames)) {
-    if (tap) tap(batch);
-    if (keep) {
-      FrameStack kept;
-      kept.width = batch.width;
-      kept.height = batch.height;
-      for (std::size_t k = 0; k < batch.count(); ++k)
-        if (keep(counts.frames_read + k)) {
-          kept.ts.push_back(batch.ts[k]);
-          kept.rgba.insert(kept.rgba.end(), batch.frame(k), batch.frame(k) + batch.frameBytes());
-        }
-      counts.frames_read += batch.count();
-      batch = std::move(kept);
-    } else {
-      counts.frames_read += batch.count();
-    }
+  for (FrameStack batch = next(); batch.count() > 0; batch = next()) {
+    counts.frames_read += batch.count();
     const render::StitchPlan plan = render::planStitch(batch, camera, log, options);
     counts.used += plan.matched.frame_index.size();
     counts.outside_range += plan.matched.outside_range;
@@ -133,7 +117,7 @@ StreamResult renderVideo(const render::Renderer& renderer, media::FrameReader& r
     render::sharpenFrames(batch, sharpen);
     for (std::size_t k = 0; k < plan.job.size(); ++k)
       sink.add(batch.frame(plan.job.frame_index[k]), plan.job.R_world_cam[k]);
-    percent(counts.frames_read, reader.declaredCount());
+    percent(counts.frames_read, declared);
   }
   if (counts.used == 0) return counts;
   StreamResult r = sink.finish(out);

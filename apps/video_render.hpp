@@ -6,7 +6,6 @@
 #include <string>
 
 #include "streamed_render.hpp"
-#include "ukfpano/media/frame_source.hpp"
 #include "ukfpano/render/renderer.hpp"
 #include "ukfpano/render/stitch.hpp"
 
@@ -32,14 +31,14 @@ struct StreamResult {
 StreamResult renderVideo(const render::Renderer& renderer, const render::CompositeJob& job,
                          const std::filesystem::path& out, const VideoOptions& video);
 
-/// The same from `reader`, one batch of frames in memory at a time: each batch's frames get
-/// their rotations (render::planStitch with `options`), the prefilter (`sharpen`) and go in,
-/// oldest first. `tap` sees every batch as read, `keep` drops input frames (by their index in
-/// the input). Nothing is written when no frame has a rotation (used == 0).
-StreamResult renderVideo(const render::Renderer& renderer, media::FrameReader& reader,
-                         const render::CameraModel& camera, const RotationLog& log,
-                         const render::StitchOptions& options, float sharpen,
-                         const std::filesystem::path& out, const VideoOptions& video,
-                         const BatchTap& tap = {}, const FrameFilter& keep = {});
+/// The same from the input's batches (inputBatches), one batch of frames in memory at a time:
+/// each batch's frames get their rotations (render::planStitch with `options`), the prefilter
+/// (`sharpen`) and go in, oldest first; `declared` frames for the progress line. Nothing is
+/// written when no frame has a rotation (used == 0).
+StreamResult renderVideo(const render::Renderer& renderer, const render::FrameBatches& next,
+                         std::size_t declared, const render::CameraModel& camera,
+                         const RotationLog& log, const render::StitchOptions& options,
+                         float sharpen, const std::filesystem::path& out,
+                         const VideoOptions& video);
 
 }  // namespace ukfpano::app
