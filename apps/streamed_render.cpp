@@ -10,12 +10,13 @@
 namespace ukfpano::app {
 namespace {
 
-/// GPU frame memory per dispatch when streaming: 426 frames of 320 x 240. The renderer's
-/// default (512 MiB) would hold a 1700-frame buffer beside the 4096 x 2048 float accumulator
-/// (128 MiB); at this size a 1113-frame render takes 3 dispatches, and was no slower in one
-/// run of each on a loaded machine (17.4 s with 512 MiB, 13.9 s with 128 MiB, 13.9 s with
-/// 64 MiB; peak RSS 656, 584 and 480 MiB).
-constexpr std::uint64_t kStreamedFrameBudget = 128ull << 20;
+/// GPU frame memory per dispatch when streaming: 873 frames of 320 x 240. Every dispatch but
+/// the last makes a pass over the touched part of the float accumulator (128 MiB at 4096 x
+/// 2048): 1113 frames rendered in process took 2.44, 2.52, 3.08-3.63 and 3.39-3.98 s with 512,
+/// 256, 128 and 64 MiB (1 to 6 dispatches, idle machine, 2 cores, llvmpipe); the whole
+/// `render` went from 5.3 s to 4.3 s between 128 and 256 MiB, peak RSS 584 -> 710 MB, which
+/// does not grow with the recording.
+constexpr std::uint64_t kStreamedFrameBudget = 256ull << 20;
 
 /// The frames of `batch` that `keep` keeps; `first` is the input index of its first frame.
 FrameStack filtered(FrameStack batch, std::size_t first, const FrameFilter& keep) {

@@ -70,7 +70,7 @@ struct GpuRenderer::Impl {
                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
     // A float accumulator only when frames come in several batches (16 bytes per pixel).
     r.accum = ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, accumulate ? W : 1, accumulate ? H : 1,
-                              1, VK_IMAGE_USAGE_STORAGE_BIT);
+                              1, VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
     r.readback = ctx.createBuffer(VkDeviceSize(W) * H * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
     return targets_cache.emplace(std::move(r));
   }
@@ -245,10 +245,11 @@ class GpuAccumulator final : public FrameAccumulator {
     Image& accum = targets_->accum;
     s.bindings = gpu_.stage.bind({s.frames_view.get(), s.rotations_view.get(), s.tiles_view.get(),
                                   accum.view.get(), out.view.get()});
-    // Middle batches leave tiles they do not touch as they are: the accumulator holds them.
+    // Every batch but the last leaves the tiles it does not touch as they are: the accumulator,
+    // cleared before the first, holds them (the first batch storing zeros into every tile it
+    // missed cost as much as a full accumulator pass: 0.17 s at 4096 x 2048 on llvmpipe).
     const std::uint32_t flags = (first ? 0u : kLoadAccumulator) |
-                                (last ? kStoreOutput : kStoreAccumulator) |
-                                (!first && !last ? kSkipEmptyTiles : 0u);
+                                (last ? kStoreOutput : kStoreAccumulator | kSkipEmptyTiles);
     const StageParams params{shape_.pano, shape_.camera, shape_.blend, region_};
     tiles_y_ = std::uint32_t(bins.tiles_y);
     const GpuRenderOptions& options = gpu_.options;
@@ -270,10 +271,16 @@ class GpuAccumulator final : public FrameAccumulator {
       auto record = [&](VkCommandBuffer cmd) {
         if (staged) recordUpload(cmd, s, batch_bytes);
         if (first && first_chunk) {
-          for (VkImage img : {out.image.get(), accum.image.get()})
-            imageBarrier(cmd, img, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
-                         VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+          imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
+                       VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
+          if (last)
+            imageBarrier(cmd, accum.image.get(), 1, VK_IMAGE_LAYOUT_UNDEFINED,
+                         VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0,
+                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                          VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
+          else
+            recordClear(cmd, accum.image.get());
         }
         if (options.roofline)
           gpu_.stage.recordRoofline(cmd, *s.bindings, params, {0, 0, row0, rows});
@@ -302,6 +309,20 @@ class GpuAccumulator final : public FrameAccumulator {
     // The next batch goes into the other slot once the device is done with it.
     slot_ = (slot_ + 1) % buffers_->slots.size();
     if (!last) complete(slot());
+  }
+
+  /// The accumulator to zero (layout GENERAL), visible to the shader that follows.
+  static void recordClear(VkCommandBuffer cmd, VkImage accum) {
+    imageBarrier(cmd, accum, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
+                 VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                 VK_ACCESS_TRANSFER_WRITE_BIT);
+    const VkClearColorValue zero{};
+    const VkImageSubresourceRange all{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdClearColorImage(cmd, accum, VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &all);
+    imageBarrier(cmd, accum, 1, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL,
+                 VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                 VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                 VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
   }
 
   /// The staged batch from the staging buffer into the device-local frames, visible to the
