@@ -292,7 +292,9 @@ def psnr(img_bgr, covered, world_bgr):
     return 10 * np.log10(255.0 ** 2 / mse)
 
 
-def opencv_stitch(frames, R):
+def opencv_stitch(frames, R, W=W, H=H):
+    """OpenCV's spherical warper + feather blender into a W x H panorama, in-process; returns
+    the image, its coverage and the seconds of warping and blending (frames already loaded)."""
     import cv2
     K = np.array([[F, 0, CX], [0, F, CY], [0, 0, 1]], np.float32)
     t0 = time.perf_counter()
@@ -319,11 +321,13 @@ def opencv_stitch(frames, R):
     return np.clip(result, 0, 255).astype(np.uint8), rmask > 0, secs
 
 
-def hugin_stitch(frames, R, work):
+def hugin_stitch(frames, R, work, W=W, H=H):
+    """Hugin's nona into a W x H equirectangular TIFF; the frames are written as PNGs first
+    (untimed); returns the image, its coverage and nona's whole-process seconds."""
     import cv2
     paths = []
     for k, img in enumerate(frames):
-        p = os.path.join(work, "frame%03d.png" % k)
+        p = os.path.abspath(os.path.join(work, "frame%05d.png" % k))  # nona: relative to the .pto
         cv2.imwrite(p, cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
         paths.append(p)
     lines = ["p f2 w%d h%d v360 n\"TIFF_m c:NONE\"" % (W, H), "m i0"]
@@ -335,7 +339,7 @@ def hugin_stitch(frames, R, work):
               .as_matrix().T @ Rk)
         roll = np.degrees(np.arctan2(Rp[2, 1], Rp[1, 1]))  # sign found by PSNR: 33 dB vs 22
         lines.append("i w320 h240 f0 v60 r%.6f p%.6f y%.6f n\"%s\"" % (roll, pitch, yaw, p))
-    pto = os.path.join(work, "fixture.pto")
+    pto = os.path.join(work, "frames.pto")
     with open(pto, "w") as f:
         f.write("\n".join(lines) + "\n")
     out = os.path.join(work, "nona")
@@ -755,7 +759,7 @@ def markdown(est, ren, args, estimate=None, render=None, reg=None, refine=None):
 
 # Sections measured by hand (their commands stated in them) that a regeneration carries over
 # from the previous file, so that each figure stays in this one document.
-KEPT_SECTIONS = ["## Streaming: the whole job and peak memory"]
+KEPT_SECTIONS = ["## Stitching at scale", "## Streaming: the whole job and peak memory"]
 
 
 def kept_sections(path):
