@@ -6,7 +6,9 @@
 # report fails the test that triggered it. Leak reports from the Vulkan driver stack (Mesa's
 # lavapipe, LLVM, the loader and the validation layer are not ours) are suppressed in
 # tests/sanitizers/lsan.supp; leaks in ukfpano code are not. The sanitizer options are set by
-# the `asan` test preset.
+# the `asan` test preset, which also preloads lavapipe: the loader unloads the driver at
+# vkDestroyInstance, and a leak whose stack then points into no loaded module cannot be
+# matched by the suppressions (seen with mesa-vulkan-drivers 22.3.6-1+deb12u2).
 #   scripts/sanitize.sh [CTEST ARGS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
