@@ -9,8 +9,10 @@
 #include "streamed_render.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/gains_file.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/media/panorama_file.hpp"
+#include "ukfpano/render/photometric.hpp"
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/stitch.hpp"
 #include "ukfpano/sim/synth.hpp"
@@ -184,7 +186,35 @@ struct SynthArgs {
   double offset_s = 0.0;
   int supersample = 4;
   double max_gap_s = 0.1;
+  std::string gains;                       ///< gains file (docs/conventions.md#gains-file)
+  std::optional<double> log_normal_sigma;  ///< or log-normal gains of this sigma
+  std::uint32_t seed = 1;
+  std::string vignetting;  ///< "a,b,c"
 };
+
+/// "a,b,c" -> the polynomial; a usage error (exit 1) for anything else.
+render::Vignetting parseVignetting(const std::string& text) {
+  render::Vignetting v;
+  char extra = 0;
+  if (std::sscanf(text.c_str(), "%f,%f,%f%c", &v.a, &v.b, &v.c, &extra) != 3)
+    throw CLI::ValidationError("--vignetting", "expects a,b,c (three numbers), got '" + text + "'");
+  return v;
+}
+
+/// The exposure and fall-off synth applies; checked before any frame is made, so bad input
+/// leaves no output.
+render::PhotometricModel synthPhotometric(const SynthArgs& a, const render::CameraModel& camera,
+                                          std::size_t frames) {
+  render::PhotometricModel m;
+  if (!a.vignetting.empty()) {
+    m.vignetting = parseVignetting(a.vignetting);
+    if (const auto problem = render::vignettingProblem(camera, m.vignetting))
+      throw io::InputError("--vignetting " + a.vignetting, *problem);
+  }
+  if (!a.gains.empty()) m.gains = media::readGainsFile(a.gains, frames);
+  if (a.log_normal_sigma) m.gains = sim::logNormalGains(frames, *a.log_normal_sigma, a.seed);
+  return m;
+}
 
 int runSynth(const SynthArgs& a) {
   const Rgba8Image world = media::readImage(a.world);
@@ -205,6 +235,7 @@ int runSynth(const SynthArgs& a) {
   std::fprintf(stderr,
                "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",
                job.ts.size(), a.rate_hz, gaps, a.offset_s);
+  const render::PhotometricModel photometric = synthPhotometric(a, job.camera, job.ts.size());
   FrameStack frames;
   if (a.backend.cpu) {
     frames = sim::synthesizeCpu(job);
@@ -213,6 +244,15 @@ int runSynth(const SynthArgs& a) {
     std::fprintf(stderr, "synth: Vulkan on %s\n", ctx.deviceName().c_str());
     sim::GpuSynthesizer gpu(ctx);
     frames = gpu.render(job);
+  }
+  if (!photometric.isIdentity()) {
+    sim::applyPhotometric(frames, job.camera, photometric);
+    std::fprintf(stderr, "synth: %s gains, vignetting 1 + %g r^2 + %g r^4 + %g r^6\n",
+                 photometric.gains.empty() ? "no"
+                 : a.gains.empty()         ? "log-normal"
+                                           : "file",
+                 double(photometric.vignetting.a), double(photometric.vignetting.b),
+                 double(photometric.vignetting.c));
   }
   io::writeCameraFile(a.out, frames);
   std::printf("wrote %s: %zu frames of %d x %d\n", a.out.c_str(), frames.count(), frames.width,
@@ -281,6 +321,17 @@ Action addSynthCommand(CLI::App& app) {
       ->check(CLI::Range(-3600.0, 3600.0));
   c->add_option("--supersample", a->supersample, "rays per pixel side")->check(CLI::Range(1, 8));
   c->add_option("--out", a->out, "camera file to write (.mat)")->required();
+  CLI::Option* gains = c->add_option(
+      "--gains", a->gains,
+      "multiply frame k by the gain on line k of this text file (1 number, or 3 for r g b)");
+  c->add_option("--log-normal-gains", a->log_normal_sigma,
+                "multiply each frame by a log-normal gain exp(sigma N(0,1)) (--seed)")
+      ->check(CLI::Range(0.0, 2.0))
+      ->excludes(gains);
+  c->add_option("--seed", a->seed, "seed of --log-normal-gains");
+  c->add_option("--vignetting", a->vignetting,
+                "a,b,c: multiply by the fall-off 1 + a r^2 + b r^4 + c r^6, r = 1 at the frame's "
+                "half-diagonal from the principal point");
   a->camera.addOptions(*c);
   a->backend.addOptions(*c);
   return [a] { return runSynth(*a); };

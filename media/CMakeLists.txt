@@ -12,6 +12,7 @@ ukfpano_library(media
   src/image_folder_reader.cpp
   src/frame_source.cpp
   src/lens_file.cpp
+  src/gains_file.cpp
 )
 target_link_libraries(ukfpano_media PUBLIC ukfpano::core ukfpano::render ukfpano::io
   PRIVATE ukfpano::opencv PkgConfig::IMAGE_CODECS)

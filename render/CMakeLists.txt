@@ -17,6 +17,7 @@ ukfpano_library(render
   src/stream_stitch.cpp
   src/panorama.cpp
   src/prefilter.cpp
+  src/photometric.cpp
 )
 target_link_libraries(ukfpano_render PUBLIC ukfpano::core ukfpano::filter Vulkan::Vulkan glm::glm
   PRIVATE $<BUILD_INTERFACE:ukfpano_shaders>)

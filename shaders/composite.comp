@@ -16,6 +16,9 @@ layout(constant_id = 4) const uint kPixelsY = 8u;     // tile height = 4 * kPixe
 // listed frame (one list fetch and an add: the least work that still visits every pixel once
 // per frame footprint) and is written once.
 layout(constant_id = 5) const uint kRoofline = 0u;
+// 1: exposure compensation. Each sample is multiplied by its entry's 1 / gain (the w of the
+// three rotation texels: red, green, blue) over the vignetting V(r) of pc.vignetting.
+layout(constant_id = 6) const uint kPhotometric = 0u;
 
 #include "geometry.glsl"
 
@@ -39,6 +42,7 @@ layout(push_constant) uniform Push {
   uint entryBase;      // first entry index of this batch (entries are global)
   uint tileRowBase;    // first tile row of this dispatch (long renders go in chunks)
   uint tileColBase;    // first tile column (streaming updates dispatch a frame's footprint)
+  vec4 vignetting;     // a, b, c of 1 + a r^2 + b r^4 + c r^6; 1 / half-diagonal^2 (px^-2)
 }
 pc;
 
@@ -93,15 +97,21 @@ void main() {
   }
   for (uint e = begin; e < end; ++e) {
     const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);
-    const vec3 r0 = texelFetch(uRotations, 3 * local).xyz;
-    const vec3 r1 = texelFetch(uRotations, 3 * local + 1).xyz;
-    const vec3 r2 = texelFetch(uRotations, 3 * local + 2).xyz;
+    const vec4 t0 = texelFetch(uRotations, 3 * local);
+    const vec4 t1 = texelFetch(uRotations, 3 * local + 1);
+    const vec4 t2 = texelFetch(uRotations, 3 * local + 2);
+    const vec3 r0 = t0.xyz, r1 = t1.xyz, r2 = t2.xyz;
+    const vec3 invGain = vec3(t0.w, t1.w, t2.w);
     for (uint i = 0u; i < kPixels; ++i) {
       vec2 uv;
       vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
       if (!projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv) || !insideFrame(uv, pc.frameSize))
         continue;
       vec4 c = sampleBilinear(uv, local);
+      if (kPhotometric != 0u) {
+        float v = vignettingFactor(uv, pc.camera, pc.vignetting);
+        c.rgb = c.rgb * (invGain / v);
+      }
       if (kBlend == 0u) {
         acc[i] = vec4(c.rgb, 1.0);
       } else {

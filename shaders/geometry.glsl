@@ -106,6 +106,14 @@ bool insideFrame(vec2 uv, vec2 frameSize) {
   return uv.x >= -0.5 && uv.x <= frameSize.x - 0.5 && uv.y >= -0.5 && uv.y <= frameSize.y - 0.5;
 }
 
+// 1 + a r^2 + b r^4 + c r^6 at frame pixel uv, r^2 = |uv - (cx, cy)|^2 vignetting.w
+// (render::vignettingFactor).
+float vignettingFactor(vec2 uv, vec4 camera, vec4 vignetting) {
+  float du = uv.x - camera.z, dv = uv.y - camera.w;
+  float r2 = (du * du + dv * dv) * vignetting.w;
+  return 1.0 + r2 * (vignetting.x + r2 * (vignetting.y + r2 * vignetting.z));
+}
+
 float featherWeight(vec2 uv, vec2 frameSize) {
   float wu = min(uv.x + 0.5, frameSize.x - 0.5 - uv.x) / (0.5 * frameSize.x);
   float wv = min(uv.y + 0.5, frameSize.y - 0.5 - uv.y) / (0.5 * frameSize.y);

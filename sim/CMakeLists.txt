@@ -4,6 +4,7 @@ ukfpano_library(sim STATIC
   src/imu_simulator.cpp
   src/procedural_world.cpp
   src/synth_cpu.cpp
+  src/photometric_frames.cpp
   src/synth_gpu.cpp
 )
 target_link_libraries(ukfpano_sim PUBLIC ukfpano::filter ukfpano::render

@@ -14,9 +14,11 @@
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/csv.hpp"
 #include "ukfpano/io/mat_loader.hpp"
+#include "ukfpano/media/gains_file.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/media/lens_file.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
+#include "ukfpano/render/photometric.hpp"
 #include "ukfpano/sim/procedural_world.hpp"
 #include "ukfpano/sim/synth.hpp"
 #include "xmp_check.hpp"
@@ -69,6 +71,68 @@ TEST_F(CliRender, SynthThenRenderWritesAPanoramaWithAlpha) {
   ASSERT_EQ(late.exit_code, 0) << late.output;
   EXPECT_NE(late.output.find("skipped 1 outside the rotation time range"), std::string::npos)
       << late.output;
+  expectNoTemporaries();
+}
+
+TEST_F(CliRender, SynthAppliesGainsAndVignetting) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const FrameStack clean = io::loadCameraFile(path("cam.mat"));
+  std::vector<glm::vec3> gains(clean.count(), glm::vec3(1.0f));
+  gains[3] = glm::vec3(0.5f, 0.75f, 1.0f);  // per channel: the file gets 3 columns
+  media::writeGainsFile(path("gains.txt"), gains);
+  const CliRun s = synth("--cpu --gains " + path("gains.txt") + " --vignetting -0.3,0,0");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const FrameStack dim = io::loadCameraFile(path("cam.mat"));
+  ASSERT_EQ(dim.count(), clean.count());
+  const render::CameraModel cam = render::defaultPinhole();
+  const float scale = render::vignettingScale(cam);
+  // Every byte is the clean one times gain and fall-off, rounded: checked at the centre, a
+  // corner and an edge of every frame.
+  for (std::size_t k = 0; k < dim.count(); ++k)
+    for (const auto& [x, y] : {std::pair{160, 120}, std::pair{0, 0}, std::pair{319, 100}}) {
+      const float V = render::vignettingFactor(cam, {-0.3f, 0, 0}, scale, glm::vec2(x, y));
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t i = (std::size_t(y) * 320 + std::size_t(x)) * 4 + std::size_t(c);
+        const float want = std::min(255.0f, float(clean.frame(k)[i]) * gains[k][c] * V);
+        EXPECT_NEAR(dim.frame(k)[i], want, 0.5f) << "frame " << k << " (" << x << ", " << y << ")";
+      }
+    }
+}
+
+TEST_F(CliRender, SynthRefusesBadGainsAndVignettingWithOneLineAndNoOutput) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const std::size_t frames = io::loadCameraFile(path("cam.mat")).count();
+  fs::remove(path("cam.mat"));
+  media::writeGainsFile(path("short.txt"), std::vector<glm::vec3>(frames - 1, glm::vec3(1.0f)));
+  {
+    std::ofstream(path("zero.txt")) << std::string(frames - 1, '\n') << "1\n0\n";
+    std::ofstream(path("mixed.txt")) << "1\n1 1 1\n";
+  }
+  struct Case {
+    std::string args, message;
+  };
+  const std::vector<Case> cases = {
+      {"--gains " + path("short.txt"),
+       "holds " + std::to_string(frames - 1) + " gains for " + std::to_string(frames) + " frames"},
+      {"--gains " + path("zero.txt"), "is not a finite positive number"},
+      {"--gains " + path("mixed.txt"), "line 2 holds 3 numbers, the first 1"},
+      {"--gains " + path("missing.txt"), "cannot be read"},
+      // 1 - 1.2 r^2 is zero at r = 0.91, inside the frame (its corners are at r = 0.9975).
+      {"--vignetting -1.2,0,0", "inside the frame"},
+      {"--vignetting 0.5,-3,0", "inside the frame"},
+  };
+  for (const Case& c : cases) {
+    const CliRun r = synth("--cpu " + c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find("ukfpano: error: "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
+    // The frame count line, then the one error line.
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+    EXPECT_FALSE(fs::exists(path("cam.mat"))) << c.args;
+  }
+  const CliRun usage = synth("--cpu --vignetting 0.1,0.2");
+  EXPECT_EQ(usage.exit_code, 1) << usage.output;
+  EXPECT_FALSE(fs::exists(path("cam.mat")));
   expectNoTemporaries();
 }
 

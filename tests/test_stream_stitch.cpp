@@ -128,7 +128,8 @@ OpenFrameBatches batchesOf(const FrameStack& frames, std::size_t batch, int& pas
 }
 
 // The streamed pipeline against the gathered one: frames outside the rotation log skipped,
-// the prefilter on, whole and in bands of regions (one pass over the input per region).
+// the prefilter on, whole and in bands of regions (one pass over the input per region), with
+// and without exposure compensation (per-frame gains: each batch takes its frames' own).
 TEST(StreamStitch, PipelineEqualsTheGatheredStitch) {
   UKFPANO_REQUIRE_GPU();
   const CameraModel cam = smallPinhole();
@@ -138,31 +139,39 @@ TEST(StreamStitch, PipelineEqualsTheGatheredStitch) {
   // The log covers frames 2..15: the first two and last two are outside it.
   const RotationLog log =
       logOf({R.begin() + 2, R.end() - 2}, {frames.ts.begin() + 2, frames.ts.end() - 2});
-  const StitchOptions so{.pano = {256, 128}, .blend = Blend::kFeather, .time_offset_s = 0.0};
+  StitchOptions so{.pano = {256, 128}, .blend = Blend::kFeather, .time_offset_s = 0.0};
   FrameStack sharpened = frames;
   sharpenFrames(sharpened, kDefaultSharpen);
-  const StitchPlan plan = planStitch(sharpened, cam, log, so);
-  ASSERT_EQ(plan.matched.outside_range, 4u);
+  PhotometricModel model{.gains = {}, .vignetting = {-0.3f, 0.05f, 0.0f}};
+  for (std::size_t k = 0; k < frames.count(); ++k)
+    model.gains.emplace_back(0.7f + 0.05f * float(k), 1.0f, 1.2f - 0.02f * float(k));
   const BandOptions banded{.rows = 48, .region_width = 100, .force = true};
-  for (auto& [name, renderer] : renderers()) {
-    for (const BandOptions& bands : {BandOptions{}, banded}) {
-      SCOPED_TRACE(name + (bands.force ? ", banded" : ", whole"));
-      Rows gathered(so.pano.width), streamed(so.pano.width);
-      const double covered = stitchInto(*renderer, plan.job, gathered, bands);
-      int passes = 0;
-      const StreamedStitch r = stitchStreamed(
-          *renderer, batchesOf(frames, 5, passes), cam, log,
-          {.stitch = so, .sharpen = kDefaultSharpen, .expected_frames = 18}, streamed, bands);
-      EXPECT_EQ(r.frames_read, frames.count());
-      EXPECT_EQ(r.used, plan.matched.frame_index.size());
-      EXPECT_EQ(r.outside_range, 4u);
-      EXPECT_EQ(r.covered, covered);
-      EXPECT_EQ(passes, bands.force ? 3 * 3 : 1);  // 128 rows in 3 bands, 256 columns in 3
-      EXPECT_EQ(streamed.writes, gathered.writes);
-      EXPECT_EQ(streamed.image.height, so.pano.height);
-      EXPECT_TRUE(streamed.image.pixels == gathered.image.pixels) << "images differ";
+  for (const bool compensate : {false, true})
+    for (auto& [name, renderer] : renderers()) {
+      so.photometric = compensate ? std::optional(model) : std::nullopt;
+      const StitchPlan plan = planStitch(sharpened, cam, log, so);
+      ASSERT_EQ(plan.matched.outside_range, 4u);
+      // Compensated: banded only (regions off the origin; the time the test takes).
+      for (const BandOptions& bands :
+           compensate ? std::vector{banded} : std::vector{BandOptions{}, banded}) {
+        SCOPED_TRACE(name + (bands.force ? ", banded" : ", whole") +
+                     (compensate ? ", compensated" : ""));
+        Rows gathered(so.pano.width), streamed(so.pano.width);
+        const double covered = stitchInto(*renderer, plan.job, gathered, bands);
+        int passes = 0;
+        const StreamedStitch r = stitchStreamed(
+            *renderer, batchesOf(frames, 5, passes), cam, log,
+            {.stitch = so, .sharpen = kDefaultSharpen, .expected_frames = 18}, streamed, bands);
+        EXPECT_EQ(r.frames_read, frames.count());
+        EXPECT_EQ(r.used, plan.matched.frame_index.size());
+        EXPECT_EQ(r.outside_range, 4u);
+        EXPECT_EQ(r.covered, covered);
+        EXPECT_EQ(passes, bands.force ? 3 * 3 : 1);  // 128 rows in 3 bands, 256 columns in 3
+        EXPECT_EQ(streamed.writes, gathered.writes);
+        EXPECT_EQ(streamed.image.height, so.pano.height);
+        EXPECT_TRUE(streamed.image.pixels == gathered.image.pixels) << "images differ";
+      }
     }
-  }
   test::expectNoValidationMessages();
 }
 

@@ -23,6 +23,7 @@ void ensureValid(const CompositeJob& job, const Region& region) {
   UKFPANO_ENSURE(job.camera.width == job.frames->width && job.camera.height == job.frames->height);
   UKFPANO_ENSURE(job.frames->rgba.size() == job.frames->count() * job.frames->frameBytes());
   for (std::uint32_t k : job.frame_index) UKFPANO_ENSURE(k < job.frames->count());
+  UKFPANO_ENSURE(job.gain.empty() || job.gain.size() == job.frame_index.size());
 }
 
 }  // namespace ukfpano::render

@@ -32,8 +32,9 @@ struct CompositePush {
   std::uint32_t entry_base;
   std::uint32_t tile_row_base;
   std::uint32_t tile_col_base;
+  float vignetting[4];  ///< a, b, c, vignettingScale(camera); kPhotometric only
 };
-static_assert(sizeof(CompositePush) == 96);
+static_assert(sizeof(CompositePush) == 112);
 
 CompositePush makePush(const StageParams& s) {
   CompositePush p{};
@@ -54,6 +55,10 @@ CompositePush makePush(const StageParams& s) {
   p.region_size[1] = s.region.height;
   p.tan_lat_max = std::tan(s.pano.lat_max_rad);
   p.tiles_x = std::uint32_t((s.region.width + kTileWidth - 1) / kTileWidth);
+  p.vignetting[0] = s.vignetting.a;
+  p.vignetting[1] = s.vignetting.b;
+  p.vignetting[2] = s.vignetting.c;
+  p.vignetting[3] = vignettingScale(s.camera);
   return p;
 }
 
@@ -95,6 +100,18 @@ std::vector<glm::vec4> packRotations(std::span<const glm::mat3> R_world_cam) {
   // Row r of R_cam_world is column r of R_world_cam (glm indexes columns).
   for (const glm::mat3& R : R_world_cam)
     for (int r = 0; r < 3; ++r) out.emplace_back(R[r], 0.0f);
+  return out;
+}
+
+std::vector<glm::vec4> packRotations(std::span<const glm::mat3> R_world_cam,
+                                     std::span<const glm::vec3> gains) {
+  UKFPANO_ENSURE(gains.empty() || gains.size() == R_world_cam.size());
+  std::vector<glm::vec4> out = packRotations(R_world_cam);
+  for (std::size_t k = 0; k < R_world_cam.size(); ++k) {
+    // The CPU reference computes the same 1 / gain (cpu_renderer.cpp, inverseGains).
+    const glm::vec3 inv = gains.empty() ? glm::vec3(1.0f) : 1.0f / gains[k];
+    for (int r = 0; r < 3; ++r) out[3 * k + std::size_t(r)].w = inv[r];
+  }
   return out;
 }
 
@@ -166,15 +183,16 @@ CompositeStage::Bindings CompositeStage::bind(const StageResources& r) const {
 }
 
 VkPipeline CompositeStage::pipeline(const StageParams& s, bool roofline) {
-  const auto key = std::tuple{s.pano.projection, s.camera.kind, s.blend, roofline};
+  const auto key = std::tuple{s.pano.projection, s.camera.kind, s.blend, roofline, s.photometric};
   auto it = pipelines_.find(key);
   if (it == pipelines_.end()) {
-    const std::array<std::uint32_t, 6> constants = {std::uint32_t(s.pano.projection),
+    const std::array<std::uint32_t, 7> constants = {std::uint32_t(s.pano.projection),
                                                     std::uint32_t(s.camera.kind),
                                                     std::uint32_t(s.blend),
                                                     kTileWidth / 8,
                                                     kTileHeight / 4,
-                                                    roofline ? 1u : 0u};
+                                                    roofline ? 1u : 0u,
+                                                    s.photometric ? 1u : 0u};
     it = pipelines_.emplace(key, specialize(device_.device, layout_->pipeline, constants)).first;
   }
   return it->second.get();

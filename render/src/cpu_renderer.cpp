@@ -41,9 +41,19 @@ namespace {
 /// Adds the frames listed for tile t to the running sums of each of its pixels: `sums(x, y)`
 /// gives the sum of region pixel (x, y). One order of float operations for the whole render
 /// and the accumulator, so both give the same bits.
+/// What the shader reads per entry from the w of its rotation rows: 1 / gain (compensating),
+/// computed once on the host for both.
+std::vector<glm::vec3> inverseGains(const CompositeJob& job) {
+  std::vector<glm::vec3> inv(job.size(), glm::vec3(1.0f));
+  for (std::size_t k = 0; k < job.gain.size(); ++k) inv[k] = 1.0f / job.gain[k];
+  return inv;
+}
+
 template <typename Sums>
 void accumulateTile(const CompositeJob& job, const Region& region, const TileBins& bins,
-                    const std::vector<glm::mat3>& R_cam_world, std::size_t t, Sums&& sums) {
+                    const std::vector<glm::mat3>& R_cam_world,
+                    const std::vector<glm::vec3>& inv_gain, std::size_t t, Sums&& sums) {
+  const float vignetting_scale = vignettingScale(job.camera);
   const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
   for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
     for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
@@ -53,7 +63,12 @@ void accumulateTile(const CompositeJob& job, const Region& region, const TileBin
         const std::uint32_t entry = bins.entries[e];
         const auto uv = projectToCamera(job.camera, R_cam_world[entry] * d);
         if (!uv || !insideFrame(job.camera, *uv)) continue;
-        const glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
+        glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
+        if (job.compensate) {
+          // The shader's operations: c.rgb * (g / V).
+          const float V = vignettingFactor(job.camera, job.vignetting, vignetting_scale, *uv);
+          c = glm::vec4(glm::vec3(c) * (inv_gain[entry] / V), c.a);
+        }
         if (job.blend == Blend::kLatest) {
           acc = glm::vec4(glm::vec3(c), 1.0f);
         } else {
@@ -108,10 +123,12 @@ class CpuAccumulator final : public FrameAccumulator {
     const TileBins bins = binWithStats(batch, region_, stats_);
     const Stopwatch t0;
     const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
+    const std::vector<glm::vec3> inv_gain = inverseGains(batch);
     parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
-      accumulateTile(batch, region_, bins, R_cam_world, t, [&](int x, int y) -> glm::vec4& {
-        return sums_[std::size_t(y) * std::size_t(region_.width) + std::size_t(x)];
-      });
+      accumulateTile(batch, region_, bins, R_cam_world, inv_gain, t,
+                     [&](int x, int y) -> glm::vec4& {
+                       return sums_[std::size_t(y) * std::size_t(region_.width) + std::size_t(x)];
+                     });
     });
     if (stats_) stats_->gpu_s += t0.seconds();
   }
@@ -141,6 +158,7 @@ Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned thr
   const TileBins bins = binWithStats(job, region, stats);
   const Stopwatch t0;
   const std::vector<glm::mat3> R_cam_world = camFromWorld(job);
+  const std::vector<glm::vec3> inv_gain = inverseGains(job);
   Rgba8Image out(region.width, region.height);
   parallelFor(bins.tileCount(), threads, [&](std::size_t t) {
     // A tile's sums live only while its pixels are computed: no region-sized accumulator.
@@ -150,7 +168,7 @@ Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned thr
       return tile[std::size_t(y - ty * kTileHeight) * kTileWidth +
                   std::size_t(x - tx * kTileWidth)];
     };
-    accumulateTile(job, region, bins, R_cam_world, t, sum);
+    accumulateTile(job, region, bins, R_cam_world, inv_gain, t, sum);
     for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
       for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x)
         storePixel(sum(x, y), job.blend, out.at(x, y));

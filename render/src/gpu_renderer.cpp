@@ -153,6 +153,7 @@ class GpuAccumulator final : public FrameAccumulator {
     shape_.frames = nullptr;
     shape_.frame_index.clear();
     shape_.R_world_cam.clear();
+    shape_.gain.clear();
     buffers_ = &gpu.frameBuffers(std::uint32_t(shape.camera.width),
                                  std::uint32_t(shape.camera.height), capacity_);
   }
@@ -177,6 +178,7 @@ class GpuAccumulator final : public FrameAccumulator {
       std::memcpy(dst + pending_.size() * frames.frameBytes(), frames.frame(batch.frame_index[i]),
                   frames.frameBytes());
       pending_.push_back(batch.R_world_cam[i]);
+      pending_gain_.push_back(batch.gain.empty() ? glm::vec3(1.0f) : batch.gain[i]);
     }
     stats_->upload_s += t0.seconds();
   }
@@ -220,6 +222,8 @@ class GpuAccumulator final : public FrameAccumulator {
     CompositeJob sub = shape_;
     sub.R_world_cam = std::move(pending_);
     pending_.clear();
+    const std::vector<glm::vec3> gains = std::move(pending_gain_);
+    pending_gain_.clear();
     sub.frame_index.resize(sub.R_world_cam.size());
     const TileBins bins = binFrames(sub, region_);
     stats_->bin_s += t0.seconds();
@@ -231,7 +235,7 @@ class GpuAccumulator final : public FrameAccumulator {
     const auto W = std::uint32_t(region_.width), H = std::uint32_t(region_.height);
     const bool first = batches_ == 0;
     if (first) targets_ = &gpu_.targets(W, H, !last);
-    const std::vector<glm::vec4> rot = packRotations(sub.R_world_cam);
+    const std::vector<glm::vec4> rot = packRotations(sub.R_world_cam, gains);
     std::memcpy(s.rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
     const std::vector<std::uint32_t> lists = tileLists(bins, 0, count);
     s.tiles_view = {};
@@ -249,7 +253,8 @@ class GpuAccumulator final : public FrameAccumulator {
     const std::uint32_t flags = (first ? 0u : kLoadAccumulator) |
                                 (last ? kStoreOutput : kStoreAccumulator) |
                                 (!first && !last ? kSkipEmptyTiles : 0u);
-    const StageParams params{shape_.pano, shape_.camera, shape_.blend, region_};
+    const StageParams params{shape_.pano, shape_.camera,     shape_.blend,
+                             region_,     shape_.compensate, shape_.vignetting};
     tiles_y_ = std::uint32_t(bins.tiles_y);
     const GpuRenderOptions& options = gpu_.options;
     ++batches_;
@@ -330,11 +335,12 @@ class GpuAccumulator final : public FrameAccumulator {
   std::size_t expected_batches_;
   GpuRenderer::Impl::FrameBuffers* buffers_ = nullptr;
   GpuRenderer::Impl::Targets* targets_ = nullptr;
-  std::vector<glm::mat3> pending_;  ///< rotations of the frames in the batch buffer
-  std::size_t batches_ = 0;         ///< dispatched so far
-  std::size_t completed_ = 0;       ///< staged: batches whose submission completed
-  std::size_t slot_ = 0;            ///< the slot being filled
-  std::uint32_t tiles_y_ = 0;       ///< tile rows of the region
+  std::vector<glm::mat3> pending_;       ///< rotations of the frames in the batch buffer
+  std::vector<glm::vec3> pending_gain_;  ///< their gains (1 when the job has none)
+  std::size_t batches_ = 0;              ///< dispatched so far
+  std::size_t completed_ = 0;            ///< staged: batches whose submission completed
+  std::size_t slot_ = 0;                 ///< the slot being filled
+  std::uint32_t tiles_y_ = 0;            ///< tile rows of the region
 };
 
 }  // namespace

@@ -25,7 +25,17 @@ StitchPlan planStitch(const FrameStack& frames, const CameraModel& camera,
   plan.job.frames = &frames;
   plan.job.frame_index = plan.matched.frame_index;
   plan.job.R_world_cam = plan.matched.R_world_cam;
+  if (options.photometric) setPhotometric(plan.job, *options.photometric);
   return plan;
+}
+
+void setPhotometric(CompositeJob& job, const PhotometricModel& model, std::size_t first_frame) {
+  job.compensate = true;
+  job.vignetting = model.vignetting;
+  job.gain.clear();
+  if (model.gains.empty()) return;
+  job.gain.reserve(job.size());
+  for (std::uint32_t k : job.frame_index) job.gain.push_back(model.gain(first_frame + k));
 }
 
 bool fitsOneGo(const PanoramaSpec& pano) {

@@ -92,6 +92,8 @@ Rgba8Image streamRegion(Renderer& renderer, const OpenFrameBatches& open, const 
       job.frames = &b->frames;
       job.frame_index = std::move(b->matched.frame_index);
       job.R_world_cam = std::move(b->matched.R_world_cam);
+      if (options.stitch.photometric)
+        setPhotometric(job, *options.stitch.photometric, c.read - b->frames.count());
       acc->add(job);
       times.composite_s += t.seconds();
       if (options.progress) options.progress(c.read, options.expected_frames);
@@ -156,6 +158,10 @@ StreamedStitch stitchStreamed(Renderer& renderer, const OpenFrameBatches& open,
   shape.pano = options.stitch.pano;
   shape.camera = camera;
   shape.blend = options.stitch.blend;
+  if (options.stitch.photometric) {
+    shape.compensate = true;
+    shape.vignetting = options.stitch.photometric->vignetting;
+  }
   const int W = shape.pano.width, H = shape.pano.height;
   const bool whole = !bands.force && fitsOneGo(shape.pano);
   UKFPANO_ENSURE(whole || (bands.rows > 0 && bands.region_width > 0));

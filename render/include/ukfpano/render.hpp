@@ -8,6 +8,7 @@
 #include "ukfpano/render/geometry.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
 #include "ukfpano/render/panorama.hpp"
+#include "ukfpano/render/photometric.hpp"
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/renderer.hpp"
 #include "ukfpano/render/stitch.hpp"

@@ -6,6 +6,7 @@
 
 #include "ukfpano/core/image.hpp"
 #include "ukfpano/render/geometry.hpp"
+#include "ukfpano/render/photometric.hpp"
 
 namespace ukfpano::render {
 
@@ -26,6 +27,13 @@ struct CompositeJob {
   std::vector<std::uint32_t> frame_index;
   /// R_world_cam of each entry of frame_index.
   std::vector<glm::mat3> R_world_cam;
+  /// Exposure compensation (render/photometric.hpp): each sample of entry k is multiplied by
+  /// (1 / gain[k]) / V(r). Off (the default), the job renders as it did before photometric
+  /// models; on with gain 1 and no fall-off it gives the same bits (tested).
+  bool compensate = false;
+  /// Per entry of frame_index when compensating: the frame's gain (empty: every gain 1).
+  std::vector<glm::vec3> gain;
+  Vignetting vignetting;  ///< when compensating
 
   std::size_t size() const { return frame_index.size(); }
   Region fullRegion() const { return {0, 0, pano.width, pano.height}; }

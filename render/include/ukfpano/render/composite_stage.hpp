@@ -25,7 +25,7 @@
 namespace ukfpano::render {
 
 /// Bumped whenever a binding, format, push-constant field or specialization constant changes.
-inline constexpr int kShaderInterfaceVersion = 2;
+inline constexpr int kShaderInterfaceVersion = 3;
 
 /// The caller's device. The queue family is where the caller will submit the recorded
 /// commands; it must support compute.
@@ -60,6 +60,11 @@ struct StageParams {
   CameraModel camera;
   Blend blend = Blend::kFeather;
   Region region;
+  /// Exposure compensation (specialization constant kPhotometric): each sample is multiplied
+  /// by the entry's 1 / gain (the w of its rotation texels, packRotations) over V(r) of
+  /// `vignetting` (push constant). Off: the shader of interface version 2.
+  bool photometric = false;
+  Vignetting vignetting = {};
 };
 
 /// Pass flags; shaders/composite.comp declares the same names and values
@@ -88,6 +93,10 @@ std::vector<std::uint32_t> tileLists(const TileBins& bins, std::uint32_t begin, 
 
 /// The rotation buffer contents: three vec4 (xyz: a row of R_cam_world, w: 0) per frame.
 std::vector<glm::vec4> packRotations(std::span<const glm::mat3> R_world_cam);
+/// The same with the frames' gains (render/photometric.hpp): the w of rows 0, 1, 2 are
+/// 1 / gain of red, green, blue (empty gains: 1), which a kPhotometric pipeline multiplies by.
+std::vector<glm::vec4> packRotations(std::span<const glm::mat3> R_world_cam,
+                                     std::span<const glm::vec3> gains);
 
 class CompositeStage {
  public:
@@ -151,7 +160,7 @@ class CompositeStage {
   StageDevice device_;
   VkPhysicalDeviceLimits limits_{};
   std::unique_ptr<Layout> layout_;
-  std::map<std::tuple<Projection, CameraKind, Blend, bool>, PipelineHandle> pipelines_;
+  std::map<std::tuple<Projection, CameraKind, Blend, bool, bool>, PipelineHandle> pipelines_;
 };
 
 /// Barrier helpers for the documented transitions, for callers that want them.

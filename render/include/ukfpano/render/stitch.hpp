@@ -4,6 +4,7 @@
 /// panoramas larger than one region (or any, on request) are rendered band by band into a
 /// RowSink, so memory stays bounded by one band (media::PanoramaFile writes a file that way).
 #include <functional>
+#include <optional>
 
 #include "ukfpano/core/image.hpp"
 #include "ukfpano/filter/imu_types.hpp"
@@ -20,7 +21,14 @@ struct StitchOptions {
   /// rotation log's clock (the camera file convention ts = t_capture + offset).
   double time_offset_s = 0.0;
   double max_gap_s = 0.1;  ///< rotation-log gaps longer than this are not bridged
+  /// Exposure compensation: the model's gains indexed by the frames' order in the input (the
+  /// stack's, or the streamed read order); none: no compensation (CompositeJob::compensate).
+  std::optional<PhotometricModel> photometric = std::nullopt;
 };
+
+/// Fills job's compensation from `model` for the job's entries, whose frame_index plus
+/// `first_frame` is their index in the recording.
+void setPhotometric(CompositeJob& job, const PhotometricModel& model, std::size_t first_frame = 0);
 
 /// The job, and what became of each frame (used, outside the log, in a gap).
 struct StitchPlan {

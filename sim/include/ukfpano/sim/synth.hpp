@@ -2,12 +2,14 @@
 /// Camera frames rendered from an equirectangular world image (forward mapping), for tests,
 /// demos and benchmarks: the inverse of the panorama renderer, same conventions
 /// (render/geometry.hpp, docs/conventions.md).
+#include <cstdint>
 #include <memory>
 #include <vector>
 
 #include "ukfpano/core/image.hpp"
 #include "ukfpano/filter/imu_types.hpp"
 #include "ukfpano/render/geometry.hpp"
+#include "ukfpano/render/photometric.hpp"
 #include "ukfpano/render/vulkan_context.hpp"
 
 namespace ukfpano::sim {
@@ -31,6 +33,19 @@ std::size_t addFramesAlong(SynthJob& job, const RotationLog& log, double rate_hz
 
 /// CPU twin of shaders/synth.comp; threads = 0 uses every core.
 FrameStack synthesizeCpu(const SynthJob& job, unsigned threads = 0);
+
+/// Multiplies frame k of `frames` by model.gain(k) and every pixel by the vignetting
+/// V(r) at its centre (render/photometric.hpp), rounding to the nearest level and clipping at
+/// 0 and 255 as a camera's sensor would: what a camera with that exposure and lens fall-off
+/// would have recorded (synth --gains --vignetting). Contract: frames of `camera`'s size, at
+/// most one gain per frame, positive gains, !vignettingProblem(camera, model.vignetting).
+void applyPhotometric(FrameStack& frames, const render::CameraModel& camera,
+                      const render::PhotometricModel& model, unsigned threads = 0);
+
+/// `count` log-normal gains exp(sigma n), n standard normal (Box-Muller on std::mt19937(seed),
+/// so every compiler and standard library draws the same), grey (equal channels): the
+/// issue's per-frame exposure changes (sigma 0.15) without a gains file.
+std::vector<glm::vec3> logNormalGains(std::size_t count, double sigma, std::uint32_t seed);
 
 class GpuSynthesizer {
  public:

@@ -1,0 +1,258 @@
+// Photometric models: the vignetting check, gains files and generated gains, synthesised
+// exposure changes, and their compensation in the renderer (GPU against the CPU reference;
+// an identity model gives the bits of no model).
+#include <cmath>
+#include <fstream>
+
+#include "lens_support.hpp"
+#include "render_support.hpp"
+#include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/gains_file.hpp"
+#include "ukfpano/render/cpu_renderer.hpp"
+#include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/photometric.hpp"
+#include "ukfpano/render/stitch.hpp"
+#include "ukfpano/sim/synth.hpp"
+
+namespace ukfpano {
+namespace {
+
+using namespace render;  // NOLINT(google-build-using-namespace)
+using test::gpuContext;
+
+TEST(Vignetting, FactorIsHuginsPolynomialInTheHalfDiagonalRadius) {
+  const CameraModel cam = defaultPinhole();  // 320 x 240: half-diagonal 200 px
+  const Vignetting v{-0.3f, 0.1f, -0.05f};
+  const float scale = vignettingScale(cam);
+  EXPECT_FLOAT_EQ(vignettingFactor(cam, v, scale, {cam.cx, cam.cy}), 1.0f);
+  // (cx + 160, cy + 120) is 200 px from the principal point: r = 1.
+  EXPECT_FLOAT_EQ(vignettingFactor(cam, v, scale, {cam.cx + 160.0f, cam.cy + 120.0f}),
+                  1.0f - 0.3f + 0.1f - 0.05f);
+  EXPECT_FLOAT_EQ(vignettingFactor(cam, v, scale, {cam.cx, cam.cy + 100.0f}),
+                  1.0f - 0.3f * 0.25f + 0.1f * 0.0625f - 0.05f * 0.015625f);
+  EXPECT_NEAR(maxVignettingRadius(cam), std::hypot(160.0, 120.0) / 200.0, 1e-12);
+}
+
+TEST(Vignetting, RefusesAPolynomialThatReachesZeroInsideTheFrame) {
+  const CameraModel cam = defaultPinhole();
+  EXPECT_FALSE(vignettingProblem(cam, {}));
+  EXPECT_FALSE(vignettingProblem(cam, {-0.35f, 0.0f, 0.0f}));     // 0.65 at the corners
+  EXPECT_FALSE(vignettingProblem(cam, {0.2f, 0.1f, 0.0f}));       // brightening is allowed
+  const auto zero = vignettingProblem(cam, {-1.0f, 0.0f, 0.0f});  // 0 at r = 1
+  ASSERT_TRUE(zero);
+  EXPECT_NE(zero->find("inside the frame"), std::string::npos) << *zero;
+  // (1 - 2 s)^2, s = r^2: 1 at the centre and near 1 at the corners, 0 at r = 0.707 between.
+  EXPECT_TRUE(vignettingProblem(cam, {-4.0f, 4.0f, 0.0f}));
+  EXPECT_TRUE(vignettingProblem(cam, {NAN, 0.0f, 0.0f}));
+  // A principal point off the centre reaches farther corners: r up to 1.5 here.
+  CameraModel off = cam;
+  off.cx = 0.0f;
+  off.cy = 0.0f;
+  EXPECT_FALSE(vignettingProblem(cam, {-0.5f, 0.0f, 0.0f}));
+  EXPECT_TRUE(vignettingProblem(off, {-0.5f, 0.0f, 0.0f}));
+}
+
+class GainsFile : public test::TempDirTest {};
+
+TEST_F(GainsFile, RoundTripsGreyAndColourGains) {
+  const std::vector<glm::vec3> grey = {glm::vec3(0.5f), glm::vec3(1.25f), glm::vec3(1.0f)};
+  media::writeGainsFile(dir_ / "grey.txt", grey);
+  EXPECT_EQ(media::readGainsFile(dir_ / "grey.txt", 3), grey);
+  std::ifstream in(dir_ / "grey.txt");
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, "0.5");  // one column
+  const std::vector<glm::vec3> colour = {glm::vec3(0.5f, 0.6f, 0.7f), glm::vec3(1.0f)};
+  media::writeGainsFile(dir_ / "colour.txt", colour);
+  EXPECT_EQ(media::readGainsFile(dir_ / "colour.txt"), colour);
+}
+
+TEST_F(GainsFile, RefusesBadLinesAndTheWrongCount) {
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  };
+  EXPECT_EQ(media::readGainsFile(write("comments.txt", "# gains\n1\n\n  2 \n"), 2).size(), 2u);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"1\n2\n", "holds 2 gains for 3 frames"},
+      {"1\n-1\n1\n", "line 2: gain"},
+      {"1\n0\n1\n", "not a finite positive number"},
+      {"1\nnan\n1\n", "not a finite positive number"},
+      {"1\n1 1\n1\n", "line 2 holds 2 numbers"},
+      {"1 1 1\n1\n1\n", "line 2 holds 1 numbers, the first 3"},
+      {"1\n1x\n1\n", "'1x' is not a number"},
+  };
+  for (const auto& [text, message] : bad) {
+    try {
+      media::readGainsFile(write("bad.txt", text), 3);
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const io::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(media::readGainsFile(dir_ / "missing.txt"), io::InputError);
+}
+
+TEST(LogNormalGains, AreSeededGreyAndHaveTheirSigma) {
+  const auto a = sim::logNormalGains(4000, 0.15, 11);
+  EXPECT_EQ(a, sim::logNormalGains(4000, 0.15, 11));
+  EXPECT_NE(a, sim::logNormalGains(4000, 0.15, 12));
+  double sum = 0, sum2 = 0;
+  for (const glm::vec3& g : a) {
+    EXPECT_TRUE(g.r == g.g && g.g == g.b);
+    sum += std::log(g.r);
+    sum2 += std::log(g.r) * std::log(g.r);
+  }
+  const double mean = sum / 4000, sd = std::sqrt(sum2 / 4000 - mean * mean);
+  // The standard errors of 4000 draws: 0.0024 for the mean, 0.0017 for the deviation; 4 of each.
+  constexpr double kMeanTolerance = 0.01, kSigmaTolerance = 0.007;
+  EXPECT_NEAR(mean, 0.0, kMeanTolerance);
+  EXPECT_NEAR(sd, 0.15, kSigmaTolerance);
+}
+
+TEST(ApplyPhotometric, MultipliesByGainAndFallOffAndClips) {
+  const CameraModel cam = defaultPinhole();
+  FrameStack frames;
+  frames.width = cam.width;
+  frames.height = cam.height;
+  frames.ts = {0.0, 1.0};
+  frames.rgba.assign(2 * frames.frameBytes(), 200);
+  const PhotometricModel m{.gains = {glm::vec3(0.5f, 1.0f, 2.0f), glm::vec3(1.0f)},
+                           .vignetting = {-0.35f, 0.0f, 0.0f}};
+  sim::applyPhotometric(frames, cam, m, 1);
+  const std::uint8_t* centre = frames.frame(0) + (120 * 320 + 160) * 4;
+  const float V = vignettingFactor(cam, m.vignetting, vignettingScale(cam), {160.0f, 120.0f});
+  EXPECT_EQ(centre[0], std::lround(100.0f * V));
+  EXPECT_EQ(centre[1], std::lround(200.0f * V));
+  EXPECT_EQ(centre[2], 255);  // 400 clips
+  EXPECT_EQ(centre[3], 200);  // alpha untouched
+  // The corner of the second frame: 200 * 0.65 (r = 0.9975 there).
+  const float Vc = vignettingFactor(cam, m.vignetting, vignettingScale(cam), {0.0f, 0.0f});
+  EXPECT_EQ(frames.frame(1)[0], std::lround(200.0f * Vc));
+  EXPECT_LT(frames.frame(1)[0], 132);
+}
+
+/// Frames of the procedural world from hard orientations, perturbed by `model`.
+struct PerturbedScene {
+  CameraModel cam;
+  std::vector<glm::mat3> R;
+  FrameStack frames;
+  PhotometricModel model;
+};
+
+PerturbedScene perturbedScene(const CameraModel& cam, int random_frames) {
+  PerturbedScene s{cam, test::hardOrientations(random_frames), {}, {}};
+  static const Rgba8Image world = sim::proceduralWorld(1024);
+  s.frames = test::framesOf(cam, world, s.R);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> gain(0.6f, 1.6f);
+  for (std::size_t k = 0; k < s.R.size(); ++k) {
+    const float b = gain(rng);  // last first: see test::draw3
+    const float g = gain(rng);
+    const float r = gain(rng);
+    s.model.gains.emplace_back(r, g, b);
+  }
+  s.model.vignetting = {-0.3f, 0.05f, -0.02f};
+  sim::applyPhotometric(s.frames, cam, s.model, 2);
+  return s;
+}
+
+// Measured 2026-12-17 (lavapipe): every covered pixel within one level for the pinhole, fisheye
+// and radtan cases, all but one (coverage) for the equiangular latest case, with one dispatch and
+// with 3 frames a dispatch; the bound is the renderer's (test_render.cpp kMinGpuCpuAgreement).
+constexpr double kMinCompensatedAgreement = 0.99999;
+
+TEST(Compensation, GpuMatchesCpuWithGainsAndVignetting) {
+  UKFPANO_REQUIRE_GPU();
+  const std::vector<std::pair<CameraModel, Blend>> cases = {
+      {defaultPinhole(), Blend::kFeather},
+      {defaultEquiangular(), Blend::kLatest},
+      {test::wideFisheye(), Blend::kFeather},
+      {test::barrelRadTan(), Blend::kFeather}};
+  GpuRenderer gpu(*gpuContext());
+  GpuRenderer gpu3(*gpuContext(), GpuRenderOptions{.max_frames_per_batch = 3});
+  for (const auto& [cam, blend] : cases) {
+    SCOPED_TRACE(std::string(toString(cam.kind)) + " " + toString(blend));
+    const PerturbedScene s = perturbedScene(cam, 9);
+    CompositeJob job = test::jobOf({768, 384}, cam, blend, s.frames, s.R);
+    setPhotometric(job, s.model);
+    const Rgba8Image c = renderCpu(job, job.fullRegion());
+    for (GpuRenderer* g : {&gpu, &gpu3}) {
+      const test::ImageAgreement a = test::compareImages(g->render(job, job.fullRegion()), c);
+      EXPECT_GT(a.covered, 0u);
+      EXPECT_GE(a.fraction(), kMinCompensatedAgreement) << "max difference " << a.max_diff;
+      std::printf("%s %s: agreement %.7f, max difference %d levels\n", toString(cam.kind),
+                  toString(blend), a.fraction(), a.max_diff);
+    }
+  }
+  test::expectNoValidationMessages();
+}
+
+// The identity model (gain 1, no fall-off) through the compensating shader and CPU path gives
+// the bits of no compensation at all.
+TEST(Compensation, IdentityModelRendersTheSameBitsAsNone) {
+  UKFPANO_REQUIRE_GPU();
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(1024);
+  const auto R = test::hardOrientations(13);
+  const FrameStack frames = test::framesOf(cam, world, R);
+  GpuRenderer gpu(*gpuContext());
+  for (Blend blend : {Blend::kFeather, Blend::kLatest}) {
+    const CompositeJob plain = test::jobOf({1024, 512}, cam, blend, frames, R);
+    CompositeJob identity = plain;
+    setPhotometric(identity,
+                   PhotometricModel{.gains = std::vector<glm::vec3>(R.size(), glm::vec3(1.0f)),
+                                    .vignetting = {}});
+    ASSERT_TRUE(identity.compensate);
+    const Rgba8Image g = gpu.render(plain, plain.fullRegion());
+    EXPECT_GT(g.coveredPixels(), 0u);
+    EXPECT_TRUE(g.pixels == gpu.render(identity, identity.fullRegion()).pixels) << "gpu";
+    const Rgba8Image c = renderCpu(plain, plain.fullRegion());
+    EXPECT_TRUE(c.pixels == renderCpu(identity, identity.fullRegion()).pixels) << "cpu";
+  }
+  test::expectNoValidationMessages();
+}
+
+/// PSNR of a against b over the pixels both cover.
+double psnrCovered(const Rgba8Image& a, const Rgba8Image& b) {
+  double se = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); i += 4) {
+    if (!a.pixels[i + 3] || !b.pixels[i + 3]) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(a.pixels[i + c]) - double(b.pixels[i + c]);
+      se += d * d;
+    }
+    n += 3;
+  }
+  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
+}
+
+// Compensating with the model that perturbed the frames brings the panorama back to the clean
+// frames' (up to the 8-bit rounding of the perturbed frames and the clipped highlights);
+// without it the panorama is far off.
+TEST(Compensation, TheTrueModelUndoesThePerturbation) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(1024);
+  const auto R = test::hardOrientations(13);
+  const FrameStack clean = test::framesOf(cam, world, R);
+  FrameStack dim = clean;
+  PhotometricModel model{.gains = {}, .vignetting = {-0.35f, 0.0f, 0.0f}};
+  for (std::size_t k = 0; k < R.size(); ++k) model.gains.emplace_back(0.6f + 0.02f * float(k));
+  sim::applyPhotometric(dim, cam, model, 2);
+  const Rgba8Image reference =
+      renderCpu(test::jobOf({1024, 512}, cam, Blend::kFeather, clean, R), {0, 0, 1024, 512});
+  CompositeJob job = test::jobOf({1024, 512}, cam, Blend::kFeather, dim, R);
+  const double uncompensated = psnrCovered(renderCpu(job, job.fullRegion()), reference);
+  setPhotometric(job, model);
+  const double compensated = psnrCovered(renderCpu(job, job.fullRegion()), reference);
+  std::printf("PSNR against the clean frames' panorama: %.2f dB uncompensated, %.2f compensated\n",
+              uncompensated, compensated);
+  // Measured 2026-12-17: 56.31 dB compensated, 15.74 dB uncompensated.
+  constexpr double kMinCompensatedDb = 50.0, kMaxUncompensatedDb = 20.0;
+  EXPECT_GT(compensated, kMinCompensatedDb);
+  EXPECT_LT(uncompensated, kMaxUncompensatedDb);
+}
+
+}  // namespace
+}  // namespace ukfpano
