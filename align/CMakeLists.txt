@@ -17,6 +17,7 @@ ukfpano_library(align
   src/frame_digest.cpp
   src/image_rotations.cpp
   src/imu_to_camera.cpp
+  src/photometric_estimate.cpp
 )
 target_link_libraries(ukfpano_align PUBLIC ukfpano::filter ukfpano::render
   PRIVATE Ceres::ceres ukfpano::opencv)

@@ -6,6 +6,8 @@
 
 #include "lens_support.hpp"
 #include "render_support.hpp"
+#include "ukfpano/align/frame_digest.hpp"
+#include "ukfpano/align/photometric.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/gains_file.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
@@ -252,6 +254,157 @@ TEST(Compensation, TheTrueModelUndoesThePerturbation) {
   constexpr double kMinCompensatedDb = 50.0, kMaxUncompensatedDb = 20.0;
   EXPECT_GT(compensated, kMinCompensatedDb);
   EXPECT_LT(uncompensated, kMaxUncompensatedDb);
+}
+
+/// Three rows of frames (pitch -35, 0, +35 deg), one every 20 deg of yaw: each overlaps its row
+/// neighbours by two thirds and the next row by a quarter.
+std::vector<glm::mat3> sweepRotations() {
+  constexpr float d = 3.14159265f / 180.0f;
+  std::vector<glm::mat3> R;
+  for (int row = -1; row <= 1; ++row)
+    for (int k = 0; k < 18; ++k)
+      R.push_back(test::rotationFromYawPitchRoll(float(k * 20 - 180 + 10 * row) * d,
+                                                 float(35 * row) * d, 0.0f));
+  return R;
+}
+
+render::MatchedFrames allFrames(const std::vector<glm::mat3>& R) {
+  render::MatchedFrames m;
+  m.R_world_cam = R;
+  for (std::uint32_t k = 0; k < R.size(); ++k) m.frame_index.push_back(k);
+  return m;
+}
+
+align::FrameDigest gridDigest(const FrameStack& frames) {
+  align::DigestOptions o;
+  o.time_offset_levels = false;
+  o.features.clear();
+  o.photometric_grid = true;
+  return align::digestFrames(frames, o);
+}
+
+/// Largest |g_est / g_true - 1| over frames and channels after removing the gauge (the true
+/// gains' geometric mean per channel: the estimate's is 1).
+double worstGainError(const std::vector<glm::vec3>& est, const std::vector<glm::vec3>& truth) {
+  glm::dvec3 mean(0.0);
+  for (const glm::vec3& g : truth) mean += glm::log(glm::dvec3(g));
+  mean /= double(truth.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < truth.size(); ++k)
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(
+          worst, std::abs(double(est[k][c]) / (double(truth[k][c]) / std::exp(mean[c])) - 1.0));
+  return worst;
+}
+
+/// |V_est / V_true - 1| at the frame's corners (r = 0.9975 for the pinhole).
+double cornerVignettingError(const CameraModel& cam, const Vignetting& est,
+                             const Vignetting& truth) {
+  const float scale = vignettingScale(cam);
+  const glm::vec2 corner(0.0f, 0.0f);
+  return std::abs(double(vignettingFactor(cam, est, scale, corner)) /
+                      double(vignettingFactor(cam, truth, scale, corner)) -
+                  1.0);
+}
+
+/// The targets (gains within 2 %, vignetting within 2 % at the corners). Measured
+/// 2026-12-17 on the sweep below: gains within 0.10 %, the corners within 0.28 %.
+constexpr double kMaxGainError = 0.02, kMaxCornerVignettingError = 0.02;
+
+TEST(PhotometricEstimate, RecoversLogNormalGainsAndTheFallOff) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(2048);
+  const auto R = sweepRotations();
+  FrameStack frames = test::framesOf(cam, world, R);
+  const PhotometricModel truth{.gains = sim::logNormalGains(R.size(), 0.15, 3),
+                               .vignetting = {-0.35f, 0.0f, 0.0f}};
+  sim::applyPhotometric(frames, cam, truth, 2);
+  const auto e = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam);
+  ASSERT_TRUE(e) << e.reason();
+  const double gain_error = worstGainError(e->model.gains, truth.gains);
+  const double corner_error = cornerVignettingError(cam, e->model.vignetting, truth.vignetting);
+  std::printf(
+      "gains within %.2f %%, corner fall-off within %.2f %% (a b c %.3f %.3f %.3f); %zu "
+      "pairs, %zu samples, log RMS %.4f -> %.4f, %d iterations, %.2f s\n",
+      100 * gain_error, 100 * corner_error, double(e->model.vignetting.a),
+      double(e->model.vignetting.b), double(e->model.vignetting.c), e->report.pairs,
+      e->report.samples, e->report.rms_before, e->report.rms_after, e->report.iterations,
+      e->report.solve_s);
+  EXPECT_EQ(e->report.linked, R.size());
+  EXPECT_LE(gain_error, kMaxGainError);
+  EXPECT_LE(corner_error, kMaxCornerVignettingError);
+  EXPECT_LT(e->report.rms_after, e->report.rms_before);
+}
+
+TEST(PhotometricEstimate, RecoversWhiteBalancePerChannel) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(2048);
+  const auto R = sweepRotations();
+  FrameStack frames = test::framesOf(cam, world, R);
+  PhotometricModel truth{.gains = {}, .vignetting = {-0.2f, -0.1f, 0.0f}};
+  const auto red = sim::logNormalGains(R.size(), 0.1, 4),
+             blue = sim::logNormalGains(R.size(), 0.1, 5);
+  for (std::size_t k = 0; k < R.size(); ++k) truth.gains.emplace_back(red[k].r, 1.0f, blue[k].b);
+  sim::applyPhotometric(frames, cam, truth, 2);
+  align::PhotometricOptions o;
+  o.per_channel = true;
+  const auto e = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam, o);
+  ASSERT_TRUE(e) << e.reason();
+  EXPECT_LE(worstGainError(e->model.gains, truth.gains), kMaxGainError);
+  EXPECT_LE(cornerVignettingError(cam, e->model.vignetting, truth.vignetting),
+            kMaxCornerVignettingError);
+}
+
+// Clean frames: the estimate is (nearly) the identity.
+TEST(PhotometricEstimate, FindsGainOneAndNoFallOffOnCleanFrames) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(2048);
+  const auto R = sweepRotations();
+  const FrameStack frames = test::framesOf(cam, world, R);
+  const auto e = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam);
+  ASSERT_TRUE(e) << e.reason();
+  const std::vector<glm::vec3> ones(R.size(), glm::vec3(1.0f));
+  const double gain_error = worstGainError(e->model.gains, ones);
+  const double corner_error = cornerVignettingError(cam, e->model.vignetting, {});
+  std::printf("clean: gains within %.3f %%, corner within %.3f %%\n", 100 * gain_error,
+              100 * corner_error);
+  // Measured 2026-12-17: gains within 0.12 %, the corners within 0.42 %.
+  constexpr double kCleanTolerance = 0.01;
+  EXPECT_LE(gain_error, kCleanTolerance);
+  EXPECT_LE(corner_error, kCleanTolerance);
+}
+
+TEST(PhotometricEstimate, ReportsWhyItCannotEstimate) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(512);
+  constexpr float d = 3.14159265f / 180.0f;
+  // Two frames looking opposite ways share nothing.
+  const std::vector<glm::mat3> R = {test::rotationFromYawPitchRoll(0, 0, 0),
+                                    test::rotationFromYawPitchRoll(180 * d, 0, 0)};
+  const FrameStack frames = test::framesOf(cam, world, R);
+  const auto apart = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam);
+  ASSERT_FALSE(apart);
+  EXPECT_NE(apart.reason().find("no overlapping frames"), std::string::npos) << apart.reason();
+  const auto one = align::estimatePhotometric(gridDigest(frames), allFrames({R[0]}), cam);
+  ASSERT_FALSE(one);
+  EXPECT_NE(one.reason().find("fewer than two"), std::string::npos) << one.reason();
+  const auto no_grids = align::estimatePhotometric(align::digestFrames(frames), allFrames(R), cam);
+  ASSERT_FALSE(no_grids);
+  EXPECT_NE(no_grids.reason().find("no photometric grids"), std::string::npos);
+}
+
+TEST(PhotometricEstimate, GridLeavesClippedBlocksOut) {
+  FrameStack frames;
+  frames.width = 16;
+  frames.height = 8;
+  frames.ts = {0.0};
+  frames.rgba.assign(frames.frameBytes(), 100);
+  frames.rgba[(3 * 16 + 12) * 4 + 1] = 255;  // one clipped green pixel in block (1, 0)
+  const align::FrameDigest d = gridDigest(frames);
+  ASSERT_EQ(d.photometric_grid.size(), 1u);
+  ASSERT_EQ(d.photometric_grid[0].size(), 2u * 1u * 3u);
+  EXPECT_FLOAT_EQ(d.photometric_grid[0][0], 100.0f);
+  EXPECT_TRUE(std::isnan(d.photometric_grid[0][3]));
 }
 
 }  // namespace

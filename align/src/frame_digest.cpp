@@ -1,5 +1,6 @@
 #include "ukfpano/align/frame_digest.hpp"
 
+#include <limits>
 #include <utility>
 
 #include "features.hpp"
@@ -25,6 +26,33 @@ std::size_t floatBytes(const std::vector<std::vector<float>>& v) {
   return b;
 }
 
+/// FrameDigest::photometric_grid of one RGBA frame.
+std::vector<float> photometricGrid(const std::uint8_t* rgba, int width, int height) {
+  constexpr int B = FrameDigest::kPhotometricBlock;
+  // A clipped channel records less than the scene: a ratio with it would bias the gains.
+  constexpr std::uint8_t kLowClip = 2, kHighClip = 253;
+  const int gw = width / B, gh = height / B;
+  std::vector<float> grid(std::size_t(gw) * std::size_t(gh) * 3);
+  for (int by = 0; by < gh; ++by)
+    for (int bx = 0; bx < gw; ++bx) {
+      std::uint32_t sum[3] = {0, 0, 0};
+      bool clipped = false;
+      for (int y = by * B; y < (by + 1) * B; ++y) {
+        const std::uint8_t* p =
+            rgba + (std::size_t(y) * std::size_t(width) + std::size_t(bx * B)) * 4;
+        for (int x = 0; x < B; ++x, p += 4)
+          for (int c = 0; c < 3; ++c) {
+            sum[c] += p[c];
+            clipped = clipped || p[c] <= kLowClip || p[c] >= kHighClip;
+          }
+      }
+      float* g = grid.data() + (std::size_t(by) * std::size_t(gw) + std::size_t(bx)) * 3;
+      for (int c = 0; c < 3; ++c)
+        g[c] = clipped ? std::numeric_limits<float>::quiet_NaN() : float(sum[c]) / float(B * B);
+    }
+  return grid;
+}
+
 }  // namespace
 
 FeatureSettings featureSettings(const RegistrationOptions& o) {
@@ -44,7 +72,8 @@ void FrameDigest::releaseLevels() {
 }
 
 std::size_t FrameDigest::bytes() const {
-  std::size_t b = ts.capacity() * sizeof(double) + floatBytes(grey_coarse) + floatBytes(grey_fine);
+  std::size_t b = ts.capacity() * sizeof(double) + floatBytes(grey_coarse) + floatBytes(grey_fine) +
+                  floatBytes(photometric_grid);
   for (const auto& set : features)
     for (const auto& f : set) b += sizeof(*f) + f->bytes();
   return b;
@@ -63,6 +92,7 @@ FrameDigest FrameDigest::subset(const std::vector<std::size_t>& keep) const {
       out.grey_coarse.push_back(grey_coarse[k]);
       out.grey_fine.push_back(grey_fine[k]);
     }
+    if (!photometric_grid.empty()) out.photometric_grid.push_back(photometric_grid[k]);
     for (std::size_t s = 0; s < features.size(); ++s) out.features[s].push_back(features[s][k]);
   }
   return out;
@@ -87,6 +117,7 @@ void DigestBuilder::add(const FrameStack& batch) {
     digest_.grey_fine.resize(first + n);
   }
   for (auto& set : digest_.features) set.resize(first + n);
+  if (options_.photometric_grid) digest_.photometric_grid.resize(first + n);
   std::vector<RegistrationOptions> detect;
   for (const FeatureSettings& s : options_.features) detect.push_back(detectorOptions(s));
   parallelFor(n, options_.threads, [&](std::size_t k) {
@@ -97,6 +128,8 @@ void DigestBuilder::add(const FrameStack& batch) {
       digest_.grey_fine[first + k] =
           detail::greyLevel(rgba, batch.width, batch.height, FrameDigest::kFineFactor);
     }
+    if (options_.photometric_grid)
+      digest_.photometric_grid[first + k] = photometricGrid(rgba, batch.width, batch.height);
     for (std::size_t s = 0; s < detect.size(); ++s)
       digest_.features[s][first + k] = std::make_shared<const detail::DetectedFeatures>(
           detail::detectRaw(rgba, batch.width, batch.height, detect[s]));

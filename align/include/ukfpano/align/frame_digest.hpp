@@ -38,6 +38,8 @@ struct DigestOptions {
   /// One feature set per setting: the default one serves measureImageRotations (and
   /// registration with default options), another registration's `--features`.
   std::vector<FeatureSettings> features = {FeatureSettings{}};
+  /// The RGB grids of estimatePhotometric (exposure compensation).
+  bool photometric_grid = false;
   unsigned threads = 0;  ///< 0: one per core
 };
 
@@ -48,6 +50,14 @@ struct FrameDigest {
   /// luma 0..255, each the mean of its block); empty without DigestOptions::time_offset_levels.
   static constexpr int kCoarseFactor = 4, kFineFactor = 2;
   std::vector<std::vector<float>> grey_coarse, grey_fine;
+  /// estimatePhotometric's grids: frame k's RGB means over kPhotometricBlock-pixel blocks,
+  /// photometricGridWidth() x photometricGridHeight(), row-major, 3 floats a block (0..255),
+  /// NaN for a block holding a clipped pixel (a channel <= 2 or >= 253); empty without
+  /// DigestOptions::photometric_grid. 3.6 k floats for 320 x 240.
+  static constexpr int kPhotometricBlock = 8;
+  std::vector<std::vector<float>> photometric_grid;
+  int photometricGridWidth() const { return width / kPhotometricBlock; }
+  int photometricGridHeight() const { return height / kPhotometricBlock; }
   std::vector<FeatureSettings> feature_settings;
   /// features[s][k]: frame k's features of feature_settings[s] (shared: a subset of the frames
   /// copies no features).

@@ -1,0 +1,257 @@
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+
+#include "frame_pairs.hpp"
+#include "lens.hpp"
+#include "ukfpano/align/frame_digest.hpp"
+#include "ukfpano/align/photometric.hpp"
+#include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/stopwatch.hpp"
+
+namespace ukfpano::align {
+namespace {
+
+/// One grid sample seen in two frames: the log of each channel in each, and r^2 (half-
+/// diagonals^2) at each.
+struct PhotometricSample {
+  std::uint32_t i = 0, j = 0;  ///< entries of MatchedFrames
+  double log_i[3] = {}, log_j[3] = {};
+  double s_i = 0, s_j = 0;
+};
+
+/// log V(s) = log(1 + a s + b s^2 + c s^3), s = r^2; false where V <= 0 (Ceres rejects the
+/// step).
+template <typename T>
+bool logVignetting(const T* v, double s, T& out) {
+  const T V = T(1.0) + s * (v[0] + s * (v[1] + s * v[2]));
+  if (!(V > T(render::kMinVignetting))) return false;
+  out = log(V);
+  return true;
+}
+
+/// The three channels' log-ratio residuals of a sample; G = 1 (grey gains) or 3 (per channel).
+template <int G>
+struct PhotometricPairCost {
+  PhotometricSample s;
+  template <typename T>
+  bool operator()(const T* gi, const T* gj, const T* v, T* r) const {
+    T lv_i, lv_j;
+    if (!logVignetting(v, s.s_i, lv_i) || !logVignetting(v, s.s_j, lv_j)) return false;
+    for (int c = 0; c < 3; ++c) {
+      const int g = G == 3 ? c : 0;
+      r[c] = (s.log_i[c] - gi[g] - lv_i) - (s.log_j[c] - gj[g] - lv_j);
+    }
+    return true;
+  }
+};
+
+/// x / sigma: the weak priors.
+template <int N>
+struct PhotometricPriorCost {
+  double inv_sigma;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int k = 0; k < N; ++k) r[k] = x[k] * inv_sigma;
+    return true;
+  }
+};
+
+/// The grid's bilinear value at frame pixel uv, or false where uv is off the grid's centres or
+/// a neighbour is clipped.
+bool gridAt(const std::vector<float>& grid, int gw, int gh, glm::vec2 uv, double out[3]) {
+  constexpr float B = float(FrameDigest::kPhotometricBlock);
+  const float gx = (uv.x - 0.5f * (B - 1.0f)) / B, gy = (uv.y - 0.5f * (B - 1.0f)) / B;
+  const float fx = std::floor(gx), fy = std::floor(gy);
+  const int x0 = int(fx), y0 = int(fy);
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= gw || y0 + 1 >= gh) return false;
+  const float tx = gx - fx, ty = gy - fy;
+  const auto at = [&](int x, int y, int c) {
+    return grid[(std::size_t(y) * std::size_t(gw) + std::size_t(x)) * 3 + std::size_t(c)];
+  };
+  for (int c = 0; c < 3; ++c) {
+    const float v = (1 - ty) * ((1 - tx) * at(x0, y0, c) + tx * at(x0 + 1, y0, c)) +
+                    ty * ((1 - tx) * at(x0, y0 + 1, c) + tx * at(x0 + 1, y0 + 1, c));
+    if (!std::isfinite(v)) return false;
+    out[c] = v;
+  }
+  return true;
+}
+
+/// r^2 in half-diagonals^2 of frame pixel uv (render::vignettingFactor's, in double).
+double radius2(const render::CameraModel& cam, glm::vec2 uv) {
+  const double du = uv.x - cam.cx, dv = uv.y - cam.cy;
+  return (du * du + dv * dv) * 4.0 /
+         (double(cam.width) * cam.width + double(cam.height) * cam.height);
+}
+
+/// Samples of frame a's grid seen in frame b (entries of `frames`), at most `cap`, spread
+/// over the overlap.
+void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& frames,
+                     const render::CameraModel& cam, const PhotometricOptions& o, std::uint32_t a,
+                     std::uint32_t b, std::vector<PhotometricSample>& out) {
+  constexpr int B = FrameDigest::kPhotometricBlock;
+  const int gw = digest.photometricGridWidth(), gh = digest.photometricGridHeight();
+  const std::vector<float>& ga = digest.photometric_grid[frames.frame_index[a]];
+  const std::vector<float>& gb = digest.photometric_grid[frames.frame_index[b]];
+  const glm::mat3 R_b_a = glm::transpose(frames.R_world_cam[b]) * frames.R_world_cam[a];
+  std::vector<PhotometricSample> found;
+  for (int by = 0; by < gh; ++by)
+    for (int bx = 0; bx < gw; ++bx) {
+      const float* va = ga.data() + (std::size_t(by) * std::size_t(gw) + std::size_t(bx)) * 3;
+      if (!std::isfinite(va[0]) || !std::isfinite(va[1]) || !std::isfinite(va[2])) continue;
+      if (std::min({va[0], va[1], va[2]}) <= o.min_level) continue;
+      const glm::vec2 p(float(bx * B) + 0.5f * float(B - 1), float(by * B) + 0.5f * float(B - 1));
+      const auto q = render::projectToCamera(cam, R_b_a * render::cameraRay(cam, p.x, p.y));
+      if (!q) continue;
+      double vb[3];
+      if (!gridAt(gb, gw, gh, *q, vb) || std::min({vb[0], vb[1], vb[2]}) <= o.min_level) continue;
+      PhotometricSample s;
+      s.i = a;
+      s.j = b;
+      for (int c = 0; c < 3; ++c) {
+        s.log_i[c] = std::log(double(va[c]));
+        s.log_j[c] = std::log(vb[c]);
+      }
+      s.s_i = radius2(cam, p);
+      s.s_j = radius2(cam, *q);
+      found.push_back(s);
+    }
+  const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));
+  if (found.size() <= cap) {
+    out.insert(out.end(), found.begin(), found.end());
+    return;
+  }
+  // Evenly through the overlap (row-major order spreads them over its rows).
+  for (std::size_t k = 0; k < cap; ++k) out.push_back(found[k * found.size() / cap]);
+}
+
+template <int G>
+double logRatioRms(const std::vector<PhotometricSample>& samples,
+                   const std::vector<std::array<double, 3>>& log_gain, const double v[3]) {
+  double sum = 0;
+  for (const PhotometricSample& s : samples) {
+    double r[3];
+    if (!PhotometricPairCost<G>{s}(log_gain[s.i].data(), log_gain[s.j].data(), v, r)) continue;
+    sum += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+  }
+  return samples.empty() ? 0.0 : std::sqrt(sum / (3.0 * double(samples.size())));
+}
+
+template <int G>
+Result<PhotometricEstimate> solvePhotometric(const FrameDigest& digest,
+                                             const render::MatchedFrames& frames,
+                                             const render::CameraModel& cam,
+                                             const PhotometricOptions& o,
+                                             const std::vector<PhotometricSample>& samples,
+                                             PhotometricReport report, const Stopwatch& watch) {
+  const std::size_t n = frames.frame_index.size();
+  std::vector<std::array<double, 3>> log_gain(n, {0.0, 0.0, 0.0});
+  double v[3] = {0.0, 0.0, 0.0};
+  report.rms_before = logRatioRms<G>(samples, log_gain, v);
+
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::HuberLoss huber(o.huber_log);
+  for (const PhotometricSample& s : samples)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPairCost<G>, 3, G, G, 3>(
+                                 new PhotometricPairCost<G>{s}),
+                             &huber, log_gain[s.i].data(), log_gain[s.j].data(), v);
+  for (std::size_t k = 0; k < n; ++k)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPriorCost<G>, G, G>(
+                                 new PhotometricPriorCost<G>{1.0 / o.gain_prior_sigma}),
+                             nullptr, log_gain[k].data());
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPriorCost<3>, 3, 3>(
+                               new PhotometricPriorCost<3>{1.0 / o.vignetting_prior_sigma}),
+                           nullptr, v);
+  if (!o.vignetting) problem.SetParameterBlockConstant(v);
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = o.max_iterations;
+  so.num_threads = int(std::max(1u, o.threads));
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return Failure{"photometric solve failed: " + summary.message};
+  report.iterations = int(summary.iterations.size()) - 1;
+
+  // The gauge: mean log gain 0 (per channel) over the frames with a rotation. The data terms
+  // see only differences, so the shift changes nothing else.
+  for (int c = 0; c < G; ++c) {
+    double mean = 0;
+    for (const auto& g : log_gain) mean += g[std::size_t(c)];
+    mean /= double(n);
+    for (auto& g : log_gain) g[std::size_t(c)] -= mean;
+  }
+  report.rms_after = logRatioRms<G>(samples, log_gain, v);
+
+  PhotometricEstimate e;
+  e.model.vignetting = {float(v[0]), float(v[1]), float(v[2])};
+  if (const auto problem_text = render::vignettingProblem(cam, e.model.vignetting))
+    return Failure{"the estimated " + *problem_text};
+  e.model.gains.assign(digest.count(), glm::vec3(1.0f));
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& g = log_gain[k];
+    e.model.gains[frames.frame_index[k]] =
+        G == 3 ? glm::vec3(float(std::exp(g[0])), float(std::exp(g[1])), float(std::exp(g[2])))
+               : glm::vec3(float(std::exp(g[0])));
+  }
+  e.report = report;
+  e.report.solve_s = watch.seconds();
+  return e;
+}
+
+}  // namespace
+
+Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
+                                                const render::MatchedFrames& frames,
+                                                const render::CameraModel& camera,
+                                                const PhotometricOptions& o) {
+  UKFPANO_ENSURE(frames.frame_index.size() == frames.R_world_cam.size());
+  UKFPANO_ENSURE(digest.width == camera.width && digest.height == camera.height);
+  const Stopwatch watch;
+  if (digest.photometric_grid.size() != digest.count())
+    return Failure{"the frame digest holds no photometric grids"};
+  for (std::uint32_t k : frames.frame_index) UKFPANO_ENSURE(k < digest.count());
+  PhotometricReport report;
+  report.frames = frames.frame_index.size();
+  if (report.frames < 2) return Failure{"fewer than two frames have a rotation"};
+
+  std::vector<Eigen::Matrix3d> R(frames.R_world_cam.size());
+  for (std::size_t k = 0; k < R.size(); ++k)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R[k](r, c) = double(frames.R_world_cam[k][c][r]);
+  RegistrationOptions pair_options;
+  pair_options.min_overlap = o.min_overlap;
+  pair_options.best_partners = o.best_partners;
+  pair_options.random_partners = o.random_partners;
+  std::vector<bool> overlapping;
+  const std::vector<detail::FramePair> pairs =
+      detail::candidatePairs(R, detail::Lens{camera, std::nullopt}, pair_options, overlapping);
+
+  std::vector<PhotometricSample> samples;
+  std::vector<bool> linked(report.frames, false);
+  for (const detail::FramePair& p : pairs) {
+    const std::size_t before = samples.size();
+    sampleDirection(digest, frames, camera, o, p.i, p.j, samples);
+    sampleDirection(digest, frames, camera, o, p.j, p.i, samples);
+    if (samples.size() == before) continue;
+    ++report.pairs;
+    linked[p.i] = linked[p.j] = true;
+  }
+  report.samples = samples.size();
+  report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
+  if (samples.empty())
+    return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs.size()) +
+                   " pairs tried)"};
+  return o.per_channel ? solvePhotometric<3>(digest, frames, camera, o, samples, report, watch)
+                       : solvePhotometric<1>(digest, frames, camera, o, samples, report, watch);
+}
+
+}  // namespace ukfpano::align
