@@ -22,6 +22,7 @@ add_executable(ukfpano
   cmd_run.cpp
   cmd_evaluate.cpp
   imu_orientation.cpp
+  exposure.cpp
 )
 target_link_libraries(ukfpano PRIVATE ukfpano::filter ukfpano::io ukfpano::render ukfpano::align
   ukfpano::media ukfpano::sim ukfpano_bench ukfpano::opencv CLI11::CLI11)

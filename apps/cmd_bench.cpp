@@ -24,6 +24,7 @@ struct BenchArgs {
   bench::RenderBenchOptions render;
   std::string blend = "feather";
   std::string upload = "auto";
+  std::string exposure = "off";
   bench::RefineBenchOptions refine;
   bench::PipelineBenchOptions pipeline;
   bool in_process = false;
@@ -52,6 +53,16 @@ void printRenderRow(const json& r) {
   if (r.contains("cpu_reference"))
     std::printf("  CPU %.2f s (GPU %.1fx)", r["cpu_reference"]["median_s"].get<double>(),
                 r["cpu_reference"]["gpu_speedup"].get<double>());
+  if (r.contains("exposure")) {
+    const json& e = r["exposure"];
+    std::printf("\n  exposure compensation: GPU %.3f s against %.3f s alternating (%+.1f %%)",
+                e["gpu_median_s"].get<double>(), e["plain_median_s"].get<double>(),
+                100.0 * (e["ratio"].get<double>() - 1.0));
+    if (e.contains("estimate_s"))
+      std::printf("; estimate: grids %.2f s, solve %.2f s (%zu pairs, %zu samples)",
+                  e["digest_s"].get<double>(), e["estimate_s"].get<double>(),
+                  e["pairs"].get<std::size_t>(), e["samples"].get<std::size_t>());
+  }
   std::printf("\n");
 }
 
@@ -68,6 +79,7 @@ int runBenchRender(const BenchArgs& a) {
   bench::RenderBenchOptions o = a.render;
   o.blend = *render::parseBlend(a.blend);
   o.upload = *render::parseFrameUpload(a.upload);
+  o.exposure = a.exposure == "auto";
   const json report = bench::renderBenchmark(o, a.json ? nullptr : printRenderRow);
   if (a.json) {
     std::printf("%s\n", report.dump(2).c_str());
@@ -186,6 +198,9 @@ Action addBenchCommand(CLI::App& app) {
                 "sizes 1024, 2048, 4096, 16384 x 100, 1000, 2000 frames x both blends (CPU where "
                 "under 1 min)");
   ren->add_option("--device", r.device, "Vulkan device index")->check(CLI::NonNegativeNumber);
+  ren->add_option("--exposure", a->exposure,
+                  "auto: also time the exposure compensation and its estimate; off (default)")
+      ->check(CLI::IsMember({"auto", "off"}));
   ren->add_option("--upload", a->upload,
                   "how frames reach the GPU: auto (default), host-visible or staged")
       ->check(CLI::IsMember({"auto", "host-visible", "staged"}));

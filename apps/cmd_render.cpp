@@ -3,6 +3,7 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "exposure.hpp"
 #include "frame_digest_pass.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
@@ -39,6 +40,7 @@ struct RenderArgs {
   render::BandOptions bands;
   VideoOptions video;
   bool gather = false;
+  std::string exposure = "auto";
 };
 
 render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
@@ -62,16 +64,23 @@ bool imuToCamFromFrames(const RenderArgs& a) {
   return !a.source.imu.empty() && a.source.imu_to_cam == "auto";
 }
 
-/// True when only the render pass needs the frames' pixels: no clock offset or IMU-to-camera
-/// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp)
-/// from the input opened once for the camera model.
+/// Exposure compensation needs the frames' photometric grids before the render pass. The
+/// growing video is not compensated (render::Panorama adds frames as they are).
+bool estimatesExposure(const RenderArgs& a) { return a.exposure == "auto" && a.video.path.empty(); }
+
+/// True when only the render pass needs the frames' pixels: no clock offset, IMU-to-camera
+/// rotation or exposure to estimate from them, no growing video. Such renders stream
+/// (streamed_render.hpp) from the input opened once for the camera model.
 bool streams(const RenderArgs& a) {
-  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imuToCamFromFrames(a);
+  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imuToCamFromFrames(a) &&
+         !estimatesExposure(a);
 }
 
 /// What the estimates read from the frames (frame_digest_pass.hpp).
 DigestNeeds digestNeeds(const RenderArgs& a) {
-  return {.time_offset = a.time_offset == "auto", .imu_to_cam = imuToCamFromFrames(a)};
+  return {.time_offset = a.time_offset == "auto",
+          .imu_to_cam = imuToCamFromFrames(a),
+          .photometric = estimatesExposure(a)};
 }
 
 void printVideo(const RenderArgs& a, const StreamResult& r) {
@@ -85,11 +94,13 @@ void printVideo(const RenderArgs& a, const StreamResult& r) {
 int runRender(const RenderArgs& a) {
   const render::PanoramaSpec pano = panoramaSpec(a);
   media::PanoramaFile out(a.out, pano);
+  ExposureResult exposure;
   const auto streamOptions = [&](double time_offset_s) {
     return render::StreamOptions{.stitch = {.pano = pano,
                                             .blend = *render::parseBlend(a.blend),
                                             .time_offset_s = time_offset_s,
-                                            .max_gap_s = a.max_gap_s},
+                                            .max_gap_s = a.max_gap_s,
+                                            .photometric = exposure.model()},
                                  .sharpen = a.sharpen};
   };
   if (streams(a))
@@ -102,13 +113,14 @@ int runRender(const RenderArgs& a) {
     const render::CameraModel camera = a.camera.model(reader->width(), reader->height(), a.cam);
     const DigestNeeds needs = digestNeeds(a);
     align::FrameDigest digest;
-    if (needs.time_offset || needs.imu_to_cam)
+    if (needs.time_offset || needs.imu_to_cam || needs.photometric)
       digest = digestCameraFrames(std::move(reader), a.cam, needs);
     std::optional<double> gyro_offset_s;
     const RotationLog log = a.source.load(nullptr, &digest, &camera, &gyro_offset_s);
     const double time_offset_s = a.time_offset == "auto"
                                      ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                      : std::stod(a.time_offset);
+    if (needs.photometric) exposure = estimateExposure(digest, log, time_offset_s, camera);
     digest = align::FrameDigest{};
     if (a.video.path.empty())
       return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
@@ -134,11 +146,13 @@ int runRender(const RenderArgs& a) {
   const double time_offset_s = a.time_offset == "auto"
                                    ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                    : std::stod(a.time_offset);
+  if (estimatesExposure(a)) exposure = estimateExposure(digest, log, time_offset_s, camera);
   const render::StitchPlan plan = render::planStitch(frames, camera, log,
                                                      {.pano = pano,
                                                       .blend = *render::parseBlend(a.blend),
                                                       .time_offset_s = time_offset_s,
-                                                      .max_gap_s = a.max_gap_s});
+                                                      .max_gap_s = a.max_gap_s,
+                                                      .photometric = exposure.model()});
   const render::MatchedFrames& m = plan.matched;
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
                m.frame_index.size());
@@ -294,6 +308,7 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--region-width", a->bands.region_width, "widest region rendered at once")
       ->check(CLI::Range(16, render::kMaxPanoramaSide));
   c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
+  addExposureOption(*c, a->exposure);
   c->add_flag("--gather", a->gather,
               "load every frame before rendering instead of streaming them (the same image; "
               "for comparison)");

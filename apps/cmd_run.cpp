@@ -2,6 +2,7 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "exposure.hpp"
 #include "frame_digest_pass.hpp"
 #include "imu_orientation.hpp"
 #include "inputs.hpp"
@@ -34,6 +35,7 @@ struct RunArgs {
   std::string calibrate_lens, lens_out;
   int width = 2048;
   std::string blend = "feather";
+  std::string exposure = "auto";
   CameraOptions camera;
   BackendOptions backend;
   VideoOptions video;
@@ -82,10 +84,12 @@ int runRun(const RunArgs& a) {
                           .imu_to_cam = a.imu_to_cam == "auto",
                           .registration = a.refine == "on"
                                               ? std::optional(align::featureSettings(options))
-                                              : std::nullopt};
-  align::FrameDigest frames = needs.time_offset || needs.imu_to_cam || needs.registration
-                                  ? digestCameraFrames(std::move(reader), a.cam, needs)
-                                  : align::FrameDigest{};
+                                              : std::nullopt,
+                          .photometric = a.exposure == "auto"};
+  align::FrameDigest frames =
+      needs.time_offset || needs.imu_to_cam || needs.registration || needs.photometric
+          ? digestCameraFrames(std::move(reader), a.cam, needs)
+          : align::FrameDigest{};
   stages.push_back({"digest", t.seconds()});
 
   // Into the camera frame before anything filters it: every later stage assumes that frame.
@@ -142,6 +146,12 @@ int runRun(const RunArgs& a) {
       if (kept(k)) kept_ts.push_back(frames.ts[k]);
     if (render::matchFrames(kept_ts, rotations, offset).frame_index.empty()) throw noFrame();
   }
+  ExposureResult exposure;
+  if (a.exposure == "auto" && frames.count() > 0) {
+    t.restart();
+    exposure = estimateExposure(frames, rotations, offset, camera);
+    stages.push_back({"exposure", t.seconds()});
+  }
 
   // Second pass: the panorama streams; the seam check reads the same batches. The digest's
   // features are no longer needed: only the frame times stay.
@@ -158,8 +168,10 @@ int runRun(const RunArgs& a) {
   const BatchTap tap = [&](const FrameStack& batch) {
     if (seam_stream) seam_stream->add(batch);
   };
-  const render::StitchOptions stitch{
-      .pano = pano, .blend = *render::parseBlend(a.blend), .time_offset_s = offset};
+  const render::StitchOptions stitch{.pano = pano,
+                                     .blend = *render::parseBlend(a.blend),
+                                     .time_offset_s = offset,
+                                     .photometric = exposure.model()};
   if (a.video.path.empty()) {
     streamed = streamPanorama(a.cam, camera, rotations, a.backend,
                               {.stitch = stitch, .sharpen = render::kDefaultSharpen}, out, {}, tap,
@@ -185,7 +197,8 @@ int runRun(const RunArgs& a) {
     frames_rendered = r.frames_read;
   }
   if (seam_stream) seams = seamsOf(*seam_stream);
-  if (registration) writeReport(a.report, *registration, offset, seams);
+  if (registration)
+    writeReport(a.report, *registration, offset, seams, exposureJson(exposure, camera));
   stages.push_back({"render", t.seconds()});
 
   std::optional<Metrics> metrics;
@@ -225,6 +238,7 @@ int runRun(const RunArgs& a) {
   } else {
     std::printf("refine: off (UKF rotations as they are)\n");
   }
+  printExposure(stdout, exposure, camera);
   std::printf("faults: %zu", faults.size());
   for (const FaultInterval& f : faults)
     std::printf("%s%s %s %s %.2f s", &f == &faults.front() ? " (" : ", ", f.source.c_str(),
@@ -273,6 +287,7 @@ Action addRunCommand(CLI::App& app) {
       ->check(CLI::Range(16, 16384));
   c->add_option("--blend", a->blend, "feather (default) or latest")
       ->check(CLI::IsMember({"latest", "feather"}));
+  addExposureOption(*c, a->exposure);
   a->camera.addOptions(*c);
   addLensCalibrationOptions(*c, a->calibrate_lens, a->lens_out, false);
   a->backend.addOptions(*c);

@@ -21,6 +21,7 @@ void releaseFreedMemory() {
 align::DigestOptions digestOptions(const DigestNeeds& needs) {
   align::DigestOptions o;
   o.time_offset_levels = needs.time_offset;
+  o.photometric_grid = needs.photometric;
   o.threads = needs.threads;
   o.features.clear();
   if (needs.imu_to_cam) o.features.push_back(align::FeatureSettings{});

@@ -19,7 +19,8 @@ struct DigestNeeds {
   bool imu_to_cam = false;   ///< --imu-to-cam auto with an IMU: the default detector's features
   /// Registration's detector settings (featureSettings of its options), when it runs.
   std::optional<align::FeatureSettings> registration = {};
-  unsigned threads = 0;  ///< 0: one per core
+  bool photometric = false;  ///< --exposure auto: the photometric grids
+  unsigned threads = 0;      ///< 0: one per core
 };
 
 align::DigestOptions digestOptions(const DigestNeeds& needs);

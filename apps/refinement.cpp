@@ -133,13 +133,14 @@ SeamCheck checkSeams(const std::string& cam, const std::vector<double>& frame_ts
 }
 
 void writeReport(const std::string& path, const align::Registration& r, double time_offset_s,
-                 const SeamCheck& seams) {
+                 const SeamCheck& seams, const nlohmann::json& exposure) {
   if (path.empty()) return;
   nlohmann::json j = reportJson(r);
   j["time_offset_s"] = time_offset_s;
   j["seams"] = {{"frame_gap", align::FrameAgreementOptions{}.gap},
                 {"prior", agreementJson(seams.prior)},
                 {"refined", agreementJson(seams.refined)}};
+  if (!exposure.is_null()) j["exposure"] = exposure;
   io::writeTextAtomically(path, j.dump(2) + "\n");
 }
 

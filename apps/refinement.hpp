@@ -45,9 +45,10 @@ SeamCheck checkSeams(const std::string& cam, const std::vector<double>& frame_ts
                      const align::Registration& r, double time_offset_s);
 
 /// The report JSON with the time offset used and the seam check, written atomically to `path`
-/// (nothing when empty): `refine --report` and `run --report`.
+/// (nothing when empty): `refine --report` and `run --report`; `exposure`, unless null, as
+/// the report's "exposure" (run's exposureJson).
 void writeReport(const std::string& path, const align::Registration& r, double time_offset_s,
-                 const SeamCheck& seams);
+                 const SeamCheck& seams, const nlohmann::json& exposure = nullptr);
 
 /// "seams: frames 10 apart, warped into each other: prior 21.3 dB, refined 27.9 dB (...)".
 void printSeams(std::FILE* out, const SeamCheck& seams);

@@ -56,6 +56,14 @@ render::StreamedStitch streamPanorama(const std::string& cam, const render::Came
                                       std::unique_ptr<media::FrameReader> first) {
   std::shared_ptr<media::FrameReader> opened = std::move(first);
   if (!opened) opened = media::openFrames(cam);
+  if (keep && options.stitch.photometric) {
+    // The compensation indexes the frames as the renderer sees them: those `keep` keeps.
+    render::PhotometricModel& m = *options.stitch.photometric;
+    std::vector<glm::vec3> kept;
+    for (std::size_t k = 0; k < m.gains.size(); ++k)
+      if (keep(k)) kept.push_back(m.gains[k]);
+    m.gains = std::move(kept);
+  }
   options.expected_frames = opened->declaredCount();
   ProgressLine progress;
   options.progress = [&](std::size_t read, std::size_t expected) { progress(read, expected); };

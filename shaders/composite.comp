@@ -108,14 +108,18 @@ void main() {
       if (!projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv) || !insideFrame(uv, pc.frameSize))
         continue;
       vec4 c = sampleBilinear(uv, local);
+      bool clipped = false;
       if (kPhotometric != 0u) {
         float v = vignettingFactor(uv, pc.camera, pc.vignetting);
-        c.rgb = c.rgb * (invGain / v);
+        vec3 k = invGain / v;
+        clipped = clippedSample(c.rgb, k);
+        c.rgb = c.rgb * k;
       }
       if (kBlend == 0u) {
         acc[i] = vec4(c.rgb, 1.0);
       } else {
         float w = featherWeight(uv, pc.frameSize);
+        if (clipped) w *= kClippedWeight;
         acc[i] += vec4(c.rgb * w, w);
       }
     }

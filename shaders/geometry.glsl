@@ -114,6 +114,16 @@ float vignettingFactor(vec2 uv, vec4 camera, vec4 vignetting) {
   return 1.0 + r2 * (vignetting.x + r2 * (vignetting.y + r2 * vignetting.z));
 }
 
+// A channel at the top of the 8-bit range records only a lower bound of the scene; where the
+// compensation k = 1 / (gain V) is below 1 it would make the scene too dark there, so such a
+// sample counts only where no other frame sees the pixel (render::clippedSample).
+const float kClipLevel = 250.0 / 255.0;
+const float kClippedWeight = 1.0 / 1024.0;
+bool clippedSample(vec3 c, vec3 k) {
+  return (c.x >= kClipLevel && k.x < 1.0) || (c.y >= kClipLevel && k.y < 1.0) ||
+         (c.z >= kClipLevel && k.z < 1.0);
+}
+
 float featherWeight(vec2 uv, vec2 frameSize) {
   float wu = min(uv.x + 0.5, frameSize.x - 0.5 - uv.x) / (0.5 * frameSize.x);
   float wv = min(uv.y + 0.5, frameSize.y - 0.5 - uv.y) / (0.5 * frameSize.y);

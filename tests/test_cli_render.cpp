@@ -136,6 +136,29 @@ TEST_F(CliRender, SynthRefusesBadGainsAndVignettingWithOneLineAndNoOutput) {
   expectNoTemporaries();
 }
 
+// --exposure auto (the default) estimates and compensates, streamed or gathered alike; off
+// renders the frames as they are.
+TEST_F(CliRender, ExposureAutoCompensatesAndOffRendersTheFramesAsTheyAre) {
+  ASSERT_EQ(synth("--cpu --log-normal-gains 0.2 --vignetting -0.3,0,0").exit_code, 0);
+  const CliRun on = render(path("cam.mat"), path("on.png"), "--cpu");
+  ASSERT_EQ(on.exit_code, 0) << on.output;
+  EXPECT_NE(on.output.find("exposure: gains"), std::string::npos) << on.output;
+  const CliRun gathered = render(path("cam.mat"), path("gathered.png"), "--cpu --gather");
+  ASSERT_EQ(gathered.exit_code, 0) << gathered.output;
+  const CliRun off = render(path("cam.mat"), path("off.png"), "--cpu --exposure off");
+  ASSERT_EQ(off.exit_code, 0) << off.output;
+  EXPECT_EQ(off.output.find("exposure:"), std::string::npos) << off.output;
+  const Rgba8Image a = media::readImage(path("on.png")), b = media::readImage(path("off.png"));
+  EXPECT_TRUE(a.pixels == media::readImage(path("gathered.png")).pixels);
+  EXPECT_FALSE(a.pixels == b.pixels);
+  // The corners' fall-off is divided out: the compensated panorama is brighter on average.
+  double sum_on = 0, sum_off = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); i += 4)
+    if (a.pixels[i + 3] && b.pixels[i + 3]) sum_on += a.pixels[i + 1], sum_off += b.pixels[i + 1];
+  EXPECT_GT(sum_on, sum_off);
+  EXPECT_NE(runCli("render --exposure on --cam x --rotations y --out z.png").exit_code, 0);
+}
+
 TEST_F(CliRender, CpuFlagRunsTheReferenceRenderer) {
   ASSERT_EQ(synth("--cpu").exit_code, 0);
   const CliRun r = render(path("cam.mat"), path("pano.tif"), "--cpu --projection cylindrical");
@@ -301,8 +324,16 @@ TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   UKFPANO_REQUIRE_DATA(fixture);
   UKFPANO_REQUIRE_DATA(test::imuFile(8));
   const CliRun r = runCli("run --imu " + test::imuFile(8).string() + " --cam " + fixture.string() +
-                          " --vicon " + test::viconFile(8).string() + " --out " + path("p.jpg"));
+                          " --vicon " + test::viconFile(8).string() + " --out " + path("p.jpg") +
+                          " --report " + path("report.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The exposure stage ran (auto by default) and its model is in the report.
+  EXPECT_NE(r.output.find("exposure: gains"), std::string::npos) << r.output;
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(path("report.json")));
+  ASSERT_TRUE(report.contains("exposure")) << report.dump(2);
+  EXPECT_EQ(report["exposure"]["mode"], "auto");
+  EXPECT_EQ(report["exposure"]["gains"].size(), 34u);
+  EXPECT_TRUE(report["exposure"]["vignetting"].contains("at_corner"));
   const std::size_t at = r.output.find("time offset: ");
   ASSERT_NE(at, std::string::npos) << r.output;
   // The fixture's clock offset is +0.120 s; estimated against the UKF's rotations here.

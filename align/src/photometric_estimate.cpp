@@ -99,8 +99,11 @@ void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& fra
   const std::vector<float>& gb = digest.photometric_grid[frames.frame_index[b]];
   const glm::mat3 R_b_a = glm::transpose(frames.R_world_cam[b]) * frames.R_world_cam[a];
   std::vector<PhotometricSample> found;
-  for (int by = 0; by < gh; ++by)
-    for (int bx = 0; bx < gw; ++bx) {
+  const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));
+  // Every block would cost a projection each for a few samples kept: a stride instead.
+  const int stride = std::max(1, int(std::sqrt(double(gw) * double(gh) / (4.0 * double(cap)))));
+  for (int by = stride / 2; by < gh; by += stride)
+    for (int bx = stride / 2; bx < gw; bx += stride) {
       const float* va = ga.data() + (std::size_t(by) * std::size_t(gw) + std::size_t(bx)) * 3;
       if (!std::isfinite(va[0]) || !std::isfinite(va[1]) || !std::isfinite(va[2])) continue;
       if (std::min({va[0], va[1], va[2]}) <= o.min_level) continue;
@@ -120,7 +123,6 @@ void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& fra
       s.s_j = radius2(cam, *q);
       found.push_back(s);
     }
-  const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));
   if (found.size() <= cap) {
     out.insert(out.end(), found.begin(), found.end());
     return;

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include "ukfpano/align/frame_digest.hpp"
+#include "ukfpano/align/photometric.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/render/cpu_renderer.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
 #include "ukfpano/render/panorama.hpp"
+#include "ukfpano/render/stitch.hpp"
 #include "ukfpano/sim/procedural_world.hpp"
 #include "ukfpano/sim/synth.hpp"
 
@@ -113,6 +116,7 @@ class Bench {
                               {"gpu", g.stats.gpu_s},
                               {"readback", g.stats.readback_s}};
     out["gpu"]["batches"] = g.stats.batches;
+    if (exposure_) out["exposure"] = compensation(j, n, g.median_s);
     if (roofline) {
       roofline_.render(j, j.fullRegion(), &warm);
       const Timing r =
@@ -154,6 +158,57 @@ class Bench {
 
   render::FrameUpload upload() const { return gpu_.upload(); }
 
+  /// Time the exposure compensation too (bench render --exposure auto).
+  void setExposure(bool on) { exposure_ = on; }
+
+  /// The compensated render of `j` (log-normal gains, sigma 0.15, and a 35 % corner fall-off)
+  /// timed as the plain one, alternating with it so both see the same machine; and the
+  /// estimate from the frames (the digest's photometric grids and the solve).
+  json compensation(const render::CompositeJob& j, int repeats, double plain_median_s) {
+    render::CompositeJob c = j;
+    render::setPhotometric(
+        c, {.gains = sim::logNormalGains(frames_.count(), 0.15, 1), .vignetting = {-0.35f, 0, 0}});
+    render::RenderStats warm;
+    gpu_.render(c, c.fullRegion(), &warm);
+    std::vector<double> plain, compensated;
+    for (int r = 0; r < repeats; ++r) {
+      Stopwatch t0;
+      gpu_.render(j, j.fullRegion());
+      plain.push_back(t0.seconds());
+      t0.restart();
+      gpu_.render(c, c.fullRegion());
+      compensated.push_back(t0.seconds());
+    }
+    const auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    const Stopwatch t0;
+    align::DigestOptions o;
+    o.time_offset_levels = false;
+    o.features.clear();
+    o.photometric_grid = true;
+    const align::FrameDigest digest = align::digestFrames(frames_, o);
+    const double digest_s = t0.seconds();
+    render::MatchedFrames m;
+    m.frame_index = j.frame_index;
+    m.R_world_cam = j.R_world_cam;
+    const auto e = align::estimatePhotometric(digest, m, j.camera);
+    json out = {{"gpu_median_s", median(compensated)},
+                {"plain_median_s", median(plain)},
+                {"plain_median_s_first_series", plain_median_s},
+                {"ratio", median(compensated) / median(plain)},
+                {"digest_s", digest_s}};
+    if (e) {
+      out["estimate_s"] = e->report.solve_s;
+      out["pairs"] = e->report.pairs;
+      out["samples"] = e->report.samples;
+    } else {
+      out["estimate_failed"] = e.reason();
+    }
+    return out;
+  }
+
   /// CPU samples/s of the last CPU measurement (0 before any).
   double cpuRate() const { return cpu_rate_; }
 
@@ -170,6 +225,7 @@ class Bench {
   std::vector<glm::mat3> rotations_;
   render::GpuRenderer gpu_, roofline_;
   double cpu_rate_ = 0;
+  bool exposure_ = false;
 };
 
 }  // namespace
@@ -181,6 +237,7 @@ json renderBenchmark(const RenderBenchOptions& a, const std::function<void(const
   std::fprintf(stderr, "bench render: %d frames of 320x240 from the procedural world on %s\n",
                max_frames, ctx.deviceName().c_str());
   Bench bench(ctx, max_frames, a.upload);
+  bench.setExposure(a.exposure);
   json results = json::array();
   auto done = [&](json r) {
     results.push_back(std::move(r));

@@ -64,15 +64,19 @@ void accumulateTile(const CompositeJob& job, const Region& region, const TileBin
         const auto uv = projectToCamera(job.camera, R_cam_world[entry] * d);
         if (!uv || !insideFrame(job.camera, *uv)) continue;
         glm::vec4 c = sampleBilinear(*job.frames, job.frame_index[entry], *uv);
+        bool clipped = false;
         if (job.compensate) {
-          // The shader's operations: c.rgb * (g / V).
+          // The shader's operations: k = g / V, then c.rgb * k.
           const float V = vignettingFactor(job.camera, job.vignetting, vignetting_scale, *uv);
-          c = glm::vec4(glm::vec3(c) * (inv_gain[entry] / V), c.a);
+          const glm::vec3 k = inv_gain[entry] / V;
+          clipped = clippedSample(glm::vec3(c), k);
+          c = glm::vec4(glm::vec3(c) * k, c.a);
         }
         if (job.blend == Blend::kLatest) {
           acc = glm::vec4(glm::vec3(c), 1.0f);
         } else {
-          const float w = featherWeight(job.camera, *uv);
+          float w = featherWeight(job.camera, *uv);
+          if (clipped) w *= kClippedWeight;
           acc += glm::vec4(glm::vec3(c) * w, w);
         }
       }

@@ -35,8 +35,9 @@ struct PhotometricOptions {
   double min_overlap = 0.15;
   int best_partners = 6;
   int random_partners = 3;
-  /// Grid samples used per pair and direction, spread over the overlap.
-  int max_samples_per_pair = 48;
+  /// Grid samples used per pair and direction, spread over the overlap; the grid is walked
+  /// with a stride that tries about 4 times as many blocks.
+  int max_samples_per_pair = 24;
   /// Grid values at or below this (levels, 0..255) are too dark for a log ratio.
   float min_level = 8.0f;
   int max_iterations = 50;

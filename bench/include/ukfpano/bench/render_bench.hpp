@@ -22,6 +22,9 @@ struct RenderBenchOptions {
   bool matrix = false;
   std::optional<int> device;
   render::FrameUpload upload = render::FrameUpload::kAuto;  ///< for both GPU variants
+  /// Also time the exposure compensation (the compensated render alternating with the plain
+  /// one) and its estimate from the frames.
+  bool exposure = false;
 };
 
 /// The report (benchmark, workload, device, results[], streaming); `row` is called with each

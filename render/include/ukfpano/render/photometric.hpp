@@ -38,6 +38,20 @@ inline float vignettingFactor(const CameraModel& cam, const Vignetting& v, float
   return 1.0f + r2 * (v.a + r2 * (v.b + r2 * v.c));
 }
 
+/// Sample levels (0..1) from which a channel counts as clipped: the sensor's top records only
+/// a lower bound of the scene.
+inline constexpr float kClipLevel = 250.0f / 255.0f;
+/// The feather weight factor of a clipped sample that compensation would darken (below).
+inline constexpr float kClippedWeight = 1.0f / 1024.0f;
+/// True when a channel of sample c (0..1) is clipped and its compensation factor k =
+/// 1 / (gain V) is below 1: compensated, it would be darker than the scene was. Such samples
+/// get kClippedWeight of their feather weight, so they fill only pixels no other frame sees
+/// (shaders/geometry.glsl's clippedSample). k >= 1 (an identity model) never triggers it.
+inline bool clippedSample(glm::vec3 c, glm::vec3 k) {
+  return (c.x >= kClipLevel && k.x < 1.0f) || (c.y >= kClipLevel && k.y < 1.0f) ||
+         (c.z >= kClipLevel && k.z < 1.0f);
+}
+
 /// The largest r (half-diagonals) of a point of the frame [-0.5, w - 0.5] x [-0.5, h - 0.5]:
 /// its corner farthest from the principal point.
 double maxVignettingRadius(const CameraModel& cam);

@@ -1,0 +1,96 @@
+#include "exposure.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ukfpano/render/frame_rotations.hpp"
+
+namespace ukfpano::app {
+namespace {
+
+/// V at the frame's farthest corner: the fall-off the estimate claims.
+double cornerFactor(const render::Vignetting& v, const render::CameraModel& camera) {
+  const double s = std::pow(render::maxVignettingRadius(camera), 2);
+  return 1.0 + s * (v.a + s * (v.b + s * v.c));
+}
+
+}  // namespace
+
+void addExposureOption(CLI::App& c, std::string& exposure) {
+  c.add_option("--exposure", exposure,
+               "exposure compensation: auto (default) estimates a gain per frame and the lens "
+               "vignetting from the overlaps and divides them out; off renders the frames as "
+               "they are")
+      ->check(CLI::IsMember({"auto", "off"}));
+}
+
+ExposureResult estimateExposure(const align::FrameDigest& digest, const RotationLog& log,
+                                double time_offset_s, const render::CameraModel& camera) {
+  ExposureResult r;
+  r.mode = "auto";
+  const render::MatchedFrames frames = render::matchFrames(digest.ts, log, time_offset_s);
+  Result<align::PhotometricEstimate> e = align::estimatePhotometric(digest, frames, camera);
+  if (e)
+    r.estimate = std::move(e).value();
+  else
+    r.failure = e.reason();
+  printExposure(stderr, r, camera);
+  return r;
+}
+
+nlohmann::json exposureJson(const ExposureResult& e, const render::CameraModel& camera) {
+  nlohmann::json j = {{"mode", e.mode}};
+  if (!e.failure.empty()) j["failed"] = e.failure;
+  if (!e.estimate) return j;
+  const align::PhotometricEstimate& p = *e.estimate;
+  const render::Vignetting& v = p.model.vignetting;
+  j["vignetting"] = {{"a", v.a},
+                     {"b", v.b},
+                     {"c", v.c},
+                     {"radius", "distance from the principal point / half-diagonal"},
+                     {"at_corner", cornerFactor(v, camera)}};
+  nlohmann::json gains = nlohmann::json::array();
+  for (const glm::vec3& g : p.model.gains)
+    if (g.r == g.g && g.g == g.b)
+      gains.push_back(g.r);
+    else
+      gains.push_back({g.r, g.g, g.b});
+  j["gains"] = std::move(gains);
+  const align::PhotometricReport& r = p.report;
+  j["frames"] = r.frames;
+  j["frames_linked"] = r.linked;
+  j["pairs"] = r.pairs;
+  j["samples"] = r.samples;
+  j["log_ratio_rms_before"] = r.rms_before;
+  j["log_ratio_rms_after"] = r.rms_after;
+  j["iterations"] = r.iterations;
+  j["solve_s"] = r.solve_s;
+  return j;
+}
+
+void printExposure(std::FILE* out, const ExposureResult& e, const render::CameraModel& camera) {
+  if (!e.estimate) {
+    if (e.failure.empty())
+      std::fprintf(out, "exposure: off\n");
+    else
+      std::fprintf(out, "exposure: not estimated (%s); rendering without compensation\n",
+                   e.failure.c_str());
+    return;
+  }
+  const align::PhotometricEstimate& p = *e.estimate;
+  float lo = 1e9f, hi = 0.0f;
+  for (const glm::vec3& g : p.model.gains) {
+    lo = std::min({lo, g.r, g.g, g.b});
+    hi = std::max({hi, g.r, g.g, g.b});
+  }
+  const render::Vignetting& v = p.model.vignetting;
+  const align::PhotometricReport& r = p.report;
+  std::fprintf(out,
+               "exposure: gains %.3f-%.3f over %zu frames (%zu linked), vignetting 1 %+.3f r^2 "
+               "%+.3f r^4 %+.3f r^6 (%.3f at the corners); log-ratio RMS %.3f -> %.3f over %zu "
+               "pairs, %.2f s\n",
+               double(lo), double(hi), r.frames, r.linked, double(v.a), double(v.b), double(v.c),
+               cornerFactor(v, camera), r.rms_before, r.rms_after, r.pairs, r.solve_s);
+}
+
+}  // namespace ukfpano::app
