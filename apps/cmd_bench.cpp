@@ -59,9 +59,12 @@ void printRenderRow(const json& r) {
                 e["gpu_median_s"].get<double>(), e["plain_median_s"].get<double>(),
                 100.0 * (e["ratio"].get<double>() - 1.0));
     if (e.contains("estimate_s"))
-      std::printf("; estimate: grids %.2f s, solve %.2f s (%zu pairs, %zu samples)",
-                  e["digest_s"].get<double>(), e["estimate_s"].get<double>(),
-                  e["pairs"].get<std::size_t>(), e["samples"].get<std::size_t>());
+      std::printf(
+          "; estimate: grids %.2f s, estimate %.2f s (pairs %.2f s, samples %.2f s; %zu pairs, "
+          "%zu samples)",
+          e["digest_s"].get<double>(), e["estimate_s"].get<double>(),
+          e["estimate_pairs_s"].get<double>(), e["estimate_sample_s"].get<double>(),
+          e["pairs"].get<std::size_t>(), e["samples"].get<std::size_t>());
   }
   std::printf("\n");
 }

@@ -93,6 +93,8 @@ void printVideo(const RenderArgs& a, const StreamResult& r) {
 
 int runRender(const RenderArgs& a) {
   const render::PanoramaSpec pano = panoramaSpec(a);
+  if (a.exposure == "auto" && !a.video.path.empty())
+    std::fprintf(stderr, "exposure: off (%s)\n", kVideoUncompensated);
   media::PanoramaFile out(a.out, pano);
   ExposureResult exposure;
   const auto streamOptions = [&](double time_offset_s) {

@@ -70,7 +70,9 @@ nlohmann::json exposureJson(const ExposureResult& e, const render::CameraModel& 
 
 void printExposure(std::FILE* out, const ExposureResult& e, const render::CameraModel& camera) {
   if (!e.estimate) {
-    if (e.failure.empty())
+    if (e.failure == kVideoUncompensated)
+      std::fprintf(out, "exposure: off (%s)\n", kVideoUncompensated);
+    else if (e.failure.empty())
       std::fprintf(out, "exposure: off\n");
     else
       std::fprintf(out, "exposure: not estimated (%s); rendering without compensation\n",

@@ -18,6 +18,11 @@ namespace ukfpano::app {
 
 void addExposureOption(CLI::App& c, std::string& exposure);
 
+/// Why `--video` renders are not compensated (the growing render::Panorama adds frames as
+/// they are).
+inline constexpr const char* kVideoUncompensated =
+    "--video: the growing panorama is not compensated";
+
 /// What the exposure stage found: the estimate, or why there is none (mode "off", or the
 /// estimate's failure, after which the panorama is rendered without compensation).
 struct ExposureResult {

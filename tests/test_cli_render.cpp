@@ -257,8 +257,11 @@ TEST_F(CliRender, VideoGrowsFrameByFrame) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("(11 video frames)"), std::string::npos) << r.output;
   EXPECT_GT(fs::file_size(path("grow.mp4")), 1000u);
-  // The streamed final panorama equals the batch render for `latest`.
-  ASSERT_EQ(render(path("cam.mat"), path("batch.png"), "--blend latest").exit_code, 0);
+  EXPECT_NE(r.output.find("exposure: off (--video"), std::string::npos) << r.output;
+  // The streamed final panorama equals the batch render for `latest` (uncompensated, as the
+  // video is).
+  ASSERT_EQ(render(path("cam.mat"), path("batch.png"), "--blend latest --exposure off").exit_code,
+            0);
   EXPECT_EQ(media::readImage(path("final.png")).pixels, media::readImage(path("batch.png")).pixels);
   // The video streams the input batch by batch; gathering every frame first gives the same.
   const CliRun gathered =

@@ -488,14 +488,14 @@ class Set8Exposure : public ::testing::Test {
     return r;
   }
 
-  /// With UKFPANO_EXPOSURE_FIGURES=DIR: the panoramas and a crop around a seam of the set
+  /// With UKFPANO_EXPOSURE_FIGURES=DIR: a crop of each panorama around a seam of the set
   /// (docs/rendering.md's figures).
   static void writeFigures(const std::string& name, const Rendered& r) {
     const char* dir = std::getenv("UKFPANO_EXPOSURE_FIGURES");
     if (!dir || !*dir) return;
     const std::filesystem::path d(dir);
     std::filesystem::create_directories(d);
-    constexpr int kX = 832, kY = 352, kW = 384, kH = 192;
+    constexpr int kX = 1040, kY = 290, kW = 384, kH = 192;
     media::writeImage(d / (name + "_off.png"), media::crop(r.off, kX, kY, kW, kH));
     media::writeImage(d / (name + "_auto.png"), media::crop(r.on, kX, kY, kW, kH));
   }

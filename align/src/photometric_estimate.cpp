@@ -237,6 +237,7 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
   const std::vector<detail::FramePair> pairs =
       detail::candidatePairs(R, detail::Lens{camera, std::nullopt}, pair_options, overlapping);
 
+  report.pairs_s = watch.seconds();
   std::vector<PhotometricSample> samples;
   std::vector<bool> linked(report.frames, false);
   for (const detail::FramePair& p : pairs) {
@@ -248,6 +249,7 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
     linked[p.i] = linked[p.j] = true;
   }
   report.samples = samples.size();
+  report.sample_s = watch.seconds() - report.pairs_s;
   report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
   if (samples.empty())
     return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs.size()) +

@@ -201,6 +201,8 @@ class Bench {
                 {"digest_s", digest_s}};
     if (e) {
       out["estimate_s"] = e->report.solve_s;
+      out["estimate_pairs_s"] = e->report.pairs_s;
+      out["estimate_sample_s"] = e->report.sample_s;
       out["pairs"] = e->report.pairs;
       out["samples"] = e->report.samples;
     } else {

@@ -52,7 +52,9 @@ struct PhotometricReport {
   double rms_before = 0;    ///< log-ratio RMS at gain 1, no fall-off
   double rms_after = 0;     ///< at the estimate
   int iterations = 0;       ///< Ceres iterations
-  double solve_s = 0;       ///< pairs, samples and the solve
+  double solve_s = 0;       ///< pairs, samples and the solve, in all
+  double pairs_s = 0;       ///< of it, choosing the pairs
+  double sample_s = 0;      ///< of it, sampling the grids
 };
 
 struct PhotometricEstimate {
