@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <thread>
 
 #include "frame_pairs.hpp"
 #include "lens.hpp"
@@ -176,7 +177,7 @@ Result<PhotometricEstimate> solvePhotometric(const FrameDigest& digest,
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.max_num_iterations = o.max_iterations;
-  so.num_threads = int(std::max(1u, o.threads));
+  so.num_threads = int(o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency()));
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
