@@ -97,7 +97,9 @@ json pipelineBenchmark(const PipelineBenchOptions& o, const std::function<void(c
                                      "--width",       std::to_string(o.width),
                                      "--time-offset", std::to_string(o.time_offset_s)};
   if (o.device) common.insert(common.end(), {"--device", std::to_string(*o.device)});
-  std::vector<std::string> whole = {o.program, "render", "--out", o.out};
+  // --exposure off: the in-process render has no estimate either (the whole process is to
+  // cost only its loading, prefilter and writing over the render).
+  std::vector<std::string> whole = {o.program, "render", "--exposure", "off", "--out", o.out};
   whole.insert(whole.end(), common.begin(), common.end());
   std::vector<std::string> inside = {o.program, "bench", "pipeline", "--in-process"};
   inside.insert(inside.end(), common.begin(), common.end());
