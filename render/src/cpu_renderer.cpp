@@ -38,17 +38,17 @@ glm::vec4 sampleBilinear(const FrameStack& frames, std::size_t k, glm::vec2 uv) 
 
 namespace {
 
-/// Adds the frames listed for tile t to the running sums of each of its pixels: `sums(x, y)`
-/// gives the sum of region pixel (x, y). One order of float operations for the whole render
-/// and the accumulator, so both give the same bits.
 /// What the shader reads per entry from the w of its rotation rows: 1 / gain (compensating),
-/// computed once on the host for both.
+/// computed as packRotations computes it.
 std::vector<glm::vec3> inverseGains(const CompositeJob& job) {
   std::vector<glm::vec3> inv(job.size(), glm::vec3(1.0f));
   for (std::size_t k = 0; k < job.gain.size(); ++k) inv[k] = 1.0f / job.gain[k];
   return inv;
 }
 
+/// Adds the frames listed for tile t to the running sums of each of its pixels: `sums(x, y)`
+/// gives the sum of region pixel (x, y). One order of float operations for the whole render
+/// and the accumulator, so both give the same bits.
 template <typename Sums>
 void accumulateTile(const CompositeJob& job, const Region& region, const TileBins& bins,
                     const std::vector<glm::mat3>& R_cam_world,
