@@ -3,14 +3,17 @@
 
 #include "alignment.hpp"
 #include "commands.hpp"
+#include "exposure.hpp"
 #include "frame_digest_pass.hpp"
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "streamed_render.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/gains_file.hpp"
 #include "ukfpano/media/image_file.hpp"
 #include "ukfpano/media/panorama_file.hpp"
+#include "ukfpano/render/photometric.hpp"
 #include "ukfpano/render/prefilter.hpp"
 #include "ukfpano/render/stitch.hpp"
 #include "ukfpano/sim/synth.hpp"
@@ -37,6 +40,7 @@ struct RenderArgs {
   render::BandOptions bands;
   VideoOptions video;
   bool gather = false;
+  std::string exposure = "auto";
 };
 
 render::PanoramaSpec panoramaSpec(const RenderArgs& a) {
@@ -60,16 +64,23 @@ bool imuToCamFromFrames(const RenderArgs& a) {
   return !a.source.imu.empty() && a.source.imu_to_cam == "auto";
 }
 
-/// True when only the render pass needs the frames' pixels: no clock offset or IMU-to-camera
-/// rotation to estimate from them, no growing video. Such renders stream (streamed_render.hpp)
-/// from the input opened once for the camera model.
+/// Exposure compensation needs the frames' photometric grids before the render pass. The
+/// growing video is not compensated (render::Panorama adds frames as they are).
+bool estimatesExposure(const RenderArgs& a) { return a.exposure == "auto" && a.video.path.empty(); }
+
+/// True when only the render pass needs the frames' pixels: no clock offset, IMU-to-camera
+/// rotation or exposure to estimate from them, no growing video. Such renders stream
+/// (streamed_render.hpp) from the input opened once for the camera model.
 bool streams(const RenderArgs& a) {
-  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imuToCamFromFrames(a);
+  return !a.gather && a.time_offset != "auto" && a.video.path.empty() && !imuToCamFromFrames(a) &&
+         !estimatesExposure(a);
 }
 
 /// What the estimates read from the frames (frame_digest_pass.hpp).
 DigestNeeds digestNeeds(const RenderArgs& a) {
-  return {.time_offset = a.time_offset == "auto", .imu_to_cam = imuToCamFromFrames(a)};
+  return {.time_offset = a.time_offset == "auto",
+          .imu_to_cam = imuToCamFromFrames(a),
+          .photometric = estimatesExposure(a)};
 }
 
 void printVideo(const RenderArgs& a, const StreamResult& r) {
@@ -82,12 +93,16 @@ void printVideo(const RenderArgs& a, const StreamResult& r) {
 
 int runRender(const RenderArgs& a) {
   const render::PanoramaSpec pano = panoramaSpec(a);
+  if (a.exposure == "auto" && !a.video.path.empty())
+    std::fprintf(stderr, "exposure: off (%s)\n", kVideoUncompensated);
   media::PanoramaFile out(a.out, pano);
+  ExposureResult exposure;
   const auto streamOptions = [&](double time_offset_s) {
     return render::StreamOptions{.stitch = {.pano = pano,
                                             .blend = *render::parseBlend(a.blend),
                                             .time_offset_s = time_offset_s,
-                                            .max_gap_s = a.max_gap_s},
+                                            .max_gap_s = a.max_gap_s,
+                                            .photometric = exposure.model()},
                                  .sharpen = a.sharpen};
   };
   if (streams(a))
@@ -100,13 +115,14 @@ int runRender(const RenderArgs& a) {
     const render::CameraModel camera = a.camera.model(reader->width(), reader->height(), a.cam);
     const DigestNeeds needs = digestNeeds(a);
     align::FrameDigest digest;
-    if (needs.time_offset || needs.imu_to_cam)
+    if (needs.time_offset || needs.imu_to_cam || needs.photometric)
       digest = digestCameraFrames(std::move(reader), a.cam, needs);
     std::optional<double> gyro_offset_s;
     const RotationLog log = a.source.load(nullptr, &digest, &camera, &gyro_offset_s);
     const double time_offset_s = a.time_offset == "auto"
                                      ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                      : std::stod(a.time_offset);
+    if (needs.photometric) exposure = estimateExposure(digest, log, time_offset_s, camera);
     digest = align::FrameDigest{};
     if (a.video.path.empty())
       return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
@@ -132,11 +148,13 @@ int runRender(const RenderArgs& a) {
   const double time_offset_s = a.time_offset == "auto"
                                    ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                    : std::stod(a.time_offset);
+  if (estimatesExposure(a)) exposure = estimateExposure(digest, log, time_offset_s, camera);
   const render::StitchPlan plan = render::planStitch(frames, camera, log,
                                                      {.pano = pano,
                                                       .blend = *render::parseBlend(a.blend),
                                                       .time_offset_s = time_offset_s,
-                                                      .max_gap_s = a.max_gap_s});
+                                                      .max_gap_s = a.max_gap_s,
+                                                      .photometric = exposure.model()});
   const render::MatchedFrames& m = plan.matched;
   std::fprintf(stderr, "frames: %zu in %s, %zu with a rotation", frames.count(), a.cam.c_str(),
                m.frame_index.size());
@@ -184,7 +202,35 @@ struct SynthArgs {
   double offset_s = 0.0;
   int supersample = 4;
   double max_gap_s = 0.1;
+  std::string gains;                       ///< gains file (docs/conventions.md#gains-file)
+  std::optional<double> log_normal_sigma;  ///< or log-normal gains of this sigma
+  std::uint32_t seed = 1;
+  std::string vignetting;  ///< "a,b,c"
 };
+
+/// "a,b,c" -> the polynomial; a usage error (exit 1) for anything else.
+render::Vignetting parseVignetting(const std::string& text) {
+  render::Vignetting v;
+  char extra = 0;
+  if (std::sscanf(text.c_str(), "%f,%f,%f%c", &v.a, &v.b, &v.c, &extra) != 3)
+    throw CLI::ValidationError("--vignetting", "expects a,b,c (three numbers), got '" + text + "'");
+  return v;
+}
+
+/// The exposure and fall-off synth applies; checked before any frame is made, so bad input
+/// leaves no output.
+render::PhotometricModel synthPhotometric(const SynthArgs& a, const render::CameraModel& camera,
+                                          std::size_t frames) {
+  render::PhotometricModel m;
+  if (!a.vignetting.empty()) {
+    m.vignetting = parseVignetting(a.vignetting);
+    if (const auto problem = render::vignettingProblem(camera, m.vignetting))
+      throw io::InputError("--vignetting " + a.vignetting, *problem);
+  }
+  if (!a.gains.empty()) m.gains = media::readGainsFile(a.gains, frames);
+  if (a.log_normal_sigma) m.gains = sim::logNormalGains(frames, *a.log_normal_sigma, a.seed);
+  return m;
+}
 
 int runSynth(const SynthArgs& a) {
   const Rgba8Image world = media::readImage(a.world);
@@ -205,6 +251,7 @@ int runSynth(const SynthArgs& a) {
   std::fprintf(stderr,
                "synth: %zu frames at %.2f Hz (%zu skipped in tracking gaps), offset %+.3f s\n",
                job.ts.size(), a.rate_hz, gaps, a.offset_s);
+  const render::PhotometricModel photometric = synthPhotometric(a, job.camera, job.ts.size());
   FrameStack frames;
   if (a.backend.cpu) {
     frames = sim::synthesizeCpu(job);
@@ -213,6 +260,15 @@ int runSynth(const SynthArgs& a) {
     std::fprintf(stderr, "synth: Vulkan on %s\n", ctx.deviceName().c_str());
     sim::GpuSynthesizer gpu(ctx);
     frames = gpu.render(job);
+  }
+  if (!photometric.isIdentity()) {
+    sim::applyPhotometric(frames, job.camera, photometric);
+    std::fprintf(stderr, "synth: %s gains, vignetting 1 + %g r^2 + %g r^4 + %g r^6\n",
+                 photometric.gains.empty() ? "no"
+                 : a.gains.empty()         ? "log-normal"
+                                           : "file",
+                 double(photometric.vignetting.a), double(photometric.vignetting.b),
+                 double(photometric.vignetting.c));
   }
   io::writeCameraFile(a.out, frames);
   std::printf("wrote %s: %zu frames of %d x %d\n", a.out.c_str(), frames.count(), frames.width,
@@ -254,6 +310,7 @@ Action addRenderCommand(CLI::App& app) {
   c->add_option("--region-width", a->bands.region_width, "widest region rendered at once")
       ->check(CLI::Range(16, render::kMaxPanoramaSide));
   c->add_flag("--banded", a->bands.force, "write band by band even when the panorama fits");
+  addExposureOption(*c, a->exposure);
   c->add_flag("--gather", a->gather,
               "load every frame before rendering instead of streaming them (the same image; "
               "for comparison)");
@@ -281,6 +338,17 @@ Action addSynthCommand(CLI::App& app) {
       ->check(CLI::Range(-3600.0, 3600.0));
   c->add_option("--supersample", a->supersample, "rays per pixel side")->check(CLI::Range(1, 8));
   c->add_option("--out", a->out, "camera file to write (.mat)")->required();
+  CLI::Option* gains = c->add_option(
+      "--gains", a->gains,
+      "multiply frame k by the gain on line k of this text file (1 number, or 3 for r g b)");
+  c->add_option("--log-normal-gains", a->log_normal_sigma,
+                "multiply each frame by a log-normal gain exp(sigma N(0,1)) (--seed)")
+      ->check(CLI::Range(0.0, 2.0))
+      ->excludes(gains);
+  c->add_option("--seed", a->seed, "seed of --log-normal-gains");
+  c->add_option("--vignetting", a->vignetting,
+                "a,b,c: multiply by the fall-off 1 + a r^2 + b r^4 + c r^6, r = 1 at the frame's "
+                "half-diagonal from the principal point");
   a->camera.addOptions(*c);
   a->backend.addOptions(*c);
   return [a] { return runSynth(*a); };
