@@ -361,7 +361,7 @@ def rendering(args, log):
     t0 = time.perf_counter()
     run([args.ukfpano, "render", "--cam", os.path.join(args.data, "synthetic/cam8_jordan_pond_1hz.mat"),
          "--vicon", os.path.join(args.data, "ese650/vicon/viconRot8.mat"), "--time-offset", "0.120",
-         "--out", out, "--width", str(W)])
+         "--out", out, "--width", str(W), "--exposure", "off"])  # the peers compensate nothing
     secs = time.perf_counter() - t0
     img = cv2.imread(out, cv2.IMREAD_UNCHANGED)
     rows.append({"tool": "ukfpano render (Vulkan, lavapipe)", "seconds": secs,

@@ -70,8 +70,9 @@ def main():
     rows = []
 
     out = os.path.join(args.work, "ukfpano.png")
+    # No exposure compensation: the peers do none either (and these frames need none).
     cmd = [args.ukfpano, "render", "--cam", cam, "--vicon", vicon, "--time-offset", "0",
-           "--width", str(W), "--out", out]
+           "--width", str(W), "--exposure", "off", "--out", out]
     subprocess.run(cmd, check=True, capture_output=True)  # warm-up: file cache, shader cache
     secs = []
     for _ in range(args.repeats):
