@@ -75,7 +75,9 @@ def test_fixture_panorama_equals_cli(cli, dataset, tmp_path):
     cam = dataset("synthetic/cam8_jordan_pond_1hz.mat")
     vicon_path = dataset("ese650/vicon/viconRot8.mat")
     out = tmp_path / "pano.png"
-    r = cli("render", "--cam", cam, "--vicon", vicon_path, "--time-offset", "0.12", "--width", "512", "--cpu", "--out", out)
+    # The bindings' render does no exposure compensation (the CLI's default estimates it).
+    r = cli("render", "--cam", cam, "--vicon", vicon_path, "--time-offset", "0.12", "--width", "512",
+            "--cpu", "--exposure", "off", "--out", out)
     assert r.returncode == 0, r.stderr
     expected = np.round(matplotlib.imread(out) * 255).astype(np.uint8)
     frames, ts = ukfpano.load_camera(cam)
