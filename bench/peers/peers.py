@@ -268,17 +268,20 @@ def from_cv(Rcv):
     return W_CV.T @ np.asarray(Rcv, float) @ C_CV.T
 
 
-def camera_frames(data, cam_file, offset_s):
-    """Frames (RGB) of a camN.mat file and Vicon set 8's R_world_cam at their capture times
-    (the frame stamped ts was taken at Vicon time ts - offset_s)."""
+def camera_frames(data, cam_file, offset_s, vicon_file=None):
+    """Frames (RGB) of a camN.mat file and R_world_cam at their capture times from Vicon (set
+    8 unless `vicon_file` names another), for the frames whose capture time (ts - offset_s)
+    Vicon covers."""
     m = sio.loadmat(cam_file)
     cam, ts = m["cam"], m["ts"].ravel()
-    v = sio.loadmat(os.path.join(data, "ese650/vicon/viconRot8.mat"))
+    v = sio.loadmat(vicon_file or os.path.join(data, "ese650/vicon/viconRot8.mat"))
     rots, vts = v["rots"], v["ts"].ravel()
     ok = np.isfinite(rots).all(axis=(0, 1))
     slerp = Slerp(vts[ok], Rotation.from_matrix(np.moveaxis(rots[:, :, ok], 2, 0)))
-    R = slerp(ts - offset_s).as_matrix()  # R_world_cam at capture time
-    frames = [np.ascontiguousarray(cam[:, :, :, k]) for k in range(cam.shape[3])]  # RGB
+    t = ts - offset_s
+    inside = (t >= vts[ok][0]) & (t <= vts[ok][-1])
+    R = slerp(t[inside]).as_matrix()  # R_world_cam at capture time
+    frames = [np.ascontiguousarray(cam[:, :, :, k]) for k in np.flatnonzero(inside)]  # RGB
     return frames, R
 
 

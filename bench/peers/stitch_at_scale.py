@@ -20,24 +20,9 @@ import sys
 import time
 
 import numpy as np
-import scipy.io as sio
-from scipy.spatial.transform import Rotation, Slerp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peers  # noqa: E402  (the same stitchers and PSNR as the fixture table)
-
-
-def frames_and_rotations(cam_file, vicon_file):
-    m = sio.loadmat(cam_file)
-    cam, ts = m["cam"], m["ts"].ravel()
-    v = sio.loadmat(vicon_file)
-    rots, vts = v["rots"], v["ts"].ravel()
-    ok = np.isfinite(rots).all(axis=(0, 1))
-    slerp = Slerp(vts[ok], Rotation.from_matrix(np.moveaxis(rots[:, :, ok], 2, 0)))
-    inside = (ts >= vts[ok][0]) & (ts <= vts[ok][-1])
-    R = slerp(ts[inside]).as_matrix()  # R_world_cam at capture time
-    frames = [np.ascontiguousarray(cam[:, :, :, k]) for k in np.flatnonzero(inside)]  # RGB
-    return frames, R
 
 
 def main():
@@ -63,7 +48,7 @@ def main():
         log("synth: %s" % cam)
         peers.run([args.ukfpano, "synth", "--vicon", vicon, "--world", world_path,
                    "--rate", str(args.rate), "--out", cam])
-    frames, R = frames_and_rotations(cam, vicon)
+    frames, R = peers.camera_frames(args.data, cam, 0.0, vicon)
     world = cv2.resize(cv2.imread(world_path), (W, H), interpolation=cv2.INTER_AREA)
     shifted = cv2.warpAffine(world, np.float32([[1, 0, 0.5], [0, 1, 0.5]]), (W, H),
                              flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
