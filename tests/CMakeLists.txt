@@ -4,22 +4,48 @@ find_package(PkgConfig REQUIRED)
 include(UkfpanoOpenCV)
 pkg_check_modules(MATIO_TESTS REQUIRED IMPORTED_TARGET matio)
 
+string(REPLACE "," ";" UKFPANO_SANITIZE_LIST "${UKFPANO_SANITIZE}")
 set(UKFPANO_TEST_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
+
+# The flags every test program compiles with (the precompiled header's target too: a PCH is
+# only used by compilations with the same definitions and options).
+function(ukfpano_test_flags target)
+  target_link_libraries(${target} PRIVATE ukfpano::filter ukfpano::io GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    UKFPANO_TEST_DATA_DEFAULT="${UKFPANO_TEST_DATA_DEFAULT}"
+    UKFPANO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
+  ukfpano_warnings(${target})
+  # The programs' own code is set-up and checks; the libraries under test keep the preset's
+  # optimisation. -O1 builds them in about two thirds of -O3's time (CI builds every test).
+  # Not -O0: with gcc it builds slower still (Eigen's inline code is all emitted); with clang
+  # and the sanitizers it builds in half the time, but the header templates the programs
+  # instantiate then run 3-15x slower (the sanitizer stage's tests: 179 -> 517 s).
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+  # Under the sanitizers the programs keep AddressSanitizer but not UndefinedBehaviorSanitizer,
+  # whose checks double the time clang takes to build Eigen-heavy test code (test_smoother.cpp:
+  # 24 s with both, 15 s with ASan alone). The libraries under test keep both.
+  if("undefined" IN_LIST UKFPANO_SANITIZE_LIST)
+    target_compile_options(${target} PRIVATE -fno-sanitize=undefined)
+  endif()
+endfunction()
+
+# The headers nearly every test program parses, precompiled once: GoogleTest and Eigen alone
+# take 3-5 s a file to parse, and CI compiles the 28 programs twice (gcc, clang).
+add_library(ukfpano_test_pch OBJECT test_pch.cpp)
+ukfpano_test_flags(ukfpano_test_pch)
+target_precompile_headers(ukfpano_test_pch PRIVATE
+  <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry> <cmath> <filesystem> <fstream> <string>
+  <vector>)
 
 # ukfpano_test(NAME [LIBS lib...]): one test program from NAME.cpp.
 function(ukfpano_test name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE ukfpano::filter ukfpano::io GTest::gtest_main ${T_LIBS})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE
-    UKFPANO_TEST_DATA_DEFAULT="${UKFPANO_TEST_DATA_DEFAULT}"
-    UKFPANO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
-  ukfpano_warnings(${name})
-  # The programs' own code is set-up and checks; the libraries under test keep the preset's
-  # optimisation. -O1 builds them in about two thirds of -O3's time (CI builds every test).
-  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
+  ukfpano_test_flags(${name})
+  target_link_libraries(${name} PRIVATE ${T_LIBS})
+  target_precompile_headers(${name} REUSE_FROM ukfpano_test_pch)
 endfunction()
 
 # ukfpano_tests(NAME LABELS label... [FILTER gtest-filter]): the tests of program NAME that

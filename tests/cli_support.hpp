@@ -17,7 +17,10 @@ struct CliRun {
 };
 
 inline CliRun runCli(const std::string& args) {
-  const std::string cmd = std::string(UKFPANO_CLI) + " " + args + " 2>&1";
+  // Appended, not a chain of operator+: GCC 12 warns falsely (-Warray-bounds) on the chain
+  // once <string> comes from the precompiled header.
+  std::string cmd = UKFPANO_CLI;
+  cmd.append(" ").append(args).append(" 2>&1");
   FILE* pipe = ::popen(cmd.c_str(), "r");
   CliRun r{-1, ""};
   if (!pipe) return r;
