@@ -4,6 +4,9 @@ project(ukfpano VERSION 0.1.0 LANGUAGES CXX)
 option(UKFPANO_WERROR "Treat compiler warnings as errors" OFF)
 option(UKFPANO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(UKFPANO_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+# Off (the asan preset), the program and the tests that run it (label cli) are left out: the
+# sanitizer stage leaves those to the release stage.
+option(UKFPANO_BUILD_CLI "Build the ukfpano program" ON)
 option(UKFPANO_PYTHON "Build the Python module (python/; `pip install .` turns it on)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
@@ -20,7 +23,9 @@ add_subdirectory(align)
 add_subdirectory(media)
 add_subdirectory(sim)
 add_subdirectory(bench)
-add_subdirectory(apps)
+if(UKFPANO_BUILD_CLI)
+  add_subdirectory(apps)
+endif()
 
 add_subdirectory(examples/embed_stage)
 include(UkfpanoInstall)

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The suite built with AddressSanitizer + UndefinedBehaviorSanitizer (the `asan` preset:
 # clang, build-asan, -O1; clang builds it in about three quarters of gcc's time, and the same
-# build holds the libFuzzer targets that scripts/fuzz.sh runs), less the tests labelled slow or
-# install: those run once, in the release stage. Vulkan validation on as always; any sanitizer
+# build holds the libFuzzer targets that scripts/fuzz.sh runs), less the tests labelled slow,
+# install or cli: those run once, in the release stage, and the preset does not build the
+# ukfpano program (UKFPANO_BUILD_CLI off; the test programs keep ASan but not UBSan:
+# tests/CMakeLists.txt says why). Vulkan validation on as always; any sanitizer
 # report fails the test that triggered it. Leak reports from the Vulkan driver stack (Mesa's
 # lavapipe, LLVM, the loader and the validation layer are not ours) are suppressed in
 # tests/sanitizers/lsan.supp; leaks in ukfpano code are not. The sanitizer options are set by

@@ -5,8 +5,9 @@
 #   2. python: the Python module built into stage 1's tree (`pip install .` with build-dir
 #      build: only the module compiles) and its pytest suite (python/tests, which also runs
 #      docs/python.md's code);
-#   3. asan: the suite under ASan + UBSan, built with clang together with the libFuzzer
-#      targets (scripts/sanitize.sh), less the slow and install tests, which ran in stage 1;
+#   3. asan: the in-process suite under ASan + UBSan, built with clang together with the
+#      libFuzzer targets (scripts/sanitize.sh), less the slow, install and cli tests, which
+#      ran in stage 1 (the ukfpano program is not built there);
 #   4. fuzz: each libFuzzer target of stage 3's build for a fixed input count (scripts/fuzz.sh).
 #   scripts/test.sh [CTEST ARGS]             # all stages (CTEST ARGS go to stage 1)
 #   UKFPANO_QUICK=1 scripts/test.sh          # stages 1 and 2 only

@@ -12,10 +12,14 @@ set(UKFPANO_TEST_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data")
 function(ukfpano_test_flags target)
   target_link_libraries(${target} PRIVATE ukfpano::filter ukfpano::io GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set(cli "ukfpano-not-built")  # UKFPANO_BUILD_CLI off: no test runs it
+  if(UKFPANO_BUILD_CLI)
+    set(cli "$<TARGET_FILE:ukfpano>")
+  endif()
   target_compile_definitions(${target} PRIVATE
     UKFPANO_TEST_DATA_DEFAULT="${UKFPANO_TEST_DATA_DEFAULT}"
     UKFPANO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    UKFPANO_CLI="$<TARGET_FILE:ukfpano>")
+    UKFPANO_CLI="${cli}")
   ukfpano_warnings(${target})
   # The programs' own code is set-up and checks; the libraries under test keep the preset's
   # optimisation. -O1 builds them in about two thirds of -O3's time (CI builds every test).
@@ -50,7 +54,7 @@ endfunction()
 
 # ukfpano_tests(NAME LABELS label... [FILTER gtest-filter]): the tests of program NAME that
 # match FILTER (default: all) become ctest tests with these labels:
-#   unit     library code in-process          cli      runs the ukfpano program
+#   unit     library code in-process          cli      runs the ukfpano program (release only)
 #   gpu      needs a Vulkan device            dataset  reads ../shared/data (UKFPANO_DATA)
 #   slow     over ~10 s in Release or ~40 s under the sanitizers: sweeps over the ESE650 sets
 #            and the 10^4-10^6-step stress runs; CI runs them once, in the Release stage
@@ -77,6 +81,15 @@ function(ukfpano_tests name)
   endif()
   file(APPEND ${labels_file}
     "ukfpano_label_group(\"\${${name}_tests}\" \"${filter}\" \"${T_LABELS}\")\n")
+endfunction()
+
+# The program's cli test groups run the ukfpano program: it is built first. Without it
+# (UKFPANO_BUILD_CLI off) those groups are left to the label filter (the asan test preset
+# excludes label cli).
+function(ukfpano_needs_cli name)
+  if(UKFPANO_BUILD_CLI)
+    add_dependencies(${name} ukfpano)
+  endif()
 endfunction()
 
 ukfpano_test(test_core)
@@ -106,7 +119,7 @@ ukfpano_test(test_frame_source LIBS ukfpano::media ukfpano::opencv)
 ukfpano_tests(test_frame_source LABELS unit FILTER "-FrameSourceKarma.*")
 ukfpano_tests(test_frame_source LABELS unit dataset FILTER "FrameSourceKarma.*")
 ukfpano_test(test_gpmf)
-add_dependencies(test_gpmf ukfpano)
+ukfpano_needs_cli(test_gpmf)
 ukfpano_tests(test_gpmf LABELS unit FILTER "-GpmfKarma*")
 ukfpano_tests(test_gpmf LABELS unit dataset FILTER "GpmfKarma.*")
 ukfpano_tests(test_gpmf LABELS cli dataset FILTER "GpmfKarmaCli.*")
@@ -160,39 +173,41 @@ ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet
 ukfpano_test(test_frame_digest LIBS ukfpano::align ukfpano::sim)
 ukfpano_tests(test_frame_digest LABELS unit)
 ukfpano_test(test_self_calibration LIBS ukfpano::align ukfpano::media ukfpano::opencv)
-add_dependencies(test_self_calibration ukfpano)
+ukfpano_needs_cli(test_self_calibration)
 # The two refusals at the gate are quick; every case that runs the calibration is slow.
 ukfpano_tests(test_self_calibration LABELS unit dataset
   FILTER "SelfCalibration.RefusesWhenTheCameraBarelyTurns:SelfCalibration.RefusesARoll*")
 ukfpano_tests(test_self_calibration LABELS unit dataset slow
   FILTER "SelfCalibration.*:-SelfCalibration.RefusesWhenTheCameraBarelyTurns:SelfCalibration.RefusesARoll*")
 ukfpano_tests(test_self_calibration LABELS cli dataset slow FILTER "SelfCalibrationCli.*")
-ukfpano_test(test_cli LIBS PkgConfig::MATIO_TESTS)
-add_dependencies(test_cli ukfpano)
-ukfpano_tests(test_cli LABELS cli
-  FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy:Cli.DemoRunsWithoutInputFiles")
-ukfpano_tests(test_cli LABELS cli slow FILTER "Cli.DemoRunsWithoutInputFiles")
-ukfpano_tests(test_cli LABELS cli dataset FILTER "Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
-ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim ukfpano::opencv
-  PkgConfig::MATIO_TESTS)
-add_dependencies(test_cli_render ukfpano)
-ukfpano_tests(test_cli_render LABELS cli gpu
-  FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven:CliRender.RefineWrites*:CliRender.AlignFindsTheAxesOfAnImuMountedTurned:CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen:CliRender.Karma*")
-ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.Karma*")
-ukfpano_tests(test_cli_render LABELS cli dataset slow
-  FILTER "CliRender.AlignFindsTheAxesOfAnImuMountedTurned")
-ukfpano_tests(test_cli_render LABELS cli slow FILTER "CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen")
-ukfpano_tests(test_cli_render LABELS cli gpu dataset
-  FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven")
-ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.RefineWrites*")
-ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
-  FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")
+if(UKFPANO_BUILD_CLI)
+  ukfpano_test(test_cli LIBS PkgConfig::MATIO_TESTS)
+  add_dependencies(test_cli ukfpano)
+  ukfpano_tests(test_cli LABELS cli
+    FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy:Cli.DemoRunsWithoutInputFiles")
+  ukfpano_tests(test_cli LABELS cli slow FILTER "Cli.DemoRunsWithoutInputFiles")
+  ukfpano_tests(test_cli LABELS cli dataset FILTER "Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
+  ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim ukfpano::opencv
+    PkgConfig::MATIO_TESTS)
+  add_dependencies(test_cli_render ukfpano)
+  ukfpano_tests(test_cli_render LABELS cli gpu
+    FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven:CliRender.RefineWrites*:CliRender.AlignFindsTheAxesOfAnImuMountedTurned:CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen:CliRender.Karma*")
+  ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.Karma*")
+  ukfpano_tests(test_cli_render LABELS cli dataset slow
+    FILTER "CliRender.AlignFindsTheAxesOfAnImuMountedTurned")
+  ukfpano_tests(test_cli_render LABELS cli slow FILTER "CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen")
+  ukfpano_tests(test_cli_render LABELS cli gpu dataset
+    FILTER "CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven")
+  ukfpano_tests(test_cli_render LABELS cli gpu dataset slow FILTER "CliRender.RefineWrites*")
+  ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
+    FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")
+endif()
 ukfpano_test(test_bad_inputs LIBS ukfpano::media ukfpano::opencv PkgConfig::MATIO_TESTS)
-add_dependencies(test_bad_inputs ukfpano)
+ukfpano_needs_cli(test_bad_inputs)
 # The loader sweep runs in-process (under the sanitizers too); the command sweep, 450 runs of
 # the program, is the CLI's contract (one line, exit 2, no output) and runs in Release only:
 # under the sanitizers it took 124 s of the stage's 350 test-seconds.
-ukfpano_tests(test_bad_inputs LABELS cli FILTER "-EveryCommand/BadCommandInputs.*")
+ukfpano_tests(test_bad_inputs LABELS unit FILTER "-EveryCommand/BadCommandInputs.*")
 ukfpano_tests(test_bad_inputs LABELS cli slow FILTER "EveryCommand/BadCommandInputs.*")
 
 # The embedding example, in-tree, with the validation layer required.
