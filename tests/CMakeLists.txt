@@ -56,7 +56,8 @@ endfunction()
 # match FILTER (default: all) become ctest tests with these labels:
 #   unit     library code in-process          cli      runs the ukfpano program (release only)
 #   gpu      needs a Vulkan device            dataset  reads ../shared/data (UKFPANO_DATA)
-#   slow     over ~10 s in Release or ~40 s under the sanitizers: sweeps over the ESE650 sets
+#   slow     over ~10 s in Release, or ~7 s under the sanitizers where another test runs the
+#            same code there: sweeps over the ESE650 sets
 #            and the 10^4-10^6-step stress runs; CI runs them once, in the Release stage
 #   install  cmake --install and outside projects built against it
 function(ukfpano_tests name)
@@ -104,7 +105,10 @@ ukfpano_test(test_filter_stress)
 ukfpano_tests(test_filter_stress LABELS unit FILTER "-FilterStress.MillionSteps*")
 ukfpano_tests(test_filter_stress LABELS unit slow FILTER "FilterStress.MillionSteps*")
 ukfpano_test(test_smoother LIBS ukfpano::sim)
-ukfpano_tests(test_smoother LABELS unit)
+# The error comparison on a long simulation: 8.5 s under the sanitizers, where the smoother's
+# other tests run the same code on shorter ones.
+ukfpano_tests(test_smoother LABELS unit FILTER "-Smoother.SmoothedErrorIsBelowTheFilteredOne")
+ukfpano_tests(test_smoother LABELS unit slow FILTER "Smoother.SmoothedErrorIsBelowTheFilteredOne")
 ukfpano_test(test_simulator LIBS ukfpano::sim)
 ukfpano_tests(test_simulator LABELS unit)
 ukfpano_test(test_faults LIBS ukfpano::sim)
@@ -126,7 +130,9 @@ ukfpano_tests(test_gpmf LABELS cli dataset FILTER "GpmfKarmaCli.*")
 ukfpano_test(test_real_data)
 ukfpano_tests(test_real_data LABELS unit dataset slow)
 ukfpano_test(test_render LIBS ukfpano::render ukfpano::sim)
-ukfpano_tests(test_render LABELS unit gpu)
+# The brute-force check of the binning against every pixel: 7 s under the sanitizers.
+ukfpano_tests(test_render LABELS unit gpu FILTER "-Binning.ListsEveryFrameThatCoversAPixel")
+ukfpano_tests(test_render LABELS unit gpu slow FILTER "Binning.ListsEveryFrameThatCoversAPixel")
 ukfpano_test(test_stream_stitch LIBS ukfpano::render ukfpano::sim)
 ukfpano_tests(test_stream_stitch LABELS unit gpu)
 ukfpano_test(test_render_stress LIBS ukfpano::render ukfpano::sim)
@@ -166,12 +172,20 @@ ukfpano_tests(test_imu_to_camera LABELS unit dataset slow
   FILTER "ImuToCameraFrames.*:ImuToCameraKarma.*")
 
 ukfpano_test(test_registration LIBS ukfpano::align ukfpano::sim ukfpano_bench)
-ukfpano_tests(test_registration LABELS unit FILTER "-RegistrationSet8.*:FrameAgreement.True*")
+# Under the sanitizers the zoom refusal and the thread-count sweep take 18 and 9 s of the
+# registration's 60: they run in the release stage, the refinement itself in both.
+ukfpano_tests(test_registration LABELS unit
+  FILTER "-RegistrationSet8.*:FrameAgreement.True*:Registration.ZoomingFrames*:Registration.IsDeterministic*")
+ukfpano_tests(test_registration LABELS unit slow
+  FILTER "Registration.ZoomingFrames*:Registration.IsDeterministic*")
 ukfpano_tests(test_registration LABELS unit slow FILTER "FrameAgreement.True*")
 ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.SharedFixture*")
 ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.TenHertz*")
 ukfpano_test(test_frame_digest LIBS ukfpano::align ukfpano::sim)
-ukfpano_tests(test_frame_digest LABELS unit)
+# Two batched-digest tests run the same batching: the time-offset one (9 s under the
+# sanitizers) in the release stage only.
+ukfpano_tests(test_frame_digest LABELS unit FILTER "-FrameDigest.BatchedDigestGivesTheTimeOffset*")
+ukfpano_tests(test_frame_digest LABELS unit slow FILTER "FrameDigest.BatchedDigestGivesTheTimeOffset*")
 ukfpano_test(test_self_calibration LIBS ukfpano::align ukfpano::media ukfpano::opencv)
 ukfpano_needs_cli(test_self_calibration)
 # The two refusals at the gate are quick; every case that runs the calibration is slow.
