@@ -191,8 +191,8 @@ Action addBenchCommand(CLI::App& app) {
   ren->add_option("--frames", r.frames, "camera frames")->check(CLI::Range(1, 20000));
   ren->add_option("--width", r.width, "panorama width (height = width / 2)")
       ->check(CLI::Range(64, 16384));
-  ren->add_option("--blend", a->blend, "feather or latest")
-      ->check(CLI::IsMember({"feather", "latest"}));
+  ren->add_option("--blend", a->blend, "feather, latest or multiband")
+      ->check(CLI::IsMember({"feather", "latest", "multiband"}));
   ren->add_option("--repeats", r.repeats, "timed GPU runs after one warm-up")
       ->check(CLI::Range(1, 100));
   ren->add_option("--cpu-repeats", r.cpu_repeats, "timed CPU reference runs (0: skip)")

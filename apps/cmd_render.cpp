@@ -93,6 +93,10 @@ void printVideo(const RenderArgs& a, const StreamResult& r) {
 
 int runRender(const RenderArgs& a) {
   const render::PanoramaSpec pano = panoramaSpec(a);
+  if (const auto problem = blendProblem(a.blend, pano, a.bands.force, !a.video.path.empty())) {
+    std::fprintf(stderr, "ukfpano: error: %s\n", problem->c_str());
+    return kExitUsage;
+  }
   if (a.exposure == "auto" && !a.video.path.empty())
     std::fprintf(stderr, "exposure: off (%s)\n", kVideoUncompensated);
   media::PanoramaFile out(a.out, pano);
@@ -295,8 +299,7 @@ Action addRenderCommand(CLI::App& app) {
       ->check(CLI::IsMember({"equirect", "cylindrical"}));
   c->add_option("--lat-max", a->lat_max_deg, "cylindrical: latitude clamp in degrees")
       ->check(CLI::Range(1.0, 89.0));
-  c->add_option("--blend", a->blend, "feather (default) or latest")
-      ->check(CLI::IsMember({"latest", "feather"}));
+  addBlendOption(*c, a->blend);
   c->add_option("--time-offset", a->time_offset,
                 "camera clock offset in seconds (frame ts was captured at ts - offset), or "
                 "auto to estimate it from the frames")

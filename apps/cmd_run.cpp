@@ -43,6 +43,10 @@ struct RunArgs {
 
 int runRun(const RunArgs& a) {
   const render::PanoramaSpec pano{a.width, a.width / 2};
+  if (const auto problem = blendProblem(a.blend, pano, false, !a.video.path.empty())) {
+    std::fprintf(stderr, "ukfpano: error: %s\n", problem->c_str());
+    return kExitUsage;
+  }
   media::PanoramaFile out(a.out, pano);
   struct Stage {
     const char* name;
@@ -286,8 +290,7 @@ Action addRunCommand(CLI::App& app) {
   addSmoothOption(*c, a->smooth);
   c->add_option("--width", a->width, "panorama width (height = width / 2)")
       ->check(CLI::Range(16, 16384));
-  c->add_option("--blend", a->blend, "feather (default) or latest")
-      ->check(CLI::IsMember({"latest", "feather"}));
+  addBlendOption(*c, a->blend);
   addExposureOption(*c, a->exposure);
   a->camera.addOptions(*c);
   addLensCalibrationOptions(*c, a->calibrate_lens, a->lens_out, false);

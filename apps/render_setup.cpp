@@ -140,6 +140,24 @@ void ProgressLine::operator()(std::size_t done, std::size_t total) {
   reported_percent_ = percent;
 }
 
+void addBlendOption(CLI::App& c, std::string& blend) {
+  c.add_option("--blend", blend,
+               "feather (default), latest, or multiband (Burt-Adelson multi-band blending; "
+               "whole panoramas only)")
+      ->check(CLI::IsMember({"latest", "feather", "multiband"}));
+}
+
+std::optional<std::string> blendProblem(const std::string& blend, const render::PanoramaSpec& pano,
+                                        bool banded, bool video) {
+  if (render::parseBlend(blend) != render::Blend::kMultiband) return std::nullopt;
+  if (video)
+    return "--blend multiband: not with --video (the growing panorama adds frames as they are)";
+  if (banded || !render::fitsOneGo(pano))
+    return "--blend multiband: the panorama must render in one go (at most 16384 x 8192, no "
+           "--banded)";
+  return std::nullopt;
+}
+
 std::unique_ptr<render::Renderer> openRenderer(const BackendOptions& o, ProgressLine* progress) {
   render::RendererOptions options;
   options.cpu = o.cpu;

@@ -88,6 +88,14 @@ struct BackendOptions {
 
 /// The renderer the options ask for, its name printed on stderr; GPU progress goes to
 /// `progress` when given.
+/// --blend of render and run: the option with its choices and help.
+void addBlendOption(CLI::App& c, std::string& blend);
+/// Why --blend `blend` cannot render this panorama (one line, no period), or nullopt.
+/// Multi-band collapses whole levels, so it renders in one go only: not band by band
+/// (--banded, or beyond 16384 x 8192) and not into a growing --video.
+std::optional<std::string> blendProblem(const std::string& blend, const render::PanoramaSpec& pano,
+                                        bool banded, bool video);
+
 std::unique_ptr<render::Renderer> openRenderer(const BackendOptions& o,
                                                ProgressLine* progress = nullptr);
 

@@ -18,6 +18,8 @@ ukfpano_library(render
   src/panorama.cpp
   src/prefilter.cpp
   src/photometric.cpp
+  src/multiband.cpp
+  src/band_collapse.cpp
 )
 target_link_libraries(ukfpano_render PUBLIC ukfpano::core ukfpano::filter Vulkan::Vulkan glm::glm
   PRIVATE $<BUILD_INTERFACE:ukfpano_shaders>)

@@ -1,6 +1,6 @@
 # GLSL -> SPIR-V at build time, embedded as uint32_t arrays (<name>_spv in <name>_spv.h).
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
-set(UKFPANO_SHADERS composite synth)
+set(UKFPANO_SHADERS composite collapse synth)
 set(UKFPANO_SHADER_INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/geometry.glsl)
 set(generated)
 foreach(name ${UKFPANO_SHADERS})

@@ -9,7 +9,7 @@ layout(local_size_x = 8, local_size_y = 4, local_size_z = 1) in;
 
 layout(constant_id = 0) const uint kProjection = 0u;  // 0 equirect, 1 cylindrical
 layout(constant_id = 1) const uint kCamera = 0u;  // 0 pinhole, 1 equiangular, 2 fisheye, 3 radtan
-layout(constant_id = 2) const uint kBlend = 1u;       // 0 latest, 1 feather
+layout(constant_id = 2) const uint kBlend = 1u;       // 0 latest, 1 feather, 2 multiband
 layout(constant_id = 3) const uint kPixelsX = 4u;     // tile width = 8 * kPixelsX
 layout(constant_id = 4) const uint kPixelsY = 8u;     // tile height = 4 * kPixelsY
 // 1: benchmark roofline. The same tiles and lists, but each pixel only adds one value per
@@ -22,10 +22,13 @@ layout(constant_id = 6) const uint kPhotometric = 0u;
 
 #include "geometry.glsl"
 
-layout(set = 0, binding = 0) uniform samplerBuffer uFrames;  // RGBA8 frames, one after another
+// RGBA8 frames, one after another; multiband: the batch's frame pyramids (R16G16B16A16_SNORM,
+// level-major, render::BandLayout)
+layout(set = 0, binding = 0) uniform samplerBuffer uFrames;
 layout(set = 0, binding = 1) uniform samplerBuffer uRotations;  // R_cam_world rows, 3 per entry
 layout(set = 0, binding = 2) uniform usamplerBuffer uTiles;  // offsets[tiles + 1], entries
-layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;  // batches: sum rgb*w, sum w
+// batches: sum rgb*w, sum w; multiband: the level's mean rgb and log2 of its sum of weights
+layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;
 layout(set = 0, binding = 4, rgba8) uniform writeonly image2D uOut;
 
 layout(push_constant) uniform Push {
@@ -43,6 +46,10 @@ layout(push_constant) uniform Push {
   uint tileRowBase;    // first tile row of this dispatch (long renders go in chunks)
   uint tileColBase;    // first tile column (streaming updates dispatch a frame's footprint)
   vec4 vignetting;     // a, b, c of 1 + a r^2 + b r^4 + c r^6; 1 / half-diagonal^2 (px^-2)
+  uint bandBase;       // multiband: first texel of the level (frame slot 0)
+  uint bandSize;       // multiband: level frame width | height << 16
+  float bandExponent;  // multiband: p_k, the band weight is featherWeight^p_k
+  float bandMargin;    // multiband: samples this far outside the frame (frame pixels)
 }
 pc;
 
@@ -70,6 +77,36 @@ vec4 sampleBilinear(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
+// render/multiband.hpp: kBandRange, kMinBandWeight, kNoBandWeight.
+const float kBandRange = 4.0;
+const float kMinBandWeight = 7.52316385e-37;  // 2^-120
+const float kNoBandWeight = -1.0e30;
+
+// Bilinear sample of level pixel uv of the pyramid in slot `layer` (edges clamped):
+// render::sampleBand in cpu_renderer.cpp.
+vec3 sampleBand(vec2 uv, int layer) {
+  vec2 fl = floor(uv);
+  vec2 t = uv - fl;
+  ivec2 size = ivec2(int(pc.bandSize & 0xffffu), int(pc.bandSize >> 16));
+  ivec2 i0 = clamp(ivec2(fl), ivec2(0), size - 1);
+  ivec2 i1 = clamp(ivec2(fl) + 1, ivec2(0), size - 1);
+  int base = int(pc.bandBase) + layer * size.x * size.y;
+  int row0 = base + i0.y * size.x, row1 = base + i1.y * size.x;
+  vec3 a = texelFetch(uFrames, row0 + i0.x).rgb * kBandRange;
+  vec3 b = texelFetch(uFrames, row0 + i1.x).rgb * kBandRange;
+  vec3 c = texelFetch(uFrames, row1 + i0.x).rgb * kBandRange;
+  vec3 d = texelFetch(uFrames, row1 + i1.x).rgb * kBandRange;
+  return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
+}
+
+// The running weighted mean with its log2 sum of weights: render::addBandSample.
+vec4 addBandSample(vec4 acc, vec3 c, float s) {
+  float m = max(acc.w, s);
+  float ea = exp2(acc.w - m), es = exp2(s - m);
+  float sum = ea + es;
+  return vec4((acc.rgb * ea + c * es) / sum, m + log2(sum));
+}
+
 void main() {
   const uvec2 tileId = gl_WorkGroupID.xy + uvec2(pc.tileColBase, pc.tileRowBase);
   const ivec2 tileOrigin = ivec2(tileId) * ivec2(8 * kPixelsX, 4 * kPixelsY);
@@ -93,7 +130,32 @@ void main() {
     ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
     dir[i] = panoramaDirection(vec2(p + pc.regionOrigin), pc.panoSize, pc.tanLatMax);
     bool inside = all(lessThan(p, pc.regionSize));
-    acc[i] = ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
+    const vec4 empty = kBlend == 2u ? vec4(0.0, 0.0, 0.0, kNoBandWeight) : vec4(0.0);
+    acc[i] = ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p) : empty;
+  }
+  if (kBlend == 2u) {
+    const vec2 levelScale = vec2(float(pc.bandSize & 0xffffu), float(pc.bandSize >> 16)) / pc.frameSize;
+    const vec2 lo = vec2(-0.5 - pc.bandMargin), hi = pc.frameSize - 0.5 + pc.bandMargin;
+    for (uint e = begin; e < end; ++e) {
+      const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);
+      const vec3 r0 = texelFetch(uRotations, 3 * local).xyz;
+      const vec3 r1 = texelFetch(uRotations, 3 * local + 1).xyz;
+      const vec3 r2 = texelFetch(uRotations, 3 * local + 2).xyz;
+      for (uint i = 0u; i < kPixels; ++i) {
+        vec2 uv;
+        vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
+        if (!projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv) ||
+            !(uv.x >= lo.x && uv.x <= hi.x && uv.y >= lo.y && uv.y <= hi.y))
+          continue;
+        float s = pc.bandExponent * log2(max(featherWeight(uv, pc.frameSize), kMinBandWeight));
+        acc[i] = addBandSample(acc[i], sampleBand((uv + 0.5) * levelScale - 0.5, local), s);
+      }
+    }
+    for (uint i = 0u; i < kPixels; ++i) {
+      ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
+      if (all(lessThan(p, pc.regionSize))) imageStore(uAccum, p, acc[i]);
+    }
+    return;
   }
   for (uint e = begin; e < end; ++e) {
     const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);

@@ -246,7 +246,9 @@ json renderBenchmark(const RenderBenchOptions& a, const std::function<void(const
     if (row) row(results.back());
   };
   if (!a.matrix) {
-    done(bench.measure(bench.job(a.frames, a.width, a.blend), a.repeats, a.cpu_repeats, true));
+    // The roofline variant is the feather and latest shader's; multiband has none.
+    done(bench.measure(bench.job(a.frames, a.width, a.blend), a.repeats, a.cpu_repeats,
+                       a.blend != render::Blend::kMultiband));
   } else {
     for (int w : sizes)
       for (int n : counts)

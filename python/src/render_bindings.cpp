@@ -114,7 +114,9 @@ nb::ndarray<nb::numpy, std::uint8_t> renderPanorama(
     throw nb::value_error(
         ("projection: must be equirect or cylindrical, got '" + projection + "'").c_str());
   const std::optional<render::Blend> bl = render::parseBlend(blend);
-  if (!bl) throw nb::value_error(("blend: must be feather or latest, got '" + blend + "'").c_str());
+  if (!bl)
+    throw nb::value_error(
+        ("blend: must be feather, latest or multiband, got '" + blend + "'").c_str());
   if (width < 16 || width > kMaxWidth)
     throw nb::value_error(
         ("width: must be in [16, " + std::to_string(kMaxWidth) + "], got " + std::to_string(width))
@@ -132,6 +134,8 @@ nb::ndarray<nb::numpy, std::uint8_t> renderPanorama(
     throw nb::value_error(("height: must be in [8, " + std::to_string(kMaxWidth) + "], got " +
                            std::to_string(pano.height))
                               .c_str());
+  if (*bl == render::Blend::kMultiband && !render::fitsOneGo(pano))
+    throw nb::value_error("blend: multiband renders panoramas of at most 16384 x 8192");
 
   FrameStack stack;
   stack.ts.assign(k, 0.0);

@@ -7,6 +7,7 @@
 #include "composite_spv.h"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/detail/compute_pipeline.hpp"
+#include "ukfpano/render/multiband.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {
@@ -32,9 +33,13 @@ struct CompositePush {
   std::uint32_t entry_base;
   std::uint32_t tile_row_base;
   std::uint32_t tile_col_base;
-  float vignetting[4];  ///< a, b, c, vignettingScale(camera); kPhotometric only
+  float vignetting[4];      ///< a, b, c, vignettingScale(camera); kPhotometric only
+  std::uint32_t band_base;  ///< kBlend 2: first texel of the level (slot 0)
+  std::uint32_t band_size;  ///< kBlend 2: level frame width | height << 16
+  float band_exponent;      ///< kBlend 2: p_k of the band weight featherWeight^p_k
+  float band_margin;        ///< kBlend 2: samples this far outside the frame (frame pixels)
 };
-static_assert(sizeof(CompositePush) == 112);
+static_assert(sizeof(CompositePush) == 128);
 
 CompositePush makePush(const StageParams& s) {
   CompositePush p{};
@@ -59,6 +64,15 @@ CompositePush makePush(const StageParams& s) {
   p.vignetting[1] = s.vignetting.b;
   p.vignetting[2] = s.vignetting.c;
   p.vignetting[3] = vignettingScale(s.camera);
+  if (s.blend == Blend::kMultiband) {
+    const BandLayout layout = bandLayout(s.camera, 1);
+    UKFPANO_ENSURE(s.band_level >= 0 && s.band_level < layout.levels && !s.photometric);
+    const glm::ivec2 size = layout.size[std::size_t(s.band_level)];
+    p.band_base = s.band_base;
+    p.band_size = std::uint32_t(size.x) | (std::uint32_t(size.y) << 16);
+    p.band_exponent = bandExponent(s.band_level);
+    p.band_margin = bandMargin(s.pano, s.camera, s.band_level);
+  }
   return p;
 }
 
@@ -186,6 +200,10 @@ VkPipeline CompositeStage::pipeline(const StageParams& s, bool roofline) {
   const auto key = std::tuple{s.pano.projection, s.camera.kind, s.blend, roofline, s.photometric};
   auto it = pipelines_.find(key);
   if (it == pipelines_.end()) {
+    if (s.blend == Blend::kMultiband)
+      requireFormat(device_.physical_device, VK_FORMAT_R16G16B16A16_SNORM,
+                    VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT, 0,
+                    "R16G16B16A16_SNORM frame pyramids (multiband)");
     const std::array<std::uint32_t, 7> constants = {std::uint32_t(s.pano.projection),
                                                     std::uint32_t(s.camera.kind),
                                                     std::uint32_t(s.blend),

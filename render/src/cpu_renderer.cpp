@@ -9,6 +9,7 @@
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/render/detail/binning.hpp"
+#include "ukfpano/render/multiband.hpp"
 
 namespace ukfpano::render {
 namespace {
@@ -154,11 +155,124 @@ class CpuAccumulator final : public FrameAccumulator {
   std::vector<glm::vec4> sums_;
 };
 
+/// Bilinear sample of level k of the pyramid in batch slot `slot` at level pixel uv (edges
+/// clamped): shaders/composite.comp's sampleBand.
+glm::vec3 sampleBand(const std::vector<BandTexel>& buffer, const BandLayout& layout, int k,
+                     std::size_t slot, glm::vec2 uv) {
+  const glm::ivec2 size = layout.size[std::size_t(k)];
+  const glm::vec2 fl = glm::floor(uv);
+  const glm::vec2 t = uv - fl;
+  const int x0 = std::clamp(int(fl.x), 0, size.x - 1),
+            x1 = std::clamp(int(fl.x) + 1, 0, size.x - 1);
+  const int y0 = std::clamp(int(fl.y), 0, size.y - 1),
+            y1 = std::clamp(int(fl.y) + 1, 0, size.y - 1);
+  const BandTexel* base = buffer.data() + layout.texel(k, slot);
+  auto at = [&](int x, int y) {
+    return decodeBandTexel(base[std::size_t(y) * std::size_t(size.x) + std::size_t(x)]);
+  };
+  return glm::mix(glm::mix(at(x0, y0), at(x1, y0), t.x), glm::mix(at(x0, y1), at(x1, y1), t.x),
+                  t.y);
+}
+
+/// Multi-band blending (render/multiband.hpp): a running weighted mean per pixel of every
+/// panorama level, the batch's frame pyramids built as the batch arrives, the collapse at
+/// finish(). The whole panorama only (one region).
+class CpuMultibandAccumulator final : public FrameAccumulator {
+ public:
+  CpuMultibandAccumulator(const CompositeJob& shape, const Region& region, unsigned threads,
+                          RenderStats* stats)
+      : shape_(shape), threads_(threads), stats_(stats) {
+    ensureValidGeometry(shape.pano, shape.camera, region);
+    // Contract: the collapse needs whole levels (the commands refuse multiband in bands).
+    UKFPANO_ENSURE(region.x == 0 && region.y == 0 && region.width == shape.pano.width &&
+                   region.height == shape.pano.height);
+    const int levels = bandCount(shape.camera.width, shape.camera.height);
+    for (int k = 0; k < levels; ++k) {
+      const PanoramaSpec p = levelPanorama(shape.pano, k);
+      levels_.emplace_back(std::size_t(p.width) * std::size_t(p.height),
+                           glm::vec4(0.0f, 0.0f, 0.0f, kNoBandWeight));
+    }
+  }
+
+  void add(const CompositeJob& batch) override {
+    ensureValid(batch, batch.fullRegion());
+    if (batch.size() == 0) return;
+    Stopwatch t0;
+    const BandLayout layout = bandLayout(batch.camera, batch.size());
+    std::vector<BandTexel> buffer(layout.totalTexels());
+    const std::vector<glm::vec3> inv_gain = inverseGains(batch);
+    parallelFor(batch.size(), threads_, [&](std::size_t i) {
+      const BandCompensation comp{batch.compensate, inv_gain[i], batch.vignetting};
+      buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp, layout, i,
+                       buffer.data());
+    });
+    if (stats_) stats_->upload_s += t0.seconds();
+    const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
+    for (int k = 0; k < layout.levels; ++k) {
+      CompositeJob level = batch;
+      level.pano = levelPanorama(batch.pano, k);
+      const float margin = bandMargin(level.pano, batch.camera, k);
+      level.camera = marginCamera(batch.camera, margin);
+      const Region region = level.fullRegion();
+      const TileBins bins = binWithStats(level, region, stats_);
+      t0.restart();
+      const float exponent = bandExponent(k);
+      std::vector<glm::vec4>& sums = levels_[std::size_t(k)];
+      parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
+        const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
+        for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
+          for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
+            const glm::vec3 d = panoramaDirection(level.pano, float(x), float(y));
+            glm::vec4& acc = sums[std::size_t(y) * std::size_t(region.width) + std::size_t(x)];
+            for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e) {
+              const std::uint32_t entry = bins.entries[e];
+              const auto uv = projectToCamera(batch.camera, R_cam_world[entry] * d);
+              if (!uv || !insideFrameMargin(batch.camera, *uv, margin)) continue;
+              const float s = bandLog2Weight(featherWeight(batch.camera, *uv), exponent);
+              const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
+                                                    layout.size[std::size_t(k)]);
+              acc = addBandSample(acc, sampleBand(buffer, layout, k, entry, uvk), s);
+            }
+          }
+      });
+      if (stats_) stats_->gpu_s += t0.seconds();
+    }
+  }
+
+  Rgba8Image finish() override {
+    collapseBands(levels_, shape_.pano);
+    Rgba8Image out(shape_.pano.width, shape_.pano.height);
+    const std::vector<glm::vec4>& level0 = levels_[0];
+    for (int y = 0; y < out.height; ++y)
+      for (int x = 0; x < out.width; ++x) {
+        const glm::vec4& acc = level0[std::size_t(y) * std::size_t(out.width) + std::size_t(x)];
+        if (!bandCovered(acc)) continue;  // background: black, alpha 0
+        std::uint8_t* p = out.at(x, y);
+        p[0] = toUnorm8(acc.r);
+        p[1] = toUnorm8(acc.g);
+        p[2] = toUnorm8(acc.b);
+        p[3] = 255;
+      }
+    return out;
+  }
+
+ private:
+  CompositeJob shape_;
+  unsigned threads_;
+  RenderStats* stats_;
+  std::vector<std::vector<glm::vec4>> levels_;  ///< per level: mean rgb, log2 sum of weights
+};
+
 }  // namespace
 
 Rgba8Image renderCpu(const CompositeJob& job, const Region& region, unsigned threads,
                      RenderStats* stats) {
   ensureValid(job, region);
+  if (job.blend == Blend::kMultiband) {
+    CpuMultibandAccumulator acc(job, region, threads, stats);
+    acc.add(job);
+    return acc.finish();
+  }
   const TileBins bins = binWithStats(job, region, stats);
   const Stopwatch t0;
   const std::vector<glm::mat3> R_cam_world = camFromWorld(job);
@@ -191,6 +305,8 @@ Rgba8Image CpuRenderer::render(const CompositeJob& job, const Region& region, Re
 std::unique_ptr<FrameAccumulator> CpuRenderer::accumulate(const CompositeJob& shape,
                                                           const Region& region, std::size_t,
                                                           RenderStats* stats) {
+  if (shape.blend == Blend::kMultiband)
+    return std::make_unique<CpuMultibandAccumulator>(shape, region, threads_, stats);
   return std::make_unique<CpuAccumulator>(shape, region, threads_, stats);
 }
 

@@ -73,6 +73,7 @@ std::optional<CameraKind> parseCameraKind(const std::string& s) {
 std::optional<Blend> parseBlend(const std::string& s) {
   if (s == "latest") return Blend::kLatest;
   if (s == "feather") return Blend::kFeather;
+  if (s == "multiband") return Blend::kMultiband;
   return std::nullopt;
 }
 const char* toString(Projection p) {
@@ -91,7 +92,17 @@ const char* toString(CameraKind c) {
   }
   return "?";
 }
-const char* toString(Blend b) { return b == Blend::kLatest ? "latest" : "feather"; }
+const char* toString(Blend b) {
+  switch (b) {
+    case Blend::kLatest:
+      return "latest";
+    case Blend::kFeather:
+      return "feather";
+    case Blend::kMultiband:
+      return "multiband";
+  }
+  return "?";
+}
 
 int naturalHeight(Projection p, int width, float lat_max_rad) {
   if (p == Projection::kEquirect) return std::max(1, width / 2);

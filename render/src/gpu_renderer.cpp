@@ -9,10 +9,13 @@
 #include <tuple>
 
 #include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 #include "ukfpano/render/composite_stage.hpp"
+#include "ukfpano/render/detail/band_collapse.hpp"
 #include "ukfpano/render/detail/binning.hpp"
 #include "ukfpano/render/detail/compute_pipeline.hpp"
+#include "ukfpano/render/multiband.hpp"
 #include "ukfpano/render/vulkan_error.hpp"
 
 namespace ukfpano::render {
@@ -37,8 +40,9 @@ struct GpuRenderer::Impl {
   /// memory that is already mapped (on a CPU device the first touch of fresh memory costs as
   /// much as the copy itself).
   struct Targets {
-    std::array<std::uint32_t, 3> key{};
+    std::array<std::uint32_t, 4> key{};
     Image out, accum;
+    std::vector<Image> bands;  ///< multiband: one accumulator per level, finest first
     Buffer readback;
   };
   /// One batch's buffers. Staged: the host writes `staging`, the device copies it into
@@ -47,25 +51,36 @@ struct GpuRenderer::Impl {
   /// destroyed first, it waits).
   struct Slot {
     Buffer staging, frames, rotations, tiles;
+    std::vector<Buffer> band_tiles;  ///< multiband: each level's tile lists
     BufferViewHandle frames_view, rotations_view, tiles_view;
+    std::vector<BufferViewHandle> band_tiles_view;
     std::optional<CompositeStage::Bindings> bindings;
+    std::vector<CompositeStage::Bindings> band_bindings;
     Submission work;
     void* uploadTarget() const { return staging.mapped ? staging.mapped : frames.mapped; }
   };
   struct FrameBuffers {
-    std::array<std::uint32_t, 3> key{};
+    std::array<std::uint32_t, 4> key{};
     std::vector<Slot> slots;  ///< one (host-visible) or two taking turns (staged)
   };
   std::optional<Targets> targets_cache;
   std::optional<FrameBuffers> frames_cache;
-  bool accumulating = false;  ///< an accumulator is alive (they share the caches)
+  std::optional<BandCollapse> collapse;  ///< multiband, created on first use
+  bool accumulating = false;             ///< an accumulator is alive (they share the caches)
 
-  Targets& targets(std::uint32_t W, std::uint32_t H, bool accumulate) {
-    const std::array<std::uint32_t, 3> key = {W, H, accumulate};
+  /// bands: multiband's level count (0: feather or latest).
+  Targets& targets(std::uint32_t W, std::uint32_t H, bool accumulate, int bands = 0) {
+    const std::array<std::uint32_t, 4> key = {W, H, accumulate, std::uint32_t(bands)};
     if (targets_cache && targets_cache->key == key) return *targets_cache;
     targets_cache.reset();
     Targets r;
     r.key = key;
+    // Multi-band: a float accumulator per level (16 bytes a pixel, 4/3 of the panorama).
+    for (int k = 0; k < bands; ++k)
+      r.bands.push_back(
+          ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, std::uint32_t(levelSize(int(W), k)),
+                          std::uint32_t(levelSize(int(H), k)), 1,
+                          VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT));
     r.out = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, W, H, 1,
                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
     // A float accumulator only when frames come in several batches (16 bytes per pixel).
@@ -75,14 +90,16 @@ struct GpuRenderer::Impl {
     return targets_cache.emplace(std::move(r));
   }
 
-  FrameBuffers& frameBuffers(std::uint32_t fw, std::uint32_t fh, std::uint32_t batch) {
-    const std::array<std::uint32_t, 3> key = {fw, fh, batch};
+  /// texels: per frame (w h, or a multiband pyramid's BandLayout::frame_texels).
+  FrameBuffers& frameBuffers(std::uint32_t texels, std::uint32_t batch, bool multiband) {
+    const std::array<std::uint32_t, 4> key = {texels, batch, multiband, 0};
     if (frames_cache && frames_cache->key == key) return *frames_cache;
     frames_cache.reset();
     FrameBuffers r;
     r.key = key;
     const bool staged = upload == FrameUpload::kStaged;
-    const VkDeviceSize frame_bytes = VkDeviceSize(batch) * fw * fh * 4;
+    const VkDeviceSize frame_bytes =
+        VkDeviceSize(batch) * texels * (multiband ? sizeof(BandTexel) : 4);
     r.slots.resize(staged ? 2 : 1);
     for (Slot& slot : r.slots) {
       // Host-visible: one memcpy into the buffer the shader reads, no buffer-to-image copy (on
@@ -93,7 +110,8 @@ struct GpuRenderer::Impl {
                                      VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                          (staged ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
                                      !staged);
-      slot.frames_view = ctx.createBufferView(slot.frames, VK_FORMAT_R8G8B8A8_UNORM);
+      slot.frames_view = ctx.createBufferView(
+          slot.frames, multiband ? VK_FORMAT_R16G16B16A16_SNORM : VK_FORMAT_R8G8B8A8_UNORM);
       slot.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
                                         VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
       slot.rotations_view = ctx.createBufferView(slot.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -110,19 +128,34 @@ struct GpuRenderer::Impl {
       : ctx(c),
         options(o),
         upload(resolve(o.upload, c)),
-        stage({c.physicalDevice(), c.device(), c.queueFamily()}) {}
+        stage({c.physicalDevice(), c.device(), c.queueFamily()}, kStageBindings) {}
+
+  /// Bindings alive at once: a multiband batch binds one per level, and the staged path keeps
+  /// two batches' sets.
+  static constexpr std::uint32_t kStageBindings = 2 * kMaxBands;
+
+  BandCollapse& bandCollapse() {
+    if (!collapse) collapse.emplace(ctx.device(), std::uint32_t(kMaxBands));
+    return *collapse;
+  }
 
   /// Frames per dispatch: the frame budget, the device's limit, the option, and no more than
   /// the frames expected (0: unknown).
-  std::uint32_t batchSize(const CameraModel& camera, std::size_t expected) const {
-    const std::uint64_t frame_bytes =
-        std::uint64_t(camera.width) * std::uint64_t(camera.height) * 4;
+  std::uint32_t batchSize(const CameraModel& camera, Blend blend, std::size_t expected) const {
+    // Multi-band: a frame is its pyramid, about 4/3 of its texels at 8 bytes each.
+    const bool multiband = blend == Blend::kMultiband;
+    const std::uint64_t texels = multiband
+                                     ? bandLayout(camera, 1).frame_texels
+                                     : std::uint64_t(camera.width) * std::uint64_t(camera.height);
+    const std::uint64_t frame_bytes = texels * (multiband ? sizeof(BandTexel) : 4);
     // Staged: two sets of buffers share the budget.
     const std::uint64_t budget =
         options.frame_budget_bytes / (upload == FrameUpload::kStaged ? 2 : 1);
     const std::uint64_t by_budget = std::max<std::uint64_t>(1, budget / frame_bytes);
-    std::uint64_t n =
-        std::min<std::uint64_t>(by_budget, stage.maxFramesPerBatch(camera.width, camera.height));
+    // maxFramesPerBatch counts texels: a pyramid is `texels` texels in one row.
+    std::uint64_t n = std::min<std::uint64_t>(
+        by_budget, multiband ? stage.maxFramesPerBatch(int(texels), 1)
+                             : stage.maxFramesPerBatch(camera.width, camera.height));
     if (options.max_frames_per_batch) n = std::min<std::uint64_t>(n, options.max_frames_per_batch);
     if (expected) n = std::min<std::uint64_t>(n, expected);
     return std::uint32_t(std::max<std::uint64_t>(1, n));
@@ -143,7 +176,8 @@ class GpuAccumulator final : public FrameAccumulator {
         shape_(shape),
         region_(region),
         stats_(stats ? stats : &local_stats_),
-        capacity_(gpu.batchSize(shape.camera, expected_frames)),
+        multiband_(shape.blend == Blend::kMultiband),
+        capacity_(gpu.batchSize(shape.camera, shape.blend, expected_frames)),
         expected_batches_(expected_frames ? (expected_frames + capacity_ - 1) / capacity_ : 0) {
     ensureValidGeometry(shape.pano, shape.camera, region);
     UKFPANO_ENSURE(region.width <= int(gpu.ctx.limits().maxImageDimension2D) &&
@@ -154,8 +188,16 @@ class GpuAccumulator final : public FrameAccumulator {
     shape_.frame_index.clear();
     shape_.R_world_cam.clear();
     shape_.gain.clear();
-    buffers_ = &gpu.frameBuffers(std::uint32_t(shape.camera.width),
-                                 std::uint32_t(shape.camera.height), capacity_);
+    if (multiband_) {
+      // Contract: the collapse needs whole levels (the commands refuse multiband in bands).
+      UKFPANO_ENSURE(region.x == 0 && region.y == 0 && region.width == shape.pano.width &&
+                     region.height == shape.pano.height);
+      layout_ = bandLayout(shape.camera, capacity_);
+    }
+    buffers_ = &gpu.frameBuffers(
+        multiband_ ? std::uint32_t(layout_.frame_texels)
+                   : std::uint32_t(shape.camera.width) * std::uint32_t(shape.camera.height),
+        capacity_, multiband_);
   }
   ~GpuAccumulator() override {
     // Before the buffers and bindings the device may still be reading are reused or freed.
@@ -167,6 +209,7 @@ class GpuAccumulator final : public FrameAccumulator {
 
   void add(const CompositeJob& batch) override {
     ensureValid(batch, region_);
+    if (multiband_) return addPyramids(batch);
     const Stopwatch t0;
     const FrameStack& frames = *batch.frames;
     for (std::size_t i = 0; i < batch.size(); ++i) {
@@ -216,7 +259,136 @@ class GpuAccumulator final : public FrameAccumulator {
 
   std::size_t totalBatches() const { return std::max<std::size_t>(expected_batches_, batches_); }
 
+  /// Multi-band: each frame's pyramid built into the batch buffer (buildBandPyramid, the
+  /// frames of a batch in parallel), compensated there.
+  void addPyramids(const CompositeJob& batch) {
+    Stopwatch t0;
+    for (std::size_t i = 0; i < batch.size();) {
+      if (pending_.size() == capacity_) {
+        stats_->upload_s += t0.seconds();
+        dispatch(false);
+        t0.restart();
+      }
+      const std::size_t first = pending_.size();
+      const std::size_t n = std::min<std::size_t>(capacity_ - first, batch.size() - i);
+      auto* dst = static_cast<BandTexel*>(slot().uploadTarget());
+      parallelFor(n, 0, [&](std::size_t j) {
+        // 1 / gain as packRotations and the CPU reference compute it.
+        const glm::vec3 inv = batch.gain.empty() ? glm::vec3(1.0f) : 1.0f / batch.gain[i + j];
+        buildBandPyramid(batch.frames->frame(batch.frame_index[i + j]), batch.camera,
+                         {batch.compensate, inv, batch.vignetting}, layout_, first + j, dst);
+      });
+      for (std::size_t j = 0; j < n; ++j) {
+        pending_.push_back(batch.R_world_cam[i + j]);
+        pending_gain_.push_back(glm::vec3(1.0f));
+      }
+      i += n;
+    }
+    stats_->upload_s += t0.seconds();
+  }
+
+  /// Multi-band: every level's pass over this batch into its accumulator; the last batch
+  /// then collapses the levels into the output and reads it back.
+  void dispatchBands(bool last) {
+    const VulkanContext& ctx = gpu_.ctx;
+    Stopwatch t0;
+    const std::vector<glm::mat3> R = std::move(pending_);
+    pending_.clear();
+    pending_gain_.clear();
+    GpuRenderer::Impl::Slot& s = slot();
+    const auto count = std::uint32_t(R.size());
+    const bool first = batches_ == 0;
+    const int K = layout_.levels;
+    if (first)
+      targets_ =
+          &gpu_.targets(std::uint32_t(region_.width), std::uint32_t(region_.height), false, K);
+    const std::vector<glm::vec4> rot = packRotations(R);
+    std::memcpy(s.rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
+    s.band_bindings.clear();
+    s.band_tiles_view.clear();
+    s.band_tiles.clear();
+    std::vector<StageParams> params;
+    for (int k = 0; k < K; ++k) {
+      CompositeJob level = shape_;
+      level.pano = levelPanorama(shape_.pano, k);
+      level.camera = marginCamera(shape_.camera, bandMargin(level.pano, shape_.camera, k));
+      level.R_world_cam = R;
+      level.frame_index.resize(R.size());
+      const Region region = level.fullRegion();
+      const TileBins bins = binFrames(level, region);
+      stats_->samples += binnedSamples(bins, region);
+      if (k == 0) tiles_y_ = std::uint32_t(bins.tiles_y);
+      const std::vector<std::uint32_t> lists = tileLists(bins, 0, count);
+      s.band_tiles.push_back(ctx.createBuffer(lists.size() * sizeof(std::uint32_t),
+                                              VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true));
+      std::memcpy(s.band_tiles.back().mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
+      s.band_tiles_view.push_back(ctx.createBufferView(s.band_tiles.back(), VK_FORMAT_R32_UINT));
+      params.push_back({level.pano,
+                        shape_.camera,
+                        Blend::kMultiband,
+                        region,
+                        false,
+                        {},
+                        k,
+                        std::uint32_t(layout_.texel(k, 0))});
+    }
+    stats_->bin_s += t0.seconds();
+    t0.restart();
+    Image& out = targets_->out;
+    for (int k = 0; k < K; ++k)
+      s.band_bindings.push_back(gpu_.stage.bind(
+          {s.frames_view.get(), s.rotations_view.get(), s.band_tiles_view[std::size_t(k)].get(),
+           targets_->bands[std::size_t(k)].view.get(), out.view.get()}));
+    if (last) {
+      std::vector<BandCollapse::Level> levels;
+      for (int k = 0; k < K; ++k)
+        levels.push_back({targets_->bands[std::size_t(k)].view.get(),
+                          params[std::size_t(k)].region.width,
+                          params[std::size_t(k)].region.height});
+      gpu_.bandCollapse().bind(levels, out.view.get());
+    }
+    stats_->upload_s += t0.seconds();
+    // The accumulators start empty (kNoBandWeight) and every pass keeps them: the collapse
+    // reads them after the last.
+    const std::uint32_t flags =
+        (first ? 0u : kLoadAccumulator) | kStoreAccumulator | kSkipEmptyTiles;
+    const bool staged = gpu_.upload == FrameUpload::kStaged;
+    const VkDeviceSize batch_bytes = VkDeviceSize(count) * layout_.frame_texels * sizeof(BandTexel);
+    ++batches_;
+    t0.restart();
+    auto record = [&](VkCommandBuffer cmd) {
+      if (staged) recordUpload(cmd, s, batch_bytes);
+      if (first) {
+        imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
+                     VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                     VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
+        VkClearColorValue empty{};
+        empty.float32[3] = kNoBandWeight;
+        for (Image& band : targets_->bands) recordClear(cmd, band.image.get(), empty);
+      }
+      for (int k = 0; k < K; ++k)
+        gpu_.stage.record(cmd, s.band_bindings[std::size_t(k)], params[std::size_t(k)], flags);
+      recordComputeToCompute(cmd);
+      if (!last) return;
+      gpu_.bandCollapse().record(cmd);
+      recordReadback(cmd, out.image.get(), out.extent, targets_->readback.buffer.get());
+    };
+    ++stats_->batches;
+    if (staged) {
+      s.work = ctx.submit(record);
+      stats_->upload_s += t0.seconds();  // recording and submitting
+      slot_ = (slot_ + 1) % buffers_->slots.size();
+      if (!last) complete(slot());
+      return;
+    }
+    ctx.submitAndWait(record);
+    stats_->gpu_s += t0.seconds();
+    if (gpu_.options.progress)
+      gpu_.options.progress(batches_ * tiles_y_, totalBatches() * tiles_y_);
+  }
+
   void dispatch(bool last) {
+    if (multiband_) return dispatchBands(last);
     const VulkanContext& ctx = gpu_.ctx;
     Stopwatch t0;
     CompositeJob sub = shape_;
@@ -285,7 +457,7 @@ class GpuAccumulator final : public FrameAccumulator {
                          VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                          VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
           else
-            recordClear(cmd, accum.image.get());
+            recordClear(cmd, accum.image.get(), VkClearColorValue{});
         }
         if (options.roofline)
           gpu_.stage.recordRoofline(cmd, *s.bindings, params, {0, 0, row0, rows});
@@ -316,14 +488,13 @@ class GpuAccumulator final : public FrameAccumulator {
     if (!last) complete(slot());
   }
 
-  /// The accumulator to zero (layout GENERAL), visible to the shader that follows.
-  static void recordClear(VkCommandBuffer cmd, VkImage accum) {
+  /// The accumulator to `value` (layout GENERAL), visible to the shader that follows.
+  static void recordClear(VkCommandBuffer cmd, VkImage accum, const VkClearColorValue& value) {
     imageBarrier(cmd, accum, 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
                  VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_TRANSFER_BIT,
                  VK_ACCESS_TRANSFER_WRITE_BIT);
-    const VkClearColorValue zero{};
     const VkImageSubresourceRange all{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdClearColorImage(cmd, accum, VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &all);
+    vkCmdClearColorImage(cmd, accum, VK_IMAGE_LAYOUT_GENERAL, &value, 1, &all);
     imageBarrier(cmd, accum, 1, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL,
                  VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
                  VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
@@ -352,7 +523,9 @@ class GpuAccumulator final : public FrameAccumulator {
   Region region_;
   RenderStats local_stats_;
   RenderStats* stats_;
+  bool multiband_;
   std::uint32_t capacity_;
+  BandLayout layout_;  ///< multiband: where each frame's pyramid lives in the batch buffer
   std::size_t expected_batches_;
   GpuRenderer::Impl::FrameBuffers* buffers_ = nullptr;
   GpuRenderer::Impl::Targets* targets_ = nullptr;

@@ -47,6 +47,9 @@ struct Panorama::Impl {
       : ctx(c), stage({c.physicalDevice(), c.device(), c.queueFamily()}) {
     UKFPANO_ENSURE(pano.width > 0 && pano.height > 0 && pano.width <= kMaxPanoramaSide &&
                    pano.height <= kMaxPanoramaSide);
+    // A growing panorama re-composites a frame's tiles as it arrives; multi-band's collapse
+    // needs every band whole (the commands refuse --video with it).
+    UKFPANO_ENSURE(blend != Blend::kMultiband);
     job.pano = pano;
     job.camera = cam;
     job.blend = blend;

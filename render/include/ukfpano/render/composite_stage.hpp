@@ -25,7 +25,7 @@
 namespace ukfpano::render {
 
 /// Bumped whenever a binding, format, push-constant field or specialization constant changes.
-inline constexpr int kShaderInterfaceVersion = 3;
+inline constexpr int kShaderInterfaceVersion = 4;
 
 /// The caller's device. The queue family is where the caller will submit the recorded
 /// commands; it must support compute.
@@ -65,6 +65,14 @@ struct StageParams {
   /// `vignetting` (push constant). Off: the shader of interface version 2.
   bool photometric = false;
   Vignetting vignetting = {};
+  /// Blend kMultiband only (render/multiband.hpp): the pass composites band `band_level` at
+  /// that level's panorama (`pano` is levelPanorama(full, band_level), `region` all of it),
+  /// reading level band_level of each frame's pyramid from binding 0, an
+  /// R16G16B16A16_SNORM view, at texel band_base + i * level texels (BandLayout::texel of
+  /// slot 0; i the frame's slot); photometric must be off (compensation is applied when the
+  /// pyramid is built).
+  int band_level = 0;
+  std::uint32_t band_base = 0;
 };
 
 /// Pass flags; shaders/composite.comp declares the same names and values

@@ -35,11 +35,14 @@ inline constexpr float kMinRadius = 1e-12f;
 enum class Projection : unsigned { kEquirect = 0, kCylindrical = 1 };
 /// Also shaders/geometry.glsl's kCamera specialization constant (same values).
 enum class CameraKind : unsigned { kPinhole = 0, kEquiangular = 1, kFisheye = 2, kRadTan = 3 };
-enum class Blend : unsigned { kLatest = 0, kFeather = 1 };
+/// Also shaders/composite.comp's kBlend specialization constant (same values); kMultiband is
+/// Burt-Adelson multi-band blending (render/multiband.hpp).
+enum class Blend : unsigned { kLatest = 0, kFeather = 1, kMultiband = 2 };
 
 std::optional<Projection> parseProjection(const std::string& s);
 /// "pinhole", "equiangular", "fisheye", "radtan".
 std::optional<CameraKind> parseCameraKind(const std::string& s);
+/// "latest", "feather", "multiband".
 std::optional<Blend> parseBlend(const std::string& s);
 const char* toString(Projection p);
 const char* toString(CameraKind c);

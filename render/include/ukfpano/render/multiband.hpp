@@ -1,0 +1,146 @@
+#pragma once
+/// Multi-band blending (Burt and Adelson 1983, "A multiresolution spline with application to
+/// image mosaics", ACM TOG 2(4)) in the renderer's inverse-mapping shape
+/// (docs/rendering.md#multi-band-blending). Each frame is split on the CPU into a Laplacian
+/// pyramid in frame space (eq. 1-3 of the paper with a centred binomial kernel); band k is
+/// composited at panorama level k (a panorama ceil(W / 2^k) x ceil(H / 2^k)) from level k of
+/// every frame, weighted by a seam mask whose transition widens with the band; the bands are
+/// collapsed in panorama space (eq. 4). The GPU (shaders/composite.comp with kBlend 2,
+/// shaders/collapse.comp) and the CPU reference (cpu_renderer.cpp) run the same math from the
+/// same quantised pyramid texels.
+#include <array>
+#include <cstdint>
+#include <glm/glm.hpp>
+#include <span>
+#include <vector>
+
+#include "ukfpano/render/geometry.hpp"
+#include "ukfpano/render/photometric.hpp"
+
+namespace ukfpano::render {
+
+/// Most bands of a pyramid; bandCount() stays within [1, kMaxBands].
+inline constexpr int kMaxBands = 6;
+
+/// The band count for frames of w x h pixels: floor(log2(min(w, h))) - 2, clamped to
+/// [1, kMaxBands] (320 x 240: 5, the coarsest frame level 20 x 15 pixels). The one place of
+/// this rule.
+int bandCount(int frame_width, int frame_height);
+
+/// Size of level k of an image of `size` pixels along one axis: ceil(size / 2^k).
+inline int levelSize(int size, int k) { return (size + (1 << k) - 1) >> k; }
+
+/// Level k of a panorama: ceil(W / 2^k) x ceil(H / 2^k), same projection. Its pixel centres
+/// are those of an ordinary panorama of that size, so every level is rendered by the same
+/// binning and shader as level 0 (each level wraps at +-180 deg on its own).
+PanoramaSpec levelPanorama(const PanoramaSpec& pano, int k);
+
+/// One quantised pyramid texel: R16G16B16A16_SNORM holding value / kBandRange (alpha 0).
+using BandTexel = std::array<std::int16_t, 4>;
+/// Largest magnitude a pyramid texel holds (levels 0..1 of 8-bit samples, more once
+/// compensation divides by a gain and the fall-off): values are stored as SNORM of
+/// value / kBandRange, a step of kBandRange / 32767 (0.03 of an 8-bit level).
+inline constexpr float kBandRange = 4.0f;
+/// The texel's value, as a SNORM fetch returns it times kBandRange: the shader's decode.
+inline glm::vec3 decodeBandTexel(const BandTexel& t) {
+  return glm::vec3(std::max(float(t[0]) / 32767.0f, -1.0f), std::max(float(t[1]) / 32767.0f, -1.0f),
+                   std::max(float(t[2]) / 32767.0f, -1.0f)) *
+         kBandRange;
+}
+
+/// Where the levels of a frame's pyramid live in a batch buffer holding `capacity` frames:
+/// level-major (level 0 of every frame, then level 1 of every frame, ...), each level row-major.
+struct BandLayout {
+  int levels = 1;
+  std::array<glm::ivec2, kMaxBands> size{};         ///< level sizes in pixels
+  std::array<std::size_t, kMaxBands> texels{};      ///< size.x * size.y
+  std::array<std::size_t, kMaxBands> level_base{};  ///< first texel of the level, per frame slot
+  std::size_t frame_texels = 0;                     ///< all levels of one frame (about 4/3 w h)
+  std::size_t capacity = 0;
+  /// First texel of level k of the frame in batch slot `slot`.
+  std::size_t texel(int k, std::size_t slot) const {
+    return capacity * level_base[std::size_t(k)] + slot * texels[std::size_t(k)];
+  }
+  std::size_t totalTexels() const { return capacity * frame_texels; }
+};
+BandLayout bandLayout(const CameraModel& camera, std::size_t capacity);
+
+/// Frame-space compensation applied to each pixel before it enters the bands: the pixel at
+/// (x, y) becomes c * inv_gain / V(x, y) (the feather path applies the same factor per sample).
+struct BandCompensation {
+  bool enabled = false;
+  glm::vec3 inv_gain{1.0f};
+  Vignetting vignetting;
+};
+
+/// The Laplacian pyramid of one RGBA8 frame (alpha ignored) into `buffer` at slot `slot` of
+/// `layout`: G_0 the frame (compensated), G_{k+1} = REDUCE(G_k) with the separable centred
+/// binomial kernel [1 3 3 1] / 8 (edges clamped), L_k = G_k - EXPAND(G_{k+1}) with EXPAND the
+/// bilinear upsampling that is its transpose for even sizes, L_{K-1} = G_{K-1} (Burt-Adelson
+/// eq. 1-3). Each texel is quantised to BandTexel. Vectorised loops; thread-safe per slot.
+void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
+                      const BandCompensation& compensation, const BandLayout& layout,
+                      std::size_t slot, BandTexel* buffer);
+
+/// Band k's seam mask: a frame's weight is featherWeight^p_k, p_k = kFinestBandExponent /
+/// 2^k. A softmax over log feather weights with a temperature that doubles per band: the
+/// finest band follows the frame that sees a pixel best through a seam a few pixels wide, the
+/// coarsest (p = 1 / 2 at K = 5) averages more widely than feather.
+inline constexpr float kFinestBandExponent = 8.0f;
+float bandExponent(int k);
+/// Feather weights below this count as this (2^-120): a sample's log2 weight stays finite, so
+/// the running log-sum below never meets an infinity, and the frame's weight stays continuous.
+inline constexpr float kMinBandWeight = 0x1p-120f;
+/// log2 of the band weight of a sample of feather weight w: p_k log2(max(w, kMinBandWeight)).
+inline float bandLog2Weight(float feather_weight, float exponent) {
+  return exponent * std::log2(std::max(feather_weight, kMinBandWeight));
+}
+/// Coarse levels also take samples up to this far outside a frame (level-0 frame pixels), at
+/// the weight floor, so that a coarse pixel whose centre lies just beyond the covered area
+/// still holds the colour there and the collapse does not darken the coverage border: twice
+/// the pixel of `level` (levelPanorama(pano, k)) in frame pixels at the frame's focal length;
+/// 0 at level 0, whose coverage is feather's.
+float bandMargin(const PanoramaSpec& level, const CameraModel& camera, int k);
+/// insideFrame widened by `margin` frame pixels on every side (margin 0: insideFrame).
+inline bool insideFrameMargin(const CameraModel& cam, glm::vec2 uv, float margin) {
+  return uv.x >= -0.5f - margin && uv.x <= float(cam.width) - 0.5f + margin &&
+         uv.y >= -0.5f - margin && uv.y <= float(cam.height) - 0.5f + margin;
+}
+/// The camera that binning sees for a level with `margin`: the frame grown by ceil(margin)
+/// pixels on every side (principal point shifted with it), so the tile lists hold the frames
+/// whose margin reaches a tile.
+CameraModel marginCamera(const CameraModel& camera, float margin);
+/// Level k of a frame's uv (level-0 pixels): (uv + 0.5) size_k / size_0 - 0.5 per axis.
+inline glm::vec2 levelCoordinate(glm::vec2 uv, glm::ivec2 frame, glm::ivec2 level) {
+  return (uv + 0.5f) * (glm::vec2(level) / glm::vec2(frame)) - 0.5f;
+}
+
+/// Running weighted mean of one panorama level pixel: rgb the mean of the samples so far,
+/// a = log2 of the sum of their weights (kNoBandWeight: none). The online softmax: no running
+/// maximum is needed because the sum is kept in the log domain.
+inline constexpr float kNoBandWeight = -1.0e30f;
+/// Adds a sample of colour c and log2 weight s (shaders/composite.comp's addBandSample: the
+/// same float operations).
+inline glm::vec4 addBandSample(glm::vec4 acc, glm::vec3 c, float s) {
+  const float m = std::max(acc.w, s);
+  const float ea = std::exp2(acc.w - m), es = std::exp2(s - m);
+  const float sum = ea + es;
+  return glm::vec4((glm::vec3(acc) * ea + c * es) / sum, m + std::log2(sum));
+}
+/// True where a level pixel received a sample.
+inline bool bandCovered(const glm::vec4& acc) { return acc.w > 0.5f * kNoBandWeight; }
+
+/// The collapse (Burt-Adelson eq. 4): from the coarsest level down, level k's mean plus the
+/// bilinear EXPAND of the collapsed level k + 1 (wrapping in x: both projections span 360 deg
+/// of longitude; clamped in y), in place in `levels` (each level's sums as
+/// addBandSample leaves them, level sizes of levelPanorama). The result is level 0's rgb
+/// (clamped to [0, 1] on output); alpha from level 0's coverage. shaders/collapse.comp's math.
+void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec& pano);
+
+/// Bilinear position in the coarse level of a fine-level pixel centre along one axis:
+/// (i + 0.5) coarse / fine - 0.5.
+inline float expandCoordinate(int i, int fine, int coarse) {
+  return (float(i) + 0.5f) * (float(coarse) / float(fine)) - 0.5f;
+}
+
+}  // namespace ukfpano::render
