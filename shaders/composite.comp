@@ -147,7 +147,9 @@ void main() {
         if (!projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv) ||
             !(uv.x >= lo.x && uv.x <= hi.x && uv.y >= lo.y && uv.y <= hi.y))
           continue;
-        float s = pc.bandExponent * log2(max(featherWeight(uv, pc.frameSize), kMinBandWeight));
+        float w = featherWeight(uv, pc.frameSize);
+        if (!(w > 0.0) && pc.bandMargin == 0.0) continue;  // level 0: feather's coverage
+        float s = pc.bandExponent * log2(max(w, kMinBandWeight));
         acc[i] = addBandSample(acc[i], sampleBand((uv + 0.5) * levelScale - 0.5, local), s);
       }
     }

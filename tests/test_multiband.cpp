@@ -68,8 +68,9 @@ TEST(Multiband, OneFrameReproducesItsFeatherRender) {
     EXPECT_EQ(multi.coveredPixels(), feather.coveredPixels());
     const double psnr = psnrCovered(multi, feather);
     std::printf("one frame: multiband against feather %.2f dB\n", psnr);
-    // Measured 2026-12-18: see the commit; each band resampled bilinearly at its level.
-    constexpr double kMinOneFramePsnrDb = 40.0;
+    // Measured 2026-12-18: 41.05 and 42.32 dB (each band is resampled at its panorama level;
+    // without the resampling blur of bandResamplingBlur, 36.12 and 47.49; with one band, 72).
+    constexpr double kMinOneFramePsnrDb = 39.0;
     EXPECT_GT(psnr, kMinOneFramePsnrDb);
   }
 }

@@ -201,10 +201,11 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     const BandLayout layout = bandLayout(batch.camera, batch.size());
     std::vector<BandTexel> buffer(layout.totalTexels());
     const std::vector<glm::vec3> inv_gain = inverseGains(batch);
+    const float blur = bandResamplingBlur(batch.pano, batch.camera);
     parallelFor(batch.size(), threads_, [&](std::size_t i) {
       const BandCompensation comp{batch.compensate, inv_gain[i], batch.vignetting};
-      buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp, layout, i,
-                       buffer.data());
+      buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp, blur, layout,
+                       i, buffer.data());
     });
     if (stats_) stats_->upload_s += t0.seconds();
     const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
@@ -228,7 +229,9 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
               const std::uint32_t entry = bins.entries[e];
               const auto uv = projectToCamera(batch.camera, R_cam_world[entry] * d);
               if (!uv || !insideFrameMargin(batch.camera, *uv, margin)) continue;
-              const float s = bandLog2Weight(featherWeight(batch.camera, *uv), exponent);
+              const float w = featherWeight(batch.camera, *uv);
+              if (!(w > 0.0f) && margin == 0.0f) continue;  // level 0: feather's coverage
+              const float s = bandLog2Weight(w, exponent);
               const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
                                                     layout.size[std::size_t(k)]);
               acc = addBandSample(acc, sampleBand(buffer, layout, k, entry, uvk), s);

@@ -272,11 +272,12 @@ class GpuAccumulator final : public FrameAccumulator {
       const std::size_t first = pending_.size();
       const std::size_t n = std::min<std::size_t>(capacity_ - first, batch.size() - i);
       auto* dst = static_cast<BandTexel*>(slot().uploadTarget());
+      const float blur = bandResamplingBlur(batch.pano, batch.camera);
       parallelFor(n, 0, [&](std::size_t j) {
         // 1 / gain as packRotations and the CPU reference compute it.
         const glm::vec3 inv = batch.gain.empty() ? glm::vec3(1.0f) : 1.0f / batch.gain[i + j];
         buildBandPyramid(batch.frames->frame(batch.frame_index[i + j]), batch.camera,
-                         {batch.compensate, inv, batch.vignetting}, layout_, first + j, dst);
+                         {batch.compensate, inv, batch.vignetting}, blur, layout_, first + j, dst);
       });
       for (std::size_t j = 0; j < n; ++j) {
         pending_.push_back(batch.R_world_cam[i + j]);

@@ -34,6 +34,12 @@ BandLayout bandLayout(const CameraModel& camera, std::size_t capacity) {
   return l;
 }
 
+float bandResamplingBlur(const PanoramaSpec& pano, const CameraModel& camera) {
+  // s: panorama pixels in frame pixels at the equator (2 pi / W rad at fx pixels per rad).
+  const float s = camera.fx * 2.0f * 3.14159265f / float(pano.width);
+  return std::max(0.0f, (4.0f * s * s - 1.0f) / 48.0f);
+}
+
 float bandExponent(int k) { return kFinestBandExponent / float(1 << k); }
 
 float bandMargin(const PanoramaSpec& level, const CameraModel& camera, int k) {
@@ -137,6 +143,31 @@ void subtractExpanded(FloatImage& fine, const FloatImage& coarse) {
   }
 }
 
+/// [a, 1 - 2a, a] along x then y, edges clamped (bandResamplingBlur); a = 0: src itself.
+FloatImage resamplingBlur(const FloatImage& src, float a) {
+  if (a == 0.0f) return src;
+  FloatImage tmp(src.width, src.height), dst(src.width, src.height);
+  const float c0 = 1.0f - 2.0f * a;
+  for (int y = 0; y < src.height; ++y) {
+    const float* s = src.row(y);
+    float* d = tmp.row(y);
+    for (int x = 0; x < src.width; ++x) {
+      const int l = std::max(x - 1, 0), r = std::min(x + 1, src.width - 1);
+      for (int c = 0; c < 4; ++c)
+        d[x * 4 + c] = a * (s[l * 4 + c] + s[r * 4 + c]) + c0 * s[x * 4 + c];
+    }
+  }
+  const std::size_t n = std::size_t(src.width) * 4;
+  for (int y = 0; y < src.height; ++y) {
+    const float* a0 = tmp.row(std::max(y - 1, 0));
+    const float* b = tmp.row(y);
+    const float* c = tmp.row(std::min(y + 1, src.height - 1));
+    float* d = dst.row(y);
+    for (std::size_t j = 0; j < n; ++j) d[j] = a * (a0[j] + c[j]) + c0 * b[j];
+  }
+  return dst;
+}
+
 void quantise(const FloatImage& level, BandTexel* out) {
   const std::size_t n = level.v.size();
   auto* q = reinterpret_cast<std::int16_t*>(out);
@@ -150,7 +181,7 @@ void quantise(const FloatImage& level, BandTexel* out) {
 }  // namespace
 
 void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
-                      const BandCompensation& compensation, const BandLayout& layout,
+                      const BandCompensation& compensation, float blur, const BandLayout& layout,
                       std::size_t slot, BandTexel* buffer) {
   UKFPANO_ENSURE(slot < layout.capacity);
   const int w = camera.width, h = camera.height;
@@ -173,7 +204,7 @@ void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
   }
   for (int k = 1; k < layout.levels; ++k) g.push_back(reduce(g.back()));
   for (int k = 0; k + 1 < layout.levels; ++k)
-    subtractExpanded(g[std::size_t(k)], g[std::size_t(k) + 1]);
+    subtractExpanded(g[std::size_t(k)], resamplingBlur(g[std::size_t(k) + 1], blur));
   for (int k = 0; k < layout.levels; ++k)
     quantise(g[std::size_t(k)], buffer + layout.texel(k, slot));
 }

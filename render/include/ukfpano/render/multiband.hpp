@@ -73,13 +73,25 @@ struct BandCompensation {
   Vignetting vignetting;
 };
 
+/// The blur `a` of [a, 1 - 2a, a] that the pyramid applies to G_{k+1} before expanding it into
+/// L_k (buildBandPyramid), for panoramas like `pano`. The panorama's collapse expands level
+/// k + 1 after the shader sampled it bilinearly from the frame's level k + 1: two linear
+/// interpolations where the frame's own collapse has one, i.e. a tent of the panorama level's
+/// pixel instead of the frame level's. Their variances differ by (4 s^2 - 1) / 6 level-k frame
+/// pixels^2, s the panorama pixel in frame pixels (at the equator), so G_{k+1} is blurred by
+/// that much (variance 2a in level-(k+1) pixels) and the collapse gives back what the frame
+/// held: a = max(0, (4 s^2 - 1) / 48); 0 where the panorama is at least twice as fine as the
+/// frame. At 2048 wide (s = 0.85) a = 0.039: measured best near 0.04-0.055.
+float bandResamplingBlur(const PanoramaSpec& pano, const CameraModel& camera);
+
 /// The Laplacian pyramid of one RGBA8 frame (alpha ignored) into `buffer` at slot `slot` of
 /// `layout`: G_0 the frame (compensated), G_{k+1} = REDUCE(G_k) with the separable centred
-/// binomial kernel [1 3 3 1] / 8 (edges clamped), L_k = G_k - EXPAND(G_{k+1}) with EXPAND the
-/// bilinear upsampling that is its transpose for even sizes, L_{K-1} = G_{K-1} (Burt-Adelson
-/// eq. 1-3). Each texel is quantised to BandTexel. Vectorised loops; thread-safe per slot.
+/// binomial kernel [1 3 3 1] / 8 (edges clamped), L_k = G_k - EXPAND(B G_{k+1}) with EXPAND
+/// the bilinear upsampling that is REDUCE's transpose for even sizes and B the blur
+/// [blur, 1 - 2 blur, blur] (bandResamplingBlur), L_{K-1} = G_{K-1} (Burt-Adelson eq. 1-3).
+/// Each texel is quantised to BandTexel. Vectorised loops; thread-safe per slot.
 void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
-                      const BandCompensation& compensation, const BandLayout& layout,
+                      const BandCompensation& compensation, float blur, const BandLayout& layout,
                       std::size_t slot, BandTexel* buffer);
 
 /// Band k's seam mask: a frame's weight is featherWeight^p_k, p_k = kFinestBandExponent /
