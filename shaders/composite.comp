@@ -27,7 +27,7 @@ layout(constant_id = 6) const uint kPhotometric = 0u;
 layout(set = 0, binding = 0) uniform samplerBuffer uFrames;
 layout(set = 0, binding = 1) uniform samplerBuffer uRotations;  // R_cam_world rows, 3 per entry
 layout(set = 0, binding = 2) uniform usamplerBuffer uTiles;  // offsets[tiles + 1], entries
-// batches: sum rgb*w, sum w; multiband: the level's mean rgb and log2 of its sum of weights
+// batches: sum rgb*w, sum w (multiband: of the level, with the band weights)
 layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;
 layout(set = 0, binding = 4, rgba8) uniform writeonly image2D uOut;
 
@@ -48,7 +48,7 @@ layout(push_constant) uniform Push {
   vec4 vignetting;     // a, b, c of 1 + a r^2 + b r^4 + c r^6; 1 / half-diagonal^2 (px^-2)
   uint bandBase;       // multiband: first texel of the level (frame slot 0)
   uint bandSize;       // multiband: level frame width | height << 16
-  float bandExponent;  // multiband: p_k, the band weight is featherWeight^p_k
+  int bandSquarings;   // multiband: log2 p_k, the band weight is featherWeight^p_k
   float bandMargin;    // multiband: samples this far outside the frame (frame pixels)
 }
 pc;
@@ -77,10 +77,7 @@ vec4 sampleBilinear(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
-// render/multiband.hpp: kBandRange, kMinBandWeight, kNoBandWeight.
-const float kBandRange = 4.0;
-const float kMinBandWeight = 7.52316385e-37;  // 2^-120
-const float kNoBandWeight = -1.0e30;
+const float kBandRange = 4.0;  // render::kBandRange
 
 // Bilinear sample of level pixel uv of the pyramid in slot `layer` (edges clamped):
 // render::sampleBand in cpu_renderer.cpp.
@@ -99,12 +96,12 @@ vec3 sampleBand(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
-// The running weighted mean with its log2 sum of weights: render::addBandSample.
-vec4 addBandSample(vec4 acc, vec3 c, float s) {
-  float m = max(acc.w, s);
-  float ea = exp2(acc.w - m), es = exp2(s - m);
-  float sum = ea + es;
-  return vec4((acc.rgb * ea + c * es) / sum, m + log2(sum));
+// featherWeight^p_k from its floor 2^-(120 / max(p, 1)): render::bandWeight.
+float bandWeight(float w) {
+  float v = max(w, ldexp(1.0, -(120 >> max(pc.bandSquarings, 0))));
+  for (int i = 0; i < pc.bandSquarings; ++i) v *= v;
+  for (int i = 0; i > pc.bandSquarings; --i) v = sqrt(v);
+  return v;
 }
 
 void main() {
@@ -130,8 +127,7 @@ void main() {
     ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
     dir[i] = panoramaDirection(vec2(p + pc.regionOrigin), pc.panoSize, pc.tanLatMax);
     bool inside = all(lessThan(p, pc.regionSize));
-    const vec4 empty = kBlend == 2u ? vec4(0.0, 0.0, 0.0, kNoBandWeight) : vec4(0.0);
-    acc[i] = ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p) : empty;
+    acc[i] = ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
   }
   if (kBlend == 2u) {
     const vec2 levelScale = vec2(float(pc.bandSize & 0xffffu), float(pc.bandSize >> 16)) / pc.frameSize;
@@ -149,8 +145,8 @@ void main() {
           continue;
         float w = featherWeight(uv, pc.frameSize);
         if (!(w > 0.0) && pc.bandMargin == 0.0) continue;  // level 0: feather's coverage
-        float s = pc.bandExponent * log2(max(w, kMinBandWeight));
-        acc[i] = addBandSample(acc[i], sampleBand((uv + 0.5) * levelScale - 0.5, local), s);
+        float wk = bandWeight(w);
+        acc[i] += vec4(sampleBand((uv + 0.5) * levelScale - 0.5, local) * wk, wk);
       }
     }
     for (uint i = 0u; i < kPixels; ++i) {

@@ -182,9 +182,10 @@ def render(
     (``frame_rotations`` slerps them from a rotation log as the CLI does). camera: a ``Camera``
     or the name of a default model (``"pinhole"``, ``"equiangular"``) for 320 x 240 frames; lens:
     an OpenCV calibration file instead. projection: ``"equirect"`` (height W/2) or
-    ``"cylindrical"`` (latitude clamped to lat_max_deg); blend: ``"feather"`` or ``"latest"``;
-    sharpen: the interpolation prefilter (``--sharpen``). device: None (the Vulkan device, else
-    the CPU reference), ``"cpu"`` (the CPU reference) or a Vulkan device index.
+    ``"cylindrical"`` (latitude clamped to lat_max_deg); blend: ``"feather"``, ``"latest"`` or
+    ``"multiband"`` (panoramas of at most 16384 x 8192); sharpen: the interpolation prefilter
+    (``--sharpen``). device: None (the Vulkan device, else the CPU reference), ``"cpu"`` (the
+    CPU reference) or a Vulkan device index.
 
     Returns the panorama (height, width, 4) uint8 RGBA, alpha 0 where no frame lands.
     """

@@ -36,7 +36,7 @@ struct CompositePush {
   float vignetting[4];      ///< a, b, c, vignettingScale(camera); kPhotometric only
   std::uint32_t band_base;  ///< kBlend 2: first texel of the level (slot 0)
   std::uint32_t band_size;  ///< kBlend 2: level frame width | height << 16
-  float band_exponent;      ///< kBlend 2: p_k of the band weight featherWeight^p_k
+  std::int32_t band_squarings;  ///< kBlend 2: log2 p_k, band weight featherWeight^p_k
   float band_margin;        ///< kBlend 2: samples this far outside the frame (frame pixels)
 };
 static_assert(sizeof(CompositePush) == 128);
@@ -70,7 +70,7 @@ CompositePush makePush(const StageParams& s) {
     const glm::ivec2 size = layout.size[std::size_t(s.band_level)];
     p.band_base = s.band_base;
     p.band_size = std::uint32_t(size.x) | (std::uint32_t(size.y) << 16);
-    p.band_exponent = bandExponent(s.band_level);
+    p.band_squarings = bandSquarings(s.band_level);
     p.band_margin = bandMargin(s.pano, s.camera, s.band_level);
   }
   return p;

@@ -190,7 +190,7 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     for (int k = 0; k < levels; ++k) {
       const PanoramaSpec p = levelPanorama(shape.pano, k);
       levels_.emplace_back(std::size_t(p.width) * std::size_t(p.height),
-                           glm::vec4(0.0f, 0.0f, 0.0f, kNoBandWeight));
+                           glm::vec4(0.0f));
     }
   }
 
@@ -217,7 +217,7 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
       const Region region = level.fullRegion();
       const TileBins bins = binWithStats(level, region, stats_);
       t0.restart();
-      const float exponent = bandExponent(k);
+      const int squarings = bandSquarings(k);
       std::vector<glm::vec4>& sums = levels_[std::size_t(k)];
       parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
         const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
@@ -231,10 +231,10 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
               if (!uv || !insideFrameMargin(batch.camera, *uv, margin)) continue;
               const float w = featherWeight(batch.camera, *uv);
               if (!(w > 0.0f) && margin == 0.0f) continue;  // level 0: feather's coverage
-              const float s = bandLog2Weight(w, exponent);
+              const float wk = bandWeight(w, squarings);
               const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
                                                     layout.size[std::size_t(k)]);
-              acc = addBandSample(acc, sampleBand(buffer, layout, k, entry, uvk), s);
+              acc += glm::vec4(sampleBand(buffer, layout, k, entry, uvk) * wk, wk);
             }
           }
       });
@@ -249,11 +249,12 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     for (int y = 0; y < out.height; ++y)
       for (int x = 0; x < out.width; ++x) {
         const glm::vec4& acc = level0[std::size_t(y) * std::size_t(out.width) + std::size_t(x)];
-        if (!bandCovered(acc)) continue;  // background: black, alpha 0
+        if (!(acc.w > 0.0f)) continue;  // background: black, alpha 0
+        const glm::vec3 rgb = bandMean(acc);
         std::uint8_t* p = out.at(x, y);
-        p[0] = toUnorm8(acc.r);
-        p[1] = toUnorm8(acc.g);
-        p[2] = toUnorm8(acc.b);
+        p[0] = toUnorm8(rgb.r);
+        p[1] = toUnorm8(rgb.g);
+        p[2] = toUnorm8(rgb.b);
         p[3] = 255;
       }
     return out;
@@ -263,7 +264,7 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
   CompositeJob shape_;
   unsigned threads_;
   RenderStats* stats_;
-  std::vector<std::vector<glm::vec4>> levels_;  ///< per level: mean rgb, log2 sum of weights
+  std::vector<std::vector<glm::vec4>> levels_;  ///< per level: sum w_k c, sum w_k
 };
 
 }  // namespace

@@ -349,8 +349,8 @@ class GpuAccumulator final : public FrameAccumulator {
       gpu_.bandCollapse().bind(levels, out.view.get());
     }
     stats_->upload_s += t0.seconds();
-    // The accumulators start empty (kNoBandWeight) and every pass keeps them: the collapse
-    // reads them after the last.
+    // The accumulators start at zero and every pass keeps them: the collapse reads them after
+    // the last.
     const std::uint32_t flags =
         (first ? 0u : kLoadAccumulator) | kStoreAccumulator | kSkipEmptyTiles;
     const bool staged = gpu_.upload == FrameUpload::kStaged;
@@ -363,9 +363,7 @@ class GpuAccumulator final : public FrameAccumulator {
         imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
                      VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                      VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
-        VkClearColorValue empty{};
-        empty.float32[3] = kNoBandWeight;
-        for (Image& band : targets_->bands) recordClear(cmd, band.image.get(), empty);
+        for (Image& band : targets_->bands) recordClear(cmd, band.image.get(), VkClearColorValue{});
       }
       for (int k = 0; k < K; ++k)
         gpu_.stage.record(cmd, s.band_bindings[std::size_t(k)], params[std::size_t(k)], flags);

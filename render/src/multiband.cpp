@@ -40,8 +40,6 @@ float bandResamplingBlur(const PanoramaSpec& pano, const CameraModel& camera) {
   return std::max(0.0f, (4.0f * s * s - 1.0f) / 48.0f);
 }
 
-float bandExponent(int k) { return kFinestBandExponent / float(1 << k); }
-
 float bandMargin(const PanoramaSpec& level, const CameraModel& camera, int k) {
   if (k == 0) return 0.0f;
   // Frame pixels per level pixel at the frame's focal length (2 pi / W_k rad per pixel).
@@ -173,7 +171,8 @@ void quantise(const FloatImage& level, BandTexel* out) {
   auto* q = reinterpret_cast<std::int16_t*>(out);
   for (std::size_t j = 0; j < n; ++j) {
     const float v = std::clamp(level.v[j] * (1.0f / kBandRange), -1.0f, 1.0f);
-    q[j] = std::int16_t(std::lround(v * 32767.0f));
+    // Round half away from zero without lround (a library call per value: not vectorised).
+    q[j] = std::int16_t(v * 32767.0f + (v < 0.0f ? -0.5f : 0.5f));
   }
   for (std::size_t j = 3; j < n; j += 4) q[j] = 0;
 }
@@ -231,12 +230,12 @@ void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec&
         if (x0 < 0) x0 += coarse.width;
         if (x1 >= coarse.width) x1 -= coarse.width;
         const auto at = [&](int cx, int cy) {
-          return glm::vec3(c[std::size_t(cy) * std::size_t(coarse.width) + std::size_t(cx)]);
+          return bandMean(c[std::size_t(cy) * std::size_t(coarse.width) + std::size_t(cx)]);
         };
         const glm::vec3 top = glm::mix(at(x0, y0), at(x1, y0), tx);
         const glm::vec3 bottom = glm::mix(at(x0, y1), at(x1, y1), tx);
         glm::vec4& p = f[std::size_t(y) * std::size_t(fine.width) + std::size_t(x)];
-        p = glm::vec4(glm::vec3(p) + glm::mix(top, bottom, ty), p.w);
+        p = glm::vec4((bandMean(p) + glm::mix(top, bottom, ty)) * p.w, p.w);
       }
     }
   }

@@ -94,18 +94,23 @@ void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
                       const BandCompensation& compensation, float blur, const BandLayout& layout,
                       std::size_t slot, BandTexel* buffer);
 
-/// Band k's seam mask: a frame's weight is featherWeight^p_k, p_k = kFinestBandExponent /
-/// 2^k. A softmax over log feather weights with a temperature that doubles per band: the
-/// finest band follows the frame that sees a pixel best through a seam a few pixels wide, the
-/// coarsest (p = 1 / 2 at K = 5) averages more widely than feather.
-inline constexpr float kFinestBandExponent = 8.0f;
-float bandExponent(int k);
-/// Feather weights below this count as this (2^-120): a sample's log2 weight stays finite, so
-/// the running log-sum below never meets an infinity, and the frame's weight stays continuous.
-inline constexpr float kMinBandWeight = 0x1p-120f;
-/// log2 of the band weight of a sample of feather weight w: p_k log2(max(w, kMinBandWeight)).
-inline float bandLog2Weight(float feather_weight, float exponent) {
-  return exponent * std::log2(std::max(feather_weight, kMinBandWeight));
+/// Band k's seam mask: a frame's weight is featherWeight^p_k with p_k = 2^bandSquarings(k)
+/// = 8 / 2^k: a softmax over log feather weights whose temperature doubles per band. The
+/// finest band follows the frame that sees a pixel best through a seam a few pixels wide; band
+/// 3 weighs as feather does; the coarsest (p = 1 / 2 at K = 5) averages more widely than
+/// feather, which is what evens out exposure differences.
+inline constexpr int kFinestBandSquarings = 3;
+/// log2 p_k: squarings of the weight (negative: square roots).
+inline int bandSquarings(int k) { return kFinestBandSquarings - k; }
+/// featherWeight^p_k by repeated squaring or square roots (shaders/composite.comp's bandWeight,
+/// the same float operations), from max(w, 2^-(120 / max(p, 1))): the floor keeps every
+/// sample's weight a normal float (>= 2^-120), so a pixel that a frame covers never has a sum
+/// of weights of zero, and the weights stay continuous.
+inline float bandWeight(float feather_weight, int squarings) {
+  float v = std::max(feather_weight, std::ldexp(1.0f, -(120 >> std::max(squarings, 0))));
+  for (int i = 0; i < squarings; ++i) v *= v;
+  for (int i = 0; i > squarings; --i) v = std::sqrt(v);
+  return v;
 }
 /// Coarse levels also take samples up to this far outside a frame (level-0 frame pixels), at
 /// the weight floor, so that a coarse pixel whose centre lies just beyond the covered area
@@ -127,25 +132,16 @@ inline glm::vec2 levelCoordinate(glm::vec2 uv, glm::ivec2 frame, glm::ivec2 leve
   return (uv + 0.5f) * (glm::vec2(level) / glm::vec2(frame)) - 0.5f;
 }
 
-/// Running weighted mean of one panorama level pixel: rgb the mean of the samples so far,
-/// a = log2 of the sum of their weights (kNoBandWeight: none). The online softmax: no running
-/// maximum is needed because the sum is kept in the log domain.
-inline constexpr float kNoBandWeight = -1.0e30f;
-/// Adds a sample of colour c and log2 weight s (shaders/composite.comp's addBandSample: the
-/// same float operations).
-inline glm::vec4 addBandSample(glm::vec4 acc, glm::vec3 c, float s) {
-  const float m = std::max(acc.w, s);
-  const float ea = std::exp2(acc.w - m), es = std::exp2(s - m);
-  const float sum = ea + es;
-  return glm::vec4((glm::vec3(acc) * ea + c * es) / sum, m + std::log2(sum));
+/// A level pixel's running sums are those of feather: rgb = sum(w_k c), a = sum(w_k), w_k the
+/// band weight; its value is rgb / a (0 where a = 0: no sample).
+inline glm::vec3 bandMean(const glm::vec4& sums) {
+  return sums.w > 0.0f ? glm::vec3(sums) / sums.w : glm::vec3(0.0f);
 }
-/// True where a level pixel received a sample.
-inline bool bandCovered(const glm::vec4& acc) { return acc.w > 0.5f * kNoBandWeight; }
 
 /// The collapse (Burt-Adelson eq. 4): from the coarsest level down, level k's mean plus the
-/// bilinear EXPAND of the collapsed level k + 1 (wrapping in x: both projections span 360 deg
-/// of longitude; clamped in y), in place in `levels` (each level's sums as
-/// addBandSample leaves them, level sizes of levelPanorama). The result is level 0's rgb
+/// bilinear EXPAND of the collapsed level k + 1's means (wrapping in x: both projections span
+/// 360 deg of longitude; clamped in y), stored back as sums (times level k's sum of weights),
+/// in place in `levels` (level sizes of levelPanorama). The result is bandMean of level 0
 /// (clamped to [0, 1] on output); alpha from level 0's coverage. shaders/collapse.comp's math.
 void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec& pano);
 
