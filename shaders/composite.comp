@@ -97,10 +97,15 @@ vec3 sampleBand(vec2 uv, int layer) {
 }
 
 // featherWeight^p_k from its floor 2^-(120 / max(p, 1)): render::bandWeight.
+// Loops of constant length with selects, not loops to pc.bandSquarings: a loop of unknown
+// length in the pixel loop keeps the compiler from unrolling it, and the pixels' registers
+// spill (2.2x the feather pass's time on llvmpipe).
+const int kMaxBandSquarings = 3;  // render::kFinestBandSquarings
+const int kMaxBandRoots = 2;      // render::kMaxBandRoots
 float bandWeight(float w) {
   float v = max(w, ldexp(1.0, -(120 >> max(pc.bandSquarings, 0))));
-  for (int i = 0; i < pc.bandSquarings; ++i) v *= v;
-  for (int i = 0; i > pc.bandSquarings; --i) v = sqrt(v);
+  for (int i = 0; i < kMaxBandSquarings; ++i) v = i < pc.bandSquarings ? v * v : v;
+  for (int i = 0; i < kMaxBandRoots; ++i) v = i < -pc.bandSquarings ? sqrt(v) : v;
   return v;
 }
 

@@ -106,10 +106,12 @@ inline int bandSquarings(int k) { return kFinestBandSquarings - k; }
 /// the same float operations), from max(w, 2^-(120 / max(p, 1))): the floor keeps every
 /// sample's weight a normal float (>= 2^-120), so a pixel that a frame covers never has a sum
 /// of weights of zero, and the weights stay continuous.
+/// Square roots of the coarsest band (kMaxBands levels).
+inline constexpr int kMaxBandRoots = kMaxBands - 1 - kFinestBandSquarings;
 inline float bandWeight(float feather_weight, int squarings) {
   float v = std::max(feather_weight, std::ldexp(1.0f, -(120 >> std::max(squarings, 0))));
   for (int i = 0; i < squarings; ++i) v *= v;
-  for (int i = 0; i > squarings; --i) v = std::sqrt(v);
+  for (int i = 0; i < -squarings; ++i) v = std::sqrt(v);
   return v;
 }
 /// Coarse levels also take samples up to this far outside a frame (level-0 frame pixels), at
