@@ -1,6 +1,7 @@
 #include "ukfpano/render/multiband.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 
@@ -59,20 +60,26 @@ CameraModel marginCamera(const CameraModel& camera, float margin) {
 namespace {
 
 /// An RGBA float image, channels interleaved (the loops run over 4 w floats a row).
+/// Resized in place: the pyramid's images are thread-local scratch reused frame after frame (a
+/// fresh allocation per frame costs its page faults every time).
 struct FloatImage {
   int width = 0, height = 0;
   std::vector<float> v;
-  FloatImage(int w, int h) : width(w), height(h), v(std::size_t(w) * std::size_t(h) * 4) {}
+  void resize(int w, int h) {
+    width = w;
+    height = h;
+    v.resize(std::size_t(w) * std::size_t(h) * 4);
+  }
   float* row(int y) { return v.data() + std::size_t(y) * std::size_t(width) * 4; }
   const float* row(int y) const { return v.data() + std::size_t(y) * std::size_t(width) * 4; }
 };
 
 /// The centred binomial [1 3 3 1] / 8 at half the resolution along x then y (edges clamped):
 /// coarse pixel i takes fine pixels 2i - 1 .. 2i + 2.
-FloatImage reduce(const FloatImage& src) {
+void reduce(const FloatImage& src, FloatImage& tmp, std::vector<float>& padded, FloatImage& dst) {
   const int dw = levelSize(src.width, 1), dh = levelSize(src.height, 1);
-  FloatImage tmp(dw, src.height);
-  std::vector<float> padded(std::size_t(2 * dw + 2) * 4);
+  tmp.resize(dw, src.height);
+  padded.resize(std::size_t(2 * dw + 2) * 4);
   for (int y = 0; y < src.height; ++y) {
     // padded[j] = src[clamp(j - 1)]: the row with one clamped pixel before and enough after.
     const float* s = src.row(y);
@@ -87,7 +94,7 @@ FloatImage reduce(const FloatImage& src) {
         d[i * 4 + c] = (p[0] + 3.0f * p[4] + 3.0f * p[8] + p[12]) * 0.125f;
       }
   }
-  FloatImage dst(dw, dh);
+  dst.resize(dw, dh);
   const std::size_t n = std::size_t(dw) * 4;
   for (int i = 0; i < dh; ++i) {
     const float* r0 = tmp.row(std::clamp(2 * i - 1, 0, src.height - 1));
@@ -98,7 +105,6 @@ FloatImage reduce(const FloatImage& src) {
     for (std::size_t j = 0; j < n; ++j)
       d[j] = (r0[j] + 3.0f * r1[j] + 3.0f * r2[j] + r3[j]) * 0.125f;
   }
-  return dst;
 }
 
 /// Bilinear taps of fine pixel i in a coarse axis (expandCoordinate), clamped.
@@ -118,10 +124,10 @@ std::vector<Tap> clampedTaps(int fine, int coarse) {
 }
 
 /// fine -= EXPAND(coarse): bilinear upsampling to fine's size, edges clamped.
-void subtractExpanded(FloatImage& fine, const FloatImage& coarse) {
+void subtractExpanded(FloatImage& fine, const FloatImage& coarse, FloatImage& wide) {
   const std::vector<Tap> tx = clampedTaps(fine.width, coarse.width);
   const std::vector<Tap> ty = clampedTaps(fine.height, coarse.height);
-  FloatImage wide(fine.width, coarse.height);
+  wide.resize(fine.width, coarse.height);
   for (int y = 0; y < coarse.height; ++y) {
     const float* s = coarse.row(y);
     float* d = wide.row(y);
@@ -141,10 +147,12 @@ void subtractExpanded(FloatImage& fine, const FloatImage& coarse) {
   }
 }
 
-/// [a, 1 - 2a, a] along x then y, edges clamped (bandResamplingBlur); a = 0: src itself.
-FloatImage resamplingBlur(const FloatImage& src, float a) {
+/// [a, 1 - 2a, a] along x then y, edges clamped (bandResamplingBlur); a = 0: src itself, no
+/// copy.
+const FloatImage& resamplingBlur(const FloatImage& src, float a, FloatImage& tmp, FloatImage& dst) {
   if (a == 0.0f) return src;
-  FloatImage tmp(src.width, src.height), dst(src.width, src.height);
+  tmp.resize(src.width, src.height);
+  dst.resize(src.width, src.height);
   const float c0 = 1.0f - 2.0f * a;
   for (int y = 0; y < src.height; ++y) {
     const float* s = src.row(y);
@@ -184,9 +192,14 @@ void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
                       std::size_t slot, BandTexel* buffer) {
   UKFPANO_ENSURE(slot < layout.capacity);
   const int w = camera.width, h = camera.height;
-  std::vector<FloatImage> g;
-  g.reserve(std::size_t(layout.levels));
-  g.emplace_back(w, h);
+  struct Scratch {
+    std::array<FloatImage, kMaxBands> g;
+    FloatImage tmp, blurred, wide;
+    std::vector<float> padded;
+  };
+  thread_local Scratch scratch;
+  auto& g = scratch.g;
+  g[0].resize(w, h);
   const std::size_t n = std::size_t(w) * std::size_t(h) * 4;
   for (std::size_t j = 0; j < n; ++j) g[0].v[j] = float(rgba[j]) * (1.0f / 255.0f);
   if (compensation.enabled) {
@@ -201,9 +214,11 @@ void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
       }
     }
   }
-  for (int k = 1; k < layout.levels; ++k) g.push_back(reduce(g.back()));
-  for (int k = 0; k + 1 < layout.levels; ++k)
-    subtractExpanded(g[std::size_t(k)], resamplingBlur(g[std::size_t(k) + 1], blur));
+  for (std::size_t k = 1; k < std::size_t(layout.levels); ++k)
+    reduce(g[k - 1], scratch.tmp, scratch.padded, g[k]);
+  for (std::size_t k = 0; k + 1 < std::size_t(layout.levels); ++k)
+    subtractExpanded(g[k], resamplingBlur(g[k + 1], blur, scratch.tmp, scratch.blurred),
+                     scratch.wide);
   for (int k = 0; k < layout.levels; ++k)
     quantise(g[std::size_t(k)], buffer + layout.texel(k, slot));
 }
