@@ -159,6 +159,28 @@ TEST_F(CliRender, ExposureAutoCompensatesAndOffRendersTheFramesAsTheyAre) {
   EXPECT_NE(runCli("render --exposure on --cam x --rotations y --out z.png").exit_code, 0);
 }
 
+// --blend multiband streams batch by batch like the other blends (the same image as the
+// gathered render) and refuses, with one line and no file, what its collapse cannot do:
+// banded output and the growing video.
+TEST_F(CliRender, MultibandStreamsAndRefusesBandsAndVideo) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const std::string mb = "--blend multiband --exposure off";
+  const CliRun streamed = render(path("cam.mat"), path("streamed.png"), mb);
+  ASSERT_EQ(streamed.exit_code, 0) << streamed.output;
+  EXPECT_NE(streamed.output.find("multiband blend"), std::string::npos) << streamed.output;
+  const CliRun gathered = render(path("cam.mat"), path("gathered.png"), mb + " --gather");
+  ASSERT_EQ(gathered.exit_code, 0) << gathered.output;
+  const Rgba8Image a = media::readImage(path("streamed.png"));
+  EXPECT_GT(a.coveredPixels(), 0u);
+  EXPECT_TRUE(a.pixels == media::readImage(path("gathered.png")).pixels);
+  for (const std::string& extra : {std::string(" --banded"), " --video " + path("grow.mp4")}) {
+    const CliRun r = render(path("cam.mat"), path("refused.png"), mb + extra);
+    EXPECT_EQ(r.exit_code, 1) << extra << "\n" << r.output;
+    EXPECT_NE(r.output.find("ukfpano: error: --blend multiband"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("refused.png"))) << extra;
+  }
+}
+
 TEST_F(CliRender, CpuFlagRunsTheReferenceRenderer) {
   ASSERT_EQ(synth("--cpu").exit_code, 0);
   const CliRun r = render(path("cam.mat"), path("pano.tif"), "--cpu --projection cylindrical");
