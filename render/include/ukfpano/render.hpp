@@ -7,6 +7,7 @@
 #include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/render/geometry.hpp"
 #include "ukfpano/render/gpu_renderer.hpp"
+#include "ukfpano/render/multiband.hpp"
 #include "ukfpano/render/panorama.hpp"
 #include "ukfpano/render/photometric.hpp"
 #include "ukfpano/render/prefilter.hpp"

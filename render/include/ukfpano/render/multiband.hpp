@@ -8,7 +8,9 @@
 /// collapsed in panorama space (eq. 4). The GPU (shaders/composite.comp with kBlend 2,
 /// shaders/collapse.comp) and the CPU reference (cpu_renderer.cpp) run the same math from the
 /// same quantised pyramid texels.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <glm/glm.hpp>
 #include <span>

@@ -15,6 +15,9 @@ class BandCollapse {
  public:
   /// levels: the most band images a collapse binds (kMaxBands).
   BandCollapse(VkDevice device, std::uint32_t levels);
+  ~BandCollapse();
+  BandCollapse(const BandCollapse&) = delete;
+  BandCollapse& operator=(const BandCollapse&) = delete;
 
   /// One image of a level: its view and size.
   struct Level {
@@ -29,17 +32,13 @@ class BandCollapse {
   void record(VkCommandBuffer cmd) const;
 
  private:
+  /// Creation order, so destruction runs pipeline, then layout and pool (sets freed first).
   VkDevice device_;
   ComputePipeline layout_;
   PipelineHandle pipeline_;
   std::vector<Level> levels_;
   std::vector<VkDescriptorSet> sets_;  ///< one per dispatch, coarsest first; freed on rebind
   void release();
-
- public:
-  ~BandCollapse();
-  BandCollapse(const BandCollapse&) = delete;
-  BandCollapse& operator=(const BandCollapse&) = delete;
 };
 
 }  // namespace ukfpano::render
