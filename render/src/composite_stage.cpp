@@ -33,11 +33,11 @@ struct CompositePush {
   std::uint32_t entry_base;
   std::uint32_t tile_row_base;
   std::uint32_t tile_col_base;
-  float vignetting[4];      ///< a, b, c, vignettingScale(camera); kPhotometric only
-  std::uint32_t band_base;  ///< kBlend 2: first texel of the level (slot 0)
-  std::uint32_t band_size;  ///< kBlend 2: level frame width | height << 16
+  float vignetting[4];          ///< a, b, c, vignettingScale(camera); kPhotometric only
+  std::uint32_t band_base;      ///< kBlend 2: first texel of the level (slot 0)
+  std::uint32_t band_size;      ///< kBlend 2: level frame width | height << 16
   std::int32_t band_squarings;  ///< kBlend 2: log2 p_k, band weight featherWeight^p_k
-  float band_margin;        ///< kBlend 2: samples this far outside the frame (frame pixels)
+  float band_margin;            ///< kBlend 2: samples this far outside the frame (frame pixels)
 };
 static_assert(sizeof(CompositePush) == 128);
 

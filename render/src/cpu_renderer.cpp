@@ -189,8 +189,7 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     const int levels = bandCount(shape.camera.width, shape.camera.height);
     for (int k = 0; k < levels; ++k) {
       const PanoramaSpec p = levelPanorama(shape.pano, k);
-      levels_.emplace_back(std::size_t(p.width) * std::size_t(p.height),
-                           glm::vec4(0.0f));
+      levels_.emplace_back(std::size_t(p.width) * std::size_t(p.height), glm::vec4(0.0f));
     }
   }
 
