@@ -105,7 +105,7 @@ def test_bad_arrays_raise_clear_errors():
         ukfpano.render(frames[:, :100], R, camera=ukfpano.Camera(), device="cpu")
     with pytest.raises(ValueError, match="width: must be in"):
         ukfpano.render(frames, R, width=8, device="cpu")
-    with pytest.raises(ValueError, match="blend: must be feather or latest"):
+    with pytest.raises(ValueError, match="blend: must be feather, latest or multiband"):
         ukfpano.render(frames, R, blend="max", device="cpu")
     with pytest.raises(ValueError, match="device: must be None, 'cpu'"):
         ukfpano.render(frames, R, device="gpu")
