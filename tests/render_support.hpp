@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <memory>
 #include <random>
@@ -139,6 +140,21 @@ inline ImageAgreement compareImages(const Rgba8Image& a, const Rgba8Image& b) {
     if (m <= 1) ++r.within_one;
   }
   return r;
+}
+
+/// PSNR of a against b (8-bit levels) over the pixels both cover (alpha non-zero in both).
+inline double psnrCovered(const Rgba8Image& a, const Rgba8Image& b) {
+  double se = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); i += 4) {
+    if (!a.pixels[i + 3] || !b.pixels[i + 3]) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(a.pixels[i + c]) - double(b.pixels[i + c]);
+      se += d * d;
+    }
+    n += 3;
+  }
+  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
 }
 
 }  // namespace ukfpano::test

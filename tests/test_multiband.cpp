@@ -19,21 +19,6 @@ using namespace render;  // NOLINT(google-build-using-namespace)
 
 constexpr float kDeg = 3.14159265f / 180.0f;
 
-/// PSNR of a against b over the pixels both cover (8-bit levels).
-double psnrCovered(const Rgba8Image& a, const Rgba8Image& b) {
-  double se = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.pixels.size(); i += 4) {
-    if (!a.pixels[i + 3] || !b.pixels[i + 3]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = double(a.pixels[i + c]) - double(b.pixels[i + c]);
-      se += d * d;
-    }
-    n += 3;
-  }
-  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
-}
-
 const Rgba8Image& world() {
   static const Rgba8Image w = sim::proceduralWorld(1024);
   return w;
@@ -66,7 +51,7 @@ TEST(Multiband, OneFrameReproducesItsFeatherRender) {
     const Rgba8Image multi =
         renderCpu(test::jobOf(pano, cam, Blend::kMultiband, frames, {R}), {0, 0, 2048, 1024});
     EXPECT_EQ(multi.coveredPixels(), feather.coveredPixels());
-    const double psnr = psnrCovered(multi, feather);
+    const double psnr = test::psnrCovered(multi, feather);
     std::printf("one frame: multiband against feather %.2f dB\n", psnr);
     // Measured 2026-12-18: 41.05 and 42.32 dB (each band is resampled at its panorama level;
     // without the resampling blur of bandResamplingBlur, 36.12 and 47.49; with one band, 72).

@@ -219,21 +219,6 @@ TEST(Compensation, IdentityModelRendersTheSameBitsAsNone) {
   test::expectNoValidationMessages();
 }
 
-/// PSNR of a against b over the pixels both cover.
-double psnrCovered(const Rgba8Image& a, const Rgba8Image& b) {
-  double se = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.pixels.size(); i += 4) {
-    if (!a.pixels[i + 3] || !b.pixels[i + 3]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = double(a.pixels[i + c]) - double(b.pixels[i + c]);
-      se += d * d;
-    }
-    n += 3;
-  }
-  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
-}
-
 // Compensating with the model that perturbed the frames brings the panorama back to the clean
 // frames' (up to the 8-bit rounding of the perturbed frames and the clipped highlights);
 // without it the panorama is far off.
@@ -249,9 +234,9 @@ TEST(Compensation, TheTrueModelUndoesThePerturbation) {
   const Rgba8Image reference =
       renderCpu(test::jobOf({1024, 512}, cam, Blend::kFeather, clean, R), {0, 0, 1024, 512});
   CompositeJob job = test::jobOf({1024, 512}, cam, Blend::kFeather, dim, R);
-  const double uncompensated = psnrCovered(renderCpu(job, job.fullRegion()), reference);
+  const double uncompensated = test::psnrCovered(renderCpu(job, job.fullRegion()), reference);
   setPhotometric(job, model);
-  const double compensated = psnrCovered(renderCpu(job, job.fullRegion()), reference);
+  const double compensated = test::psnrCovered(renderCpu(job, job.fullRegion()), reference);
   std::printf("PSNR against the clean frames' panorama: %.2f dB uncompensated, %.2f compensated\n",
               uncompensated, compensated);
   // Measured 2026-12-17: 56.31 dB compensated, 15.74 dB uncompensated.
