@@ -22,7 +22,11 @@ add_subdirectory(render)
 add_subdirectory(align)
 add_subdirectory(media)
 add_subdirectory(sim)
-add_subdirectory(bench)
+# The harnesses behind `ukfpano bench`: for the program, the micro-benchmarks and the tests that
+# score with them (the sanitizer build has none of these).
+if(UKFPANO_BUILD_CLI OR UKFPANO_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
 if(UKFPANO_BUILD_CLI)
   add_subdirectory(apps)
 endif()

@@ -5,6 +5,14 @@
 #   UKFPANO_FUZZ      also the libFuzzer targets of tests/fuzz (scripts/fuzz.sh, clang only),
 #                     with the libraries they reach instrumented for coverage there.
 set(UKFPANO_SANITIZE "" CACHE STRING "sanitizers for every ukfpano target, e.g. address,undefined")
+# The numeric libraries (Eigen and Ceres code: no parsing, no pointer arithmetic of their own)
+# keep UndefinedBehaviorSanitizer's arithmetic checks (overflow, shifts, division, float casts,
+# bounds, enums) but not its pointer checks, which AddressSanitizer covers there (null and
+# out-of-bounds access) and which double clang's time on Eigen code (filter: 48 -> 27 s).
+# core, io and media, the parsers and I/O the fuzz targets reach, keep every check.
+set(UKFPANO_UBSAN_ARITHMETIC_ONLY filter render align sim bench)
+set(UKFPANO_UBSAN_POINTER_CHECKS
+  alignment,null,object-size,nonnull-attribute,returns-nonnull-attribute,pointer-overflow)
 option(UKFPANO_FUZZ "build the libFuzzer targets in tests/fuzz (clang)" OFF)
 
 function(ukfpano_warnings target)
@@ -32,6 +40,9 @@ function(ukfpano_library name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)
   ukfpano_warnings(ukfpano_${name})
+  if(name IN_LIST UKFPANO_UBSAN_ARITHMETIC_ONLY AND UKFPANO_SANITIZE MATCHES "undefined")
+    target_compile_options(ukfpano_${name} PRIVATE -fno-sanitize=${UKFPANO_UBSAN_POINTER_CHECKS})
+  endif()
   # Unity build: each batch parses Eigen, OpenCV and Ceres once (CI builds everything twice).
   # A file whose anonymous-namespace types end up in a class of the batch opts out with
   # SKIP_UNITY_BUILD_INCLUSION; helpers two files need live in one private header instead.

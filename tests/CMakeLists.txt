@@ -174,16 +174,20 @@ ukfpano_tests(test_imu_to_camera LABELS unit slow FILTER "ImuToCameraEstimate.Re
 ukfpano_tests(test_imu_to_camera LABELS unit dataset slow
   FILTER "ImuToCameraFrames.*:ImuToCameraKarma.*")
 
-ukfpano_test(test_registration LIBS ukfpano::align ukfpano::sim ukfpano_bench)
+ukfpano_test(test_registration LIBS ukfpano::align ukfpano::sim)
 # Under the sanitizers the zoom refusal and the thread-count sweep take 18 and 9 s of the
 # registration's 60: they run in the release stage, the refinement itself in both.
 ukfpano_tests(test_registration LABELS unit
-  FILTER "-RegistrationSet8.*:FrameAgreement.True*:Registration.ZoomingFrames*:Registration.IsDeterministic*")
+  FILTER "-FrameAgreement.True*:Registration.ZoomingFrames*:Registration.IsDeterministic*")
 ukfpano_tests(test_registration LABELS unit slow
   FILTER "Registration.ZoomingFrames*:Registration.IsDeterministic*")
 ukfpano_tests(test_registration LABELS unit slow FILTER "FrameAgreement.True*")
-ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.SharedFixture*")
-ukfpano_tests(test_registration LABELS unit dataset slow FILTER "RegistrationSet8.TenHertz*")
+# The set-8 targets score with the bench harness (bench/), built with the program or the
+# benchmarks; every one of them is slow.
+if(TARGET ukfpano_bench)
+  ukfpano_test(test_registration_set8 LIBS ukfpano::align ukfpano::sim ukfpano_bench)
+  ukfpano_tests(test_registration_set8 LABELS unit dataset slow)
+endif()
 ukfpano_test(test_frame_digest LIBS ukfpano::align ukfpano::sim)
 # Two batched-digest tests run the same batching: the time-offset one (9 s under the
 # sanitizers) in the release stage only.
@@ -221,7 +225,7 @@ if(UKFPANO_BUILD_CLI)
 endif()
 ukfpano_test(test_bad_inputs LIBS ukfpano::media ukfpano::opencv PkgConfig::MATIO_TESTS)
 ukfpano_needs_cli(test_bad_inputs)
-# The loader sweep runs in-process (under the sanitizers too); the command sweep, 450 runs of
+# The loader sweep runs in-process (under the sanitizers too); the command sweep, 200 runs of
 # the program, is the CLI's contract (one line, exit 2, no output) and runs in Release only:
 # under the sanitizers it took 124 s of the stage's 350 test-seconds.
 ukfpano_tests(test_bad_inputs LABELS unit FILTER "-EveryCommand/BadCommandInputs.*")

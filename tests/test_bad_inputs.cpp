@@ -5,6 +5,7 @@
 /// case must give one error line naming the file, exit code 2, and no output file.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -213,6 +214,9 @@ struct Variant {
   std::string name;
   std::function<void(const fs::path&)> write;  ///< empty: the file does not exist
   std::string problem;                         ///< a phrase the message must contain
+  /// Found while the data streams, after earlier frames went on: the command has started its
+  /// work (and may have opened its output) when this one fails.
+  bool mid_stream = false;
 };
 
 std::vector<Variant> variants(Kind k, const fs::path& scratch) {
@@ -350,7 +354,8 @@ std::vector<Variant> variants(Kind k, const fs::path& scratch) {
       mat("huge declared dimensions", copyOf(regressions / "mat_dims_tag_1p6_gb.mat5"), "");
       // Structure intact, zlib data damaged past what opening inflates: found mid-stream, by
       // the frame that is being inflated, after earlier frames were delivered.
-      mat("corrupt compressed frames", writeCorruptCamMat, "corrupt compressed data in frame");
+      v.push_back({"corrupt compressed frames", writeCorruptCamMat,
+                   "corrupt compressed data in frame", true});
       break;
     case Kind::kRotationCsv:
     case Kind::kImuCsv: {
@@ -678,12 +683,30 @@ std::vector<CommandInput> commandInputs() {
 
 class BadCommandInputs : public BadInputs, public ::testing::WithParamInterface<CommandInput> {};
 
+/// The variants a command runs. The first command of commandInputs() that reads a kind runs
+/// every variant of it; a later one, a variant per way a load fails (the file cannot be
+/// opened, its content is not the format, it ends early) and every variant found mid-stream.
+/// A loader throws the same InputError for every variant it refuses, and each command turns it
+/// into its one line at one place, so what differs between commands is when they load: before
+/// any work, or while the frames stream. The whole table runs through the loaders in-process
+/// (BadInputs.EveryLoaderRefusesEveryBadVariantWithAnInputError), under the sanitizers too.
+std::vector<Variant> commandVariants(const CommandInput& c, std::vector<Variant> all) {
+  const std::vector<CommandInput> commands = commandInputs();
+  const auto first = std::find_if(commands.begin(), commands.end(),
+                                  [&](const CommandInput& o) { return o.kind == c.kind; });
+  if (first->command == c.command && first->option == c.option) return all;
+  std::erase_if(all, [](const Variant& v) {
+    return !v.mid_stream && v.name != "missing" && v.name != "garbage" && v.name != "truncated";
+  });
+  return all;
+}
+
 TEST_P(BadCommandInputs, GiveOneErrorLineExitTwoAndNoOutput) {
   writeGoodInputs();
   const CommandInput& c = GetParam();
   {
     const std::vector<Variant> all =
-        variants(c.kind, dir_ / (std::string("scratch_") + kindName(c.kind)));
+        commandVariants(c, variants(c.kind, dir_ / (std::string("scratch_") + kindName(c.kind))));
     RecordProperty("runs", int(all.size()));  // summed, the figure docs/robustness.md states
     for (const Variant& v : all) {
       const fs::path bad_file = bad(c.kind, v);

@@ -45,7 +45,20 @@ struct NearestTwo {
   }
 };
 
-/// Offers the Hamming distances from `query` to train rows [first, last).
+/// Offers the Hamming distances from `query` to train rows [first, last) of `Words` 64-bit
+/// words each: a count known at compile time unrolls the loop (ORB's 256 bits: 4 words).
+template <int Words>
+inline void nearestBinaryRows(const std::uint64_t* query, const std::uint64_t* train, int words,
+                              int first, int last, NearestTwo& n) {
+  const int count = Words > 0 ? Words : words;
+  for (int t = first; t < last; ++t) {
+    const std::uint64_t* d = train + std::size_t(t) * std::size_t(count);
+    int dist = 0;
+    for (int w = 0; w < count; ++w) dist += std::popcount(query[w] ^ d[w]);
+    if (dist < n.second) n.offer(dist, t);
+  }
+}
+
 /// Debian's OpenCV counts bits without the POPCNT instruction (8.8 ms per million 32-byte
 /// distances on this project's CI machines, against 1.4 ms with it): this loop is cloned for
 /// POPCNT and picked at run time, with the portable version as the fallback.
@@ -53,12 +66,10 @@ __attribute__((target_clones("popcnt", "default"))) void nearestBinary(const std
                                                                        const std::uint64_t* train,
                                                                        int words, int first,
                                                                        int last, NearestTwo& n) {
-  for (int t = first; t < last; ++t) {
-    const std::uint64_t* d = train + std::size_t(t) * std::size_t(words);
-    int dist = 0;
-    for (int w = 0; w < words; ++w) dist += std::popcount(query[w] ^ d[w]);
-    if (dist < n.second) n.offer(dist, t);
-  }
+  if (words == 4)
+    nearestBinaryRows<4>(query, train, words, first, last, n);
+  else
+    nearestBinaryRows<0>(query, train, words, first, last, n);
 }
 
 /// The same for float descriptors, squared L2.

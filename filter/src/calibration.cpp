@@ -35,23 +35,36 @@ std::vector<double> viconAngularSpeed(const RotationLog& v) {
   return speed;
 }
 
-double interpolateSeries(const std::vector<double>& t, const std::vector<double>& y, double at) {
-  if (at < t.front() || at > t.back()) return std::numeric_limits<double>::quiet_NaN();
-  const auto it = std::upper_bound(t.begin(), t.end(), at);
-  if (it == t.end()) return y.back();
-  const std::size_t hi = static_cast<std::size_t>(it - t.begin());
-  if (hi == 0) return y.front();
-  const double s = (at - t[hi - 1]) / (t[hi] - t[hi - 1]);
-  return (1.0 - s) * y[hi - 1] + s * y[hi];
-}
+/// Linear interpolation of the sorted series (t, y), by a cursor: queries that move in small
+/// steps (a sorted grid shifted by a lag) cost O(1) each instead of a binary search. The
+/// cursor `hi` ends as the first index with t[hi] > at, as std::upper_bound would give.
+class SeriesInterpolator {
+ public:
+  SeriesInterpolator(const std::vector<double>& t, const std::vector<double>& y) : t_(t), y_(y) {}
+  double operator()(double at) {
+    if (at < t_.front() || at > t_.back()) return std::numeric_limits<double>::quiet_NaN();
+    while (hi_ < t_.size() && t_[hi_] <= at) ++hi_;
+    while (hi_ > 0 && t_[hi_ - 1] > at) --hi_;
+    if (hi_ == t_.size()) return y_.back();
+    if (hi_ == 0) return y_.front();
+    const double s = (at - t_[hi_ - 1]) / (t_[hi_] - t_[hi_ - 1]);
+    return (1.0 - s) * y_[hi_ - 1] + s * y_[hi_];
+  }
+
+ private:
+  const std::vector<double>& t_;
+  const std::vector<double>& y_;
+  std::size_t hi_ = 0;
+};
 
 double correlationAt(const std::vector<double>& grid_t, const std::vector<double>& gyro_speed,
                      const std::vector<double>& vicon_t, const std::vector<double>& vicon_speed,
                      double lag) {
+  SeriesInterpolator vicon_at(vicon_t, vicon_speed);
   double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < grid_t.size(); ++i) {
-    const double b = interpolateSeries(vicon_t, vicon_speed, grid_t[i] + lag);
+    const double b = vicon_at(grid_t[i] + lag);
     const double a = gyro_speed[i];
     if (!std::isfinite(a) || !std::isfinite(b)) continue;
     sa += a;
