@@ -157,4 +157,28 @@ inline double psnrCovered(const Rgba8Image& a, const Rgba8Image& b) {
   return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
 }
 
+/// PSNR of `pano` against `reference` (the same size) over the pixels both cover, after one
+/// least-squares gain per channel on `pano`: the overall exposure is a gauge, like the heading.
+inline double psnrGainFitted(const Rgba8Image& pano, const Rgba8Image& reference) {
+  double pr[3] = {}, pp[3] = {};
+  for (std::size_t i = 0; i < pano.pixels.size(); i += 4) {
+    if (!pano.pixels[i + 3] || !reference.pixels[i + 3]) continue;
+    for (int c = 0; c < 3; ++c) {
+      pr[c] += double(pano.pixels[i + c]) * reference.pixels[i + c];
+      pp[c] += double(pano.pixels[i + c]) * pano.pixels[i + c];
+    }
+  }
+  double se = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < pano.pixels.size(); i += 4) {
+    if (!pano.pixels[i + 3] || !reference.pixels[i + 3]) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = pr[c] / pp[c] * pano.pixels[i + c] - reference.pixels[i + c];
+      se += d * d;
+    }
+    n += 3;
+  }
+  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
+}
+
 }  // namespace ukfpano::test

@@ -90,30 +90,6 @@ TEST(Multiband, SeamAtPlusMinus180DegreesDoesNotShow) {
   EXPECT_LE(a.max_diff, kMaxSeamDifference);
 }
 
-/// PSNR of `pano` against `reference` over the pixels both cover, after one gain per channel
-/// (least squares): an overall exposure is not an error.
-double psnrGainFitted(const Rgba8Image& pano, const Rgba8Image& reference) {
-  double pr[3] = {}, pp[3] = {};
-  for (std::size_t i = 0; i < pano.pixels.size(); i += 4) {
-    if (!pano.pixels[i + 3] || !reference.pixels[i + 3]) continue;
-    for (int c = 0; c < 3; ++c) {
-      pr[c] += double(pano.pixels[i + c]) * reference.pixels[i + c];
-      pp[c] += double(pano.pixels[i + c]) * pano.pixels[i + c];
-    }
-  }
-  double se = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < pano.pixels.size(); i += 4) {
-    if (!pano.pixels[i + 3] || !reference.pixels[i + 3]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = pr[c] / pp[c] * pano.pixels[i + c] - reference.pixels[i + c];
-      se += d * d;
-    }
-    n += 3;
-  }
-  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
-}
-
 // Frames whose exposures differ (gains 0.7 to 1.4, no compensation): against the panorama of
 // the same frames at one exposure, multi-band blending spreads each exposure step over a
 // wider transition in the coarse bands than feather and is closer.
@@ -131,9 +107,9 @@ TEST(Multiband, RemovesAnExposureStepBetterThanFeather) {
   const PanoramaSpec pano{1024, 512};
   const Region all{0, 0, 1024, 512};
   const Rgba8Image reference = renderCpu(test::jobOf(pano, cam, Blend::kFeather, clean, R), all);
-  const double feather = psnrGainFitted(
+  const double feather = test::psnrGainFitted(
       renderCpu(test::jobOf(pano, cam, Blend::kFeather, stepped, R), all), reference);
-  const double multi = psnrGainFitted(
+  const double multi = test::psnrGainFitted(
       renderCpu(test::jobOf(pano, cam, Blend::kMultiband, stepped, R), all), reference);
   std::printf("exposure steps against one exposure: feather %.2f dB, multiband %.2f dB\n", feather,
               multi);

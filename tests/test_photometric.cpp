@@ -396,30 +396,6 @@ TEST(PhotometricEstimate, GridLeavesClippedBlocksOut) {
   EXPECT_TRUE(std::isnan(d.photometric_grid[0][3]));
 }
 
-/// PSNR over the pixels `pano` covers against `world` (its size), after fitting one gain per
-/// channel (least squares): the overall exposure is a gauge like the heading.
-double psnrGainFitted(const Rgba8Image& pano, const Rgba8Image& world) {
-  double pw[3] = {}, pp[3] = {};
-  for (std::size_t i = 0; i < pano.pixels.size(); i += 4) {
-    if (!pano.pixels[i + 3]) continue;
-    for (int c = 0; c < 3; ++c) {
-      pw[c] += double(pano.pixels[i + c]) * world.pixels[i + c];
-      pp[c] += double(pano.pixels[i + c]) * pano.pixels[i + c];
-    }
-  }
-  double se = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < pano.pixels.size(); i += 4) {
-    if (!pano.pixels[i + 3]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = pw[c] / pp[c] * pano.pixels[i + c] - world.pixels[i + c];
-      se += d * d;
-    }
-    n += 3;
-  }
-  return 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
-}
-
 /// The workload: synth frames of Vicon set 8 at 10 Hz (supersample 4, as `synth`
 /// makes them), rendered with the Vicon rotations at 2048 x 1024 (feather, the default
 /// prefilter), PSNR against the area-resized world after one gain per channel.
@@ -468,8 +444,8 @@ class Set8Exposure : public ::testing::Test {
     r.off = stitch(gpu, sharpened, cam_, log_, so);
     so.photometric = r.estimate.model;
     r.on = stitch(gpu, sharpened, cam_, log_, so);
-    r.psnr_off_db = psnrGainFitted(r.off, world_small_);
-    r.psnr_auto_db = psnrGainFitted(r.on, world_small_);
+    r.psnr_off_db = test::psnrGainFitted(r.off, world_small_);
+    r.psnr_auto_db = test::psnrGainFitted(r.on, world_small_);
     return r;
   }
 
@@ -512,8 +488,8 @@ TEST_F(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
   sim::applyPhotometric(dim, cam_, truth);
   const Rendered perturbed = renderBoth(dim);
   writeFigures("exposure_perturbed", perturbed);
-  const double restored_db = psnrGainFitted(perturbed.on, clean.off);
-  const double unrestored_db = psnrGainFitted(perturbed.off, clean.off);
+  const double restored_db = test::psnrGainFitted(perturbed.on, clean.off);
+  const double unrestored_db = test::psnrGainFitted(perturbed.off, clean.off);
   float lo = 10, hi = 0;
   for (const glm::vec3& g : truth.gains) lo = std::min(lo, g.r), hi = std::max(hi, g.r);
   const double gain_error = worstGainError(perturbed.estimate.model.gains, truth.gains);
@@ -561,7 +537,7 @@ TEST_F(Set8Exposure, MultibandMeetsTheTargetsAgainstFeather) {
                              .blend = b == 0 ? Blend::kFeather : Blend::kMultiband,
                              .time_offset_s = 0.0};
       (b == 0 ? r.off : r.on) = stitch(gpu, sharpened, cam_, log_, so);
-      psnr[set][b] = psnrGainFitted(b == 0 ? r.off : r.on, world_small_);
+      psnr[set][b] = test::psnrGainFitted(b == 0 ? r.off : r.on, world_small_);
     }
     writeFigures(set == 0 ? "multiband_clean" : "multiband_perturbed", r, "feather", "multiband");
   }
