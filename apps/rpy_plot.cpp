@@ -3,12 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "ukfpano/filter/evaluation.hpp"
-#include "ukfpano/io/atomic_file.hpp"
-#include "ukfpano/io/errors.hpp"
+#include "ukfpano/media/image_file.hpp"
 
 namespace ukfpano::app {
 namespace {
@@ -123,16 +121,10 @@ void writeRpyPlot(const std::filesystem::path& path, const std::string& title,
   cv::putText(img, "time (s)", {kLeft + plot_w / 2 - 30, height - 10}, cv::FONT_HERSHEY_SIMPLEX,
               0.5, {0, 0, 0}, 1, cv::LINE_AA);
 
-  std::vector<uchar> bytes;
-  const std::string ext = path.extension().string().empty() ? ".png" : path.extension().string();
-  bool ok = false;
-  try {
-    ok = cv::imencode(ext, img, bytes);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) throw io::InputError(path.string(), "cannot encode a plot as '" + ext + "'");
-  io::writeTextAtomically(path, std::string(bytes.begin(), bytes.end()));
+  Rgba8Image rgba(img.cols, img.rows);
+  cv::cvtColor(img, cv::Mat(rgba.height, rgba.width, CV_8UC4, rgba.pixels.data()),
+               cv::COLOR_BGR2RGBA);
+  media::writeImage(path, rgba);
 }
 
 }  // namespace ukfpano::app

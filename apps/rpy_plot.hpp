@@ -20,7 +20,8 @@ struct PlotSeries {
 double headingRad(const std::optional<Metrics>& m);
 
 /// Three stacked panels (roll, pitch, yaw in degrees against seconds from `t0`), one colour
-/// per series with a legend; written atomically as PNG (or any OpenCV format by extension).
+/// per series with a legend; written atomically as PNG, JPEG or TIFF by extension
+/// (media::writeImage, which refuses any other).
 void writeRpyPlot(const std::filesystem::path& path, const std::string& title,
                   const std::vector<PlotSeries>& series, double t0);
 

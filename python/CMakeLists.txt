@@ -34,6 +34,9 @@ target_compile_options(nanobind-static PRIVATE -w)
 # EXCLUDE_FROM_ALL: `cmake --install` installs what it did without the module (README);
 # scikit-build-core asks for the component by name.
 install(TARGETS ukfpano_python LIBRARY DESTINATION ukfpano COMPONENT python EXCLUDE_FROM_ALL)
+# media loads OpenCV's image and video codecs from beside the module (media/CMakeLists.txt).
+install(TARGETS ukfpano_codecs_module LIBRARY DESTINATION ukfpano COMPONENT python
+  EXCLUDE_FROM_ALL)
 install(FILES ukfpano/__init__.py DESTINATION ukfpano COMPONENT python EXCLUDE_FROM_ALL)
 # Type stubs from the installed module, so editors complete it (nanobind's stubgen).
 nanobind_add_stub(ukfpano_python_stub INSTALL_TIME

@@ -119,7 +119,7 @@ ukfpano_test(test_loaders LIBS PkgConfig::MATIO_TESTS)
 ukfpano_tests(test_loaders LABELS unit)
 ukfpano_test(test_cam_stream LIBS PkgConfig::MATIO_TESTS)
 ukfpano_tests(test_cam_stream LABELS unit)
-ukfpano_test(test_frame_source LIBS ukfpano::media ukfpano::opencv)
+ukfpano_test(test_frame_source LIBS ukfpano::media ukfpano::opencv_codecs)
 ukfpano_tests(test_frame_source LABELS unit FILTER "-FrameSourceKarma.*")
 ukfpano_tests(test_frame_source LABELS unit dataset FILTER "FrameSourceKarma.*")
 ukfpano_test(test_gpmf)
@@ -165,7 +165,8 @@ ukfpano_tests(test_alignment LABELS unit slow
 ukfpano_tests(test_alignment LABELS unit dataset slow
   FILTER "TimeAlignment.RecoversKnownOffsetsOnViconSets")
 
-ukfpano_test(test_imu_to_camera LIBS ukfpano::align ukfpano::media ukfpano::sim ukfpano::opencv)
+ukfpano_test(test_imu_to_camera LIBS ukfpano::align ukfpano::media ukfpano::sim
+  ukfpano::opencv_codecs)
 # The estimate from synthesised frames, karma's and the exact-pairs sweep take 18-32 s each
 # under the sanitizers: slow, so they run once, in the release stage.
 ukfpano_tests(test_imu_to_camera LABELS unit
@@ -208,8 +209,8 @@ if(UKFPANO_BUILD_CLI)
     FILTER "-Cli.EstimateOnRealDataReportsFaultsAndAccuracy:Cli.DemoRunsWithoutInputFiles")
   ukfpano_tests(test_cli LABELS cli slow FILTER "Cli.DemoRunsWithoutInputFiles")
   ukfpano_tests(test_cli LABELS cli dataset FILTER "Cli.EstimateOnRealDataReportsFaultsAndAccuracy")
-  ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim ukfpano::opencv
-    PkgConfig::MATIO_TESTS)
+  ukfpano_test(test_cli_render LIBS ukfpano::render ukfpano::media ukfpano::sim
+    ukfpano::opencv_codecs PkgConfig::MATIO_TESTS)
   add_dependencies(test_cli_render ukfpano)
   ukfpano_tests(test_cli_render LABELS cli gpu
     FILTER "-CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt:CliRender.RunGoesFromRawImuAndFramesToAPanorama:CliRender.RunRefusesLensOutWhenTheLensIsGiven:CliRender.RefineWrites*:CliRender.AlignFindsTheAxesOfAnImuMountedTurned:CliRender.AlignWarnsWhenThePanLeavesTheImuAxesOpen:CliRender.Karma*")
@@ -223,7 +224,7 @@ if(UKFPANO_BUILD_CLI)
   ukfpano_tests(test_cli_render LABELS cli gpu dataset slow
     FILTER "CliRender.AlignReportsTheFixtureOffsetAndRenderUsesIt")
 endif()
-ukfpano_test(test_bad_inputs LIBS ukfpano::media ukfpano::opencv PkgConfig::MATIO_TESTS)
+ukfpano_test(test_bad_inputs LIBS ukfpano::media ukfpano::opencv_codecs PkgConfig::MATIO_TESTS)
 ukfpano_needs_cli(test_bad_inputs)
 # The loader sweep runs in-process (under the sanitizers too); the command sweep, 200 runs of
 # the program, is the CLI's contract (one line, exit 2, no output) and runs in Release only:

@@ -3,11 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags: the calls go through opencv_codecs.hpp
 #include <opencv2/imgproc.hpp>
 
 #include "extension.hpp"
 #include "image_header.hpp"
+#include "opencv_codecs.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -30,7 +31,7 @@ Rgba8Image readImage(const std::filesystem::path& path) {
   readImageHeader(path);  // refuses what is not PNG/JPEG/TIFF or too large, before decoding
   cv::Mat img;
   try {
-    img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+    img = detail::openCvCodecs().imread(path.string(), cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
     throw io::InputError(path.string(), std::string("cannot decode: ") + e.what());
   }
@@ -74,13 +75,12 @@ void writeImage(const std::filesystem::path& path, const Rgba8Image& image, int 
   }
   cv::Mat converted;
   cv::cvtColor(wrap(image), converted, cv::COLOR_RGBA2BGRA);
-  std::vector<int> params;
   io::writeAtomically(path, [&](const std::filesystem::path& tmp) {
     // OpenCV picks the encoder from the extension, so the temporary keeps it.
     const std::filesystem::path named = tmp.string() + ext;
     bool ok = false;
     try {
-      ok = cv::imwrite(named.string(), converted, params);
+      ok = detail::openCvCodecs().imwrite(named.string(), converted);
     } catch (const cv::Exception& e) {
       std::filesystem::remove(named);
       throw io::InputError(path.string(), std::string("cannot encode image: ") + e.what());

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "opencv_codecs.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/errors.hpp"
 
@@ -13,7 +14,7 @@ namespace ukfpano::media {
 struct VideoFile::Impl {
   std::filesystem::path path, tmp;
   int width, height;
-  cv::VideoWriter writer;
+  std::unique_ptr<detail::VideoWriter> writer;
   cv::Mat bgr, resized;
   bool closed = false;
 };
@@ -25,9 +26,9 @@ VideoFile::VideoFile(const std::filesystem::path& path, int width, int height, d
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
   int fourcc;
   if (ext == ".mp4" || ext == ".m4v" || ext == ".mov")
-    fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    fourcc = detail::fourcc('m', 'p', '4', 'v');
   else if (ext == ".avi")
-    fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+    fourcc = detail::fourcc('M', 'J', 'P', 'G');
   else
     throw io::InputError(path.string(), "unsupported video type (use .mp4 or .avi)");
   impl_->path = path;
@@ -36,8 +37,9 @@ VideoFile::VideoFile(const std::filesystem::path& path, int width, int height, d
       path.parent_path() / (path.stem().string() + ".tmp." + std::to_string(::getpid()) + ext);
   impl_->width = width;
   impl_->height = height;
-  impl_->writer.open(impl_->tmp.string(), cv::CAP_FFMPEG, fourcc, fps, cv::Size(width, height));
-  if (!impl_->writer.isOpened())
+  impl_->writer = detail::openCvCodecs().openWriter(impl_->tmp.string(), cv::CAP_FFMPEG, fourcc,
+                                                    fps, cv::Size(width, height));
+  if (!impl_->writer->isOpened())
     throw io::InputError(path.string(),
                          "cannot open a video writer (OpenCV without FFmpeg, or "
                          "the folder is not writable)");
@@ -45,7 +47,7 @@ VideoFile::VideoFile(const std::filesystem::path& path, int width, int height, d
 
 VideoFile::~VideoFile() {
   if (!impl_->closed) {
-    impl_->writer.release();
+    impl_->writer->release();
     std::error_code ec;
     std::filesystem::remove(impl_->tmp, ec);
   }
@@ -58,15 +60,15 @@ void VideoFile::write(const Rgba8Image& frame) {
   if (frame.width != impl_->width || frame.height != impl_->height) {
     cv::resize(impl_->bgr, impl_->resized, cv::Size(impl_->width, impl_->height), 0, 0,
                cv::INTER_AREA);
-    impl_->writer.write(impl_->resized);
+    impl_->writer->write(impl_->resized);
   } else {
-    impl_->writer.write(impl_->bgr);
+    impl_->writer->write(impl_->bgr);
   }
   ++frames_;
 }
 
 void VideoFile::close() {
-  impl_->writer.release();
+  impl_->writer->release();
   std::error_code ec;
   std::filesystem::rename(impl_->tmp, impl_->path, ec);
   if (ec) throw io::InputError(impl_->path.string(), "cannot rename into place: " + ec.message());

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <optional>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "frame_readers.hpp"
+#include "opencv_codecs.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/io/mp4_video.hpp"
@@ -41,17 +43,17 @@ class VideoReader final : public FrameReader {
     // user's OPENCV_FFMPEG_LOGLEVEL still wins.
     ::setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
     try {
-      capture_.open(path.string(), cv::CAP_FFMPEG);
+      capture_ = detail::openCvCodecs().openCapture(path.string(), cv::CAP_FFMPEG);
     } catch (const cv::Exception& e) {
       throw io::InputError(path.string(), std::string("cannot open as video: ") + e.what());
     }
-    if (!capture_.isOpened())
+    if (!capture_->isOpened())
       throw io::InputError(path.string(),
                            "cannot be opened as a video (truncated, corrupt, or not a video; "
                            "camera inputs: .mat, an image folder, a video file)");
-    width_ = int(capture_.get(cv::CAP_PROP_FRAME_WIDTH));
-    height_ = int(capture_.get(cv::CAP_PROP_FRAME_HEIGHT));
-    const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
+    width_ = int(capture_->get(cv::CAP_PROP_FRAME_WIDTH));
+    height_ = int(capture_->get(cv::CAP_PROP_FRAME_HEIGHT));
+    const double count = capture_->get(cv::CAP_PROP_FRAME_COUNT);
     if (width_ <= 0 || height_ <= 0) throw io::InputError(path.string(), "video has no frame size");
     // A raw stream (.h264, .mjpeg) has no container: FFmpeg reports no frame count and no
     // presentation times, so its frames cannot be placed on the IMU's clock.
@@ -112,14 +114,14 @@ class VideoReader final : public FrameReader {
   void decodeAhead() {
     has_ahead_ = false;
     bool grabbed = false;
-    for (int failed = 0; failed < kMaxFailedGrabs && !grabbed; ++failed) grabbed = capture_.grab();
+    for (int failed = 0; failed < kMaxFailedGrabs && !grabbed; ++failed) grabbed = capture_->grab();
     if (!grabbed) return;
-    if (!capture_.retrieve(ahead_) || ahead_.empty() || ahead_.cols != width_ ||
+    if (!capture_->retrieve(ahead_) || ahead_.empty() || ahead_.cols != width_ ||
         ahead_.rows != height_ || ahead_.depth() != CV_8U)
       throw io::InputError(path_.string(), "frame " + std::to_string(decoded_) +
                                                " cannot be decoded to " + std::to_string(width_) +
                                                " x " + std::to_string(height_) + " 8-bit");
-    ahead_t_ = capture_.get(cv::CAP_PROP_POS_MSEC) / 1000.0;
+    ahead_t_ = capture_->get(cv::CAP_PROP_POS_MSEC) / 1000.0;
     if (!std::isfinite(ahead_t_))
       throw io::InputError(path_.string(),
                            "frame " + std::to_string(decoded_) + " has no timestamp");
@@ -129,7 +131,7 @@ class VideoReader final : public FrameReader {
 
   std::filesystem::path path_;
   std::optional<std::vector<double>> container_times_;
-  cv::VideoCapture capture_;
+  std::unique_ptr<detail::VideoCapture> capture_;
   int width_ = 0, height_ = 0;
   std::size_t declared_ = 0, decoded_ = 0, handed_out_ = 0;
   cv::Mat ahead_;
