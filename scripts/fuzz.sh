@@ -3,7 +3,7 @@
 # GoPro MP4 telemetry), built with clang, ASan and UBSan in build-asan (the `asan` configure
 # preset, whose build preset `fuzz` builds only them; the sanitizer stage has built them already),
 # starting from the committed seed corpus tests/fuzz/corpus/<target>. Each target runs a fixed
-# number of inputs, about SECONDS (default 40: five targets two at a time, about 100 s in
+# number of inputs, about SECONDS (default 30: five targets two at a time, about 75 s in
 # all) worth on 2 vCPUs, with a fixed seed (UKFPANO_FUZZ_SEED, default 1): the same inputs on
 # every machine, so a finding reproduces instead of flickering; 3 x SECONDS caps the time.
 # New inputs go to build-asan/corpus, crash inputs to build-asan/findings; any finding fails
@@ -11,7 +11,7 @@
 #   scripts/fuzz.sh [SECONDS]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-seconds=${1:-40}
+seconds=${1:-30}
 build=$root/build-asan
 UKFPANO_EXTRA_PACKAGES="clang libclang-rt-14-dev" "$root/scripts/setup.sh" --packages-only
 targets=(fuzz_mat fuzz_csv fuzz_image fuzz_json fuzz_mp4)

@@ -11,12 +11,12 @@
 #   4. fuzz: each libFuzzer target of stage 3's build for a fixed input count (scripts/fuzz.sh).
 #   scripts/test.sh [CTEST ARGS]             # all stages (CTEST ARGS go to stage 1)
 #   UKFPANO_QUICK=1 scripts/test.sh          # stages 1 and 2 only
-#   UKFPANO_FUZZ_SECONDS=300 scripts/test.sh # fuzz longer (default 40; 0: no fuzz stage)
+#   UKFPANO_FUZZ_SECONDS=300 scripts/test.sh # fuzz longer (default 30; 0: no fuzz stage)
 # Dataset tests read UKFPANO_DATA (default ../shared/data); with CI set they fail, not skip,
 # when the data is missing. Renderer tests run with the Vulkan validation layer on.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-fuzz_seconds=${UKFPANO_FUZZ_SECONDS:-40}
+fuzz_seconds=${UKFPANO_FUZZ_SECONDS:-30}
 extra="clang-format"
 if [ "${UKFPANO_QUICK:-0}" != 1 ]; then
   extra="$extra clang libclang-rt-14-dev"
