@@ -320,14 +320,14 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
   EXPECT_FALSE(test::jpegXmp(path("cyl.jpg")).has_value());
 }
 
-/// |offset - 0.120 s| that `ukfpano run` finds for the fixture against the UKF's rotations of
-/// set 8 (printed to 0.1 ms), smoothed by default. Measured 8.0 ms (+0.1280 s, 2026-12-15);
-/// 15 % margin. The causal filter's rotations (`--smooth off`) give 4.2 ms (+0.1242 s). Not a
-/// smoother error (issue 18): the fixture is rendered from Vicon, and both rotation logs of
-/// set 8 fit Vicon best 10 ms later (t_vicon = t_imu + 0.010 s, docs/filter.md, Smoothing),
-/// so against them the frames' offset is 0.130 s, which the smoothed rotations give within
-/// 2.0 ms and the causal ones within 5.8 ms. The bound is against the fixture's stated 0.120 s.
-constexpr double kRunOffsetErrorS = 0.0092;
+/// The offset `ukfpano run` finds for the fixture against the UKF's rotations of set 8 (printed
+/// to 0.1 ms), smoothed by default. The fixture is rendered from Vicon at +0.120 s, and both
+/// rotation logs of set 8 fit Vicon best 10 ms later (t_vicon = t_imu + 0.010 s, docs/filter.md,
+/// Smoothing), so against the IMU's rotations the frames' offset is 0.130 s. Measured +0.1296 s
+/// (2026-12-22; +0.1280 s with fault_rate_noise 1.0, which left set 8's gyro fault span
+/// following the accelerometer); the causal filter's rotations (`--smooth off`) give about
+/// +0.124 s. The bound is 3 ms about 0.130 s.
+constexpr double kRunOffsetAgainstImuS = 0.130, kRunOffsetErrorS = 0.003;
 
 /// `run --lens-out` writes a self-calibrated lens; with the lens given (here the default
 /// model of 320 x 240 frames) there is none to write: one line, exit 2, no output.
@@ -362,7 +362,8 @@ TEST_F(CliRender, RunGoesFromRawImuAndFramesToAPanorama) {
   const std::size_t at = r.output.find("time offset: ");
   ASSERT_NE(at, std::string::npos) << r.output;
   // The fixture's clock offset is +0.120 s; estimated against the UKF's rotations here.
-  EXPECT_NEAR(std::stod(r.output.substr(at + 13)), 0.120, kRunOffsetErrorS) << r.output;
+  EXPECT_NEAR(std::stod(r.output.substr(at + 13)), kRunOffsetAgainstImuS, kRunOffsetErrorS)
+      << r.output;
   for (const char* line : {"frames: 34 of 34 used", "faults: 3", "accuracy vs Vicon",
                            "refine: 34 of 34 frames linked", "stages:"})
     EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;

@@ -125,9 +125,15 @@ TEST(OrientationFilter, StuckGyroAxisIsPropagatedAtZeroRate) {
   for (int k = 1; k <= 50; ++k) filter.update(0.01 * k, Vec3(0, 0, 3.0), Vec3::UnitZ(), wz_stuck);
   // Measured exactly 0 (2026-12-15; was 1e-6).
   EXPECT_TRUE(IsNear(filter.estimate().q_world_body, Quat::Identity(), test::tol::kRoundOff));
-  // The stuck axis' uncertainty grows with fault_rate_noise, far beyond the healthy ones.
+  // The stuck axis' uncertainty grows with fault_rate_noise as a random walk over the 0.5 s,
+  // which gravity along z never corrects, far beyond the healthy (corrected) ones.
+  const FilterParams p;
   const Mat3& P = filter.estimate().attitude_covariance;
-  EXPECT_GT(P(2, 2), 100 * P(0, 0));
+  EXPECT_NEAR(P(2, 2),
+              p.initial_attitude_sigma * p.initial_attitude_sigma +
+                  p.fault_rate_noise * p.fault_rate_noise * 0.5,
+              1e-9);
+  EXPECT_GT(P(2, 2), 50 * P(0, 0));
 }
 
 TEST(OrientationFilter, PredictModeIntegratesTheGyroExactly) {

@@ -28,43 +28,45 @@ struct SetBounds {
   double geodesic_mean, roll_rms, pitch_rms;
 };
 
-/// Leave-one-out UKF errors of sets 1-9, bounds measured + 10-15 % (measured 2026-12-15, in
+/// Leave-one-out UKF errors of sets 1-9, bounds measured + 10-15 % (measured 2026-12-22, in
 /// deg, geodesic mean / roll RMS / pitch RMS, on the row's right). Issue 2's targets were
 /// 8 / 2 / 2 deg per set.
 constexpr SetBounds kLeaveOneOutBounds[9] = {
-    {0.61, 0.46, 0.46},  // set 1: 0.538 / 0.408 / 0.409
-    {1.35, 0.52, 0.64},  // set 2: 1.219 / 0.458 / 0.569
-    {0.99, 0.65, 0.64},  // set 3: 0.881 / 0.576 / 0.566
-    {7.8, 1.6, 1.13},    // set 4: 6.965 / 1.410 / 1.007
-    {2.15, 1.5, 1.2},    // set 5: 1.923 / 1.338 / 1.076
-    {1.06, 1.17, 0.65},  // set 6: 0.944 / 1.044 / 0.574
-    {1.25, 1.06, 0.66},  // set 7: 1.120 / 0.945 / 0.588
-    {0.82, 0.6, 0.65},   // set 8: 0.731 / 0.528 / 0.579
-    {2.35, 0.95, 1.05},  // set 9: 2.096 / 0.839 / 0.933
+    {0.59, 0.33, 0.44},  // set 1: 0.519 / 0.285 / 0.386
+    {1.28, 0.41, 0.46},  // set 2: 1.139 / 0.359 / 0.405
+    {0.99, 0.66, 0.64},  // set 3: 0.891 / 0.589 / 0.567
+    {7.3, 0.88, 0.77},   // set 4: 6.528 / 0.782 / 0.676
+    {2.1, 1.17, 1.23},   // set 5: 1.868 / 1.039 / 1.096
+    {0.98, 1.04, 0.65},  // set 6: 0.873 / 0.926 / 0.573
+    {1.02, 0.66, 0.52},  // set 7: 0.908 / 0.583 / 0.464
+    {0.74, 0.45, 0.45},  // set 8: 0.656 / 0.399 / 0.402
+    {2.2, 0.77, 0.47},   // set 9: 1.947 / 0.678 / 0.418
 };
-/// Mean over the nine sets of the leave-one-out geodesic mean error (deg). Measured 1.824 deg
-/// (2026-12-15); 10 % margin (issue 2's target was 3.5 deg).
-constexpr double kLeaveOneOutMeanDeg = 2.0;
+/// Mean over the nine sets of the leave-one-out geodesic mean error (deg). Measured 1.703 deg
+/// (2026-12-22); 10 % margin (issue 2's target was 3.5 deg).
+constexpr double kLeaveOneOutMeanDeg = 1.87;
 
 /// The same forward passes smoothed (OrientationSmoother, same Q/R), bounds measured + 10-15 %
-/// (measured 2026-12-15, geodesic mean / roll RMS / pitch RMS in deg, on the row's right).
-/// Issue 18's targets: worst roll/pitch RMS <= 1.0 deg and mean <= 1.6 deg; set 4's roll
-/// (heading lost in its gyro fault leaks into Euler roll) and the mean, which heading
-/// dominates, miss them (docs/filter.md#smoothing).
+/// (measured 2026-12-22, geodesic mean / roll RMS / pitch RMS in deg, on the row's right).
+/// Issue 18's targets: worst roll/pitch RMS <= 1.0 deg (met: set 5's roll, 0.858) and mean
+/// <= 1.6 deg (missed, 1.630: heading, which gravity cannot observe, dominates it;
+/// docs/filter.md#smoothing).
 constexpr SetBounds kSmoothedLeaveOneOutBounds[9] = {
-    {0.57, 0.42, 0.38},  // set 1: 0.503 / 0.372 / 0.338
-    {1.27, 0.42, 0.48},  // set 2: 1.140 / 0.367 / 0.421
-    {0.96, 0.65, 0.62},  // set 3: 0.856 / 0.576 / 0.550
-    {7.7, 1.55, 0.85},   // set 4: 6.929 / 1.400 / 0.752
-    {1.9, 1.15, 0.95},   // set 5: 1.696 / 1.020 / 0.841
-    {0.97, 1.06, 0.64},  // set 6: 0.863 / 0.949 / 0.567
-    {1.12, 0.84, 0.56},  // set 7: 1.000 / 0.749 / 0.494
-    {0.72, 0.48, 0.49},  // set 8: 0.636 / 0.427 / 0.431
-    {2.1, 0.79, 0.48},   // set 9: 1.859 / 0.698 / 0.425
+    {0.54, 0.27, 0.32},  // set 1: 0.478 / 0.237 / 0.278
+    {1.22, 0.29, 0.37},  // set 2: 1.087 / 0.250 / 0.323
+    {0.96, 0.64, 0.61},  // set 3: 0.857 / 0.573 / 0.547
+    {7.2, 0.69, 0.56},   // set 4: 6.494 / 0.610 / 0.495
+    {1.9, 0.96, 0.77},   // set 5: 1.690 / 0.858 / 0.681
+    {0.91, 0.95, 0.63},  // set 6: 0.812 / 0.849 / 0.560
+    {0.96, 0.55, 0.46},  // set 7: 0.852 / 0.488 / 0.407
+    {0.63, 0.31, 0.30},  // set 8: 0.556 / 0.273 / 0.264
+    {2.05, 0.33, 0.33},  // set 9: 1.840 / 0.293 / 0.294
 };
-/// Mean of the smoothed leave-one-out geodesic mean errors (deg). Measured 1.720 deg
-/// (2026-12-15); 10 % margin.
-constexpr double kSmoothedLeaveOneOutMeanDeg = 1.9;
+/// Mean of the smoothed leave-one-out geodesic mean errors (deg). Measured 1.630 deg
+/// (2026-12-22); 10 % margin.
+constexpr double kSmoothedLeaveOneOutMeanDeg = 1.79;
+/// Issue 18's target on every set's smoothed roll and pitch RMS (deg).
+constexpr double kSmoothedWorstRollPitchDeg = 1.0;
 
 /// Issue 2's accuracy test, leave-one-out: each set filtered with calibration and Q/R learned
 /// without it. Deterministic (no randomness anywhere in learning or filtering).
@@ -90,6 +92,8 @@ TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
     EXPECT_LE(e.smoothed.geodesic_mean_deg, smoothed_bound.geodesic_mean);
     EXPECT_LE(e.smoothed.roll_rms_deg, smoothed_bound.roll_rms);
     EXPECT_LE(e.smoothed.pitch_rms_deg, smoothed_bound.pitch_rms);
+    EXPECT_LE(std::max(e.smoothed.roll_rms_deg, e.smoothed.pitch_rms_deg),
+              kSmoothedWorstRollPitchDeg);
     EXPECT_LT(e.smoothed.geodesic_mean_deg, e.ukf.geodesic_mean_deg);
     EXPECT_LT(e.smoothed.tilt_mean_deg, e.ukf.tilt_mean_deg);
     EXPECT_LT(e.smoothed.roll_rms_deg + e.smoothed.pitch_rms_deg,
@@ -109,7 +113,8 @@ TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
 
 /// Shipped defaults on sets 1-9: upper bounds on the UKF's geodesic mean error (deg) and on
 /// the magnitude of the estimated Vicon lag (s, found on a 0.5 ms grid). Measured 2026-12-15
-/// (on the row's right); error bounds measured + 10-15 %, lag bounds measured + 10-15 % or
+/// with fault_rate_noise 1.0 (on the row's right; with 0.2, since 2026-12-22, every set stays
+/// within them); error bounds measured + 10-15 %, lag bounds measured + 10-15 % or
 /// + 1 ms (two grid steps), whichever is more. The earlier bounds were 8 deg and 50 ms.
 struct ShippedBounds {
   double geodesic_mean_deg, abs_lag_s;
