@@ -69,8 +69,8 @@ Set8Run runSet8(bench::RegistrationCase c, bool psnr, std::optional<double> offs
   UKFPANO_REQUIRE_DATA(viconFile(8))
 
 /// The PSNR targets, at the frames' own resolution (render::nativePanoramaWidth,
-/// 1742 x 871 here; docs/registration.md says why). Measured 2026-12-15: fixture UKF 23.6,
-/// refined 35.5, Vicon 36.7 dB; 10 Hz UKF 25.9, refined 40.5, Vicon 42.9 dB.
+/// 1742 x 871 here; docs/registration.md says why). Measured 2026-12-22: fixture UKF 23.9,
+/// refined 34.8, Vicon 36.7 dB; 10 Hz UKF 26.5, refined 41.5, Vicon 42.9 dB.
 constexpr double kFixturePsnrTargetDb = 33.0, kTenHertzPsnrTargetDb = 40.0;
 /// What registration adds at 10 Hz over the UKF's panorama, at least.
 constexpr double kTenHertzPsnrGainDb = 10.0;
