@@ -14,11 +14,6 @@ cv::Mat imread(const std::string& path, int flags) { return cv::imread(path, fla
 
 bool imwrite(const std::string& path, const cv::Mat& image) { return cv::imwrite(path, image); }
 
-bool imencode(const std::string& extension, const cv::Mat& image,
-              std::vector<unsigned char>& bytes) {
-  return cv::imencode(extension, image, bytes);
-}
-
 class Capture final : public ukfpano::media::detail::VideoCapture {
  public:
   Capture(const std::string& path, int api) { capture_.open(path, api); }
@@ -58,6 +53,6 @@ std::unique_ptr<ukfpano::media::detail::VideoWriter> openWriter(const std::strin
 }  // namespace
 
 extern "C" __attribute__((visibility("default"))) const OpenCvCodecs* ukfpano_opencv_codecs_v1() {
-  static const OpenCvCodecs table{imread, imwrite, imencode, openCapture, openWriter};
+  static const OpenCvCodecs table{imread, imwrite, openCapture, openWriter};
   return &table;
 }

@@ -11,7 +11,6 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>  // the CAP_ constants
 #include <string>
-#include <vector>
 
 namespace ukfpano::media::detail {
 
@@ -38,8 +37,6 @@ class VideoWriter {
 struct OpenCvCodecs {
   cv::Mat (*imread)(const std::string& path, int flags);
   bool (*imwrite)(const std::string& path, const cv::Mat& image);
-  bool (*imencode)(const std::string& extension, const cv::Mat& image,
-                   std::vector<unsigned char>& bytes);
   /// An opened (or not: see isOpened()) capture.
   std::unique_ptr<VideoCapture> (*openCapture)(const std::string& path, int api);
   /// An opened (or not) writer.
