@@ -19,13 +19,19 @@ layout(constant_id = 5) const uint kRoofline = 0u;
 // 1: exposure compensation. Each sample is multiplied by its entry's 1 / gain (the w of the
 // three rotation texels: red, green, blue) over the vignetting V(r) of pc.vignetting.
 layout(constant_id = 6) const uint kPhotometric = 0u;
+// kBlend 2: log2 of the band weight's exponent p_k of this pass's level (render::bandSquarings;
+// negative: square roots). A constant, so that bandWeight is straight-line code: read from a
+// push constant it cost 15 % of the multiband passes on llvmpipe.
+layout(constant_id = 7) const int kBandSquarings = 0;
 
 #include "geometry.glsl"
 
-// RGBA8 frames, one after another; multiband: the batch's frame pyramids (R16G16B16A16_SNORM,
-// level-major, render::BandLayout)
+// RGBA8 frames, one after another; multiband: the batch's frame pyramids
+// (A2B10G10R10_SNORM_PACK32, level-major, render::BandLayout)
 layout(set = 0, binding = 0) uniform samplerBuffer uFrames;
-layout(set = 0, binding = 1) uniform samplerBuffer uRotations;  // R_cam_world rows, 3 per entry
+// R_cam_world rows, 3 per entry; w: 1 / gain (kPhotometric), multiband: the first's is the
+// frame's pyramid scale
+layout(set = 0, binding = 1) uniform samplerBuffer uRotations;
 layout(set = 0, binding = 2) uniform usamplerBuffer uTiles;  // offsets[tiles + 1], entries
 // batches: sum rgb*w, sum w (multiband: of the level, with the band weights)
 layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;
@@ -48,7 +54,6 @@ layout(push_constant) uniform Push {
   vec4 vignetting;     // a, b, c of 1 + a r^2 + b r^4 + c r^6; 1 / half-diagonal^2 (px^-2)
   uint bandBase;       // multiband: first texel of the level (frame slot 0)
   uint bandSize;       // multiband: level frame width | height << 16
-  int bandSquarings;   // multiband: log2 p_k, the band weight is featherWeight^p_k
   float bandMargin;    // multiband: samples this far outside the frame (frame pixels)
 }
 pc;
@@ -77,10 +82,8 @@ vec4 sampleBilinear(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
-const float kBandRange = 4.0;  // render::kBandRange
-
-// Bilinear sample of level pixel uv of the pyramid in slot `layer` (edges clamped):
-// render::sampleBand in cpu_renderer.cpp.
+// Bilinear sample of level pixel uv of the pyramid in slot `layer` (edges clamped), in units
+// of the frame's scale: render::sampleBand in cpu_renderer.cpp.
 vec3 sampleBand(vec2 uv, int layer) {
   vec2 fl = floor(uv);
   vec2 t = uv - fl;
@@ -89,23 +92,18 @@ vec3 sampleBand(vec2 uv, int layer) {
   ivec2 i1 = clamp(ivec2(fl) + 1, ivec2(0), size - 1);
   int base = int(pc.bandBase) + layer * size.x * size.y;
   int row0 = base + i0.y * size.x, row1 = base + i1.y * size.x;
-  vec3 a = texelFetch(uFrames, row0 + i0.x).rgb * kBandRange;
-  vec3 b = texelFetch(uFrames, row0 + i1.x).rgb * kBandRange;
-  vec3 c = texelFetch(uFrames, row1 + i0.x).rgb * kBandRange;
-  vec3 d = texelFetch(uFrames, row1 + i1.x).rgb * kBandRange;
+  vec3 a = texelFetch(uFrames, row0 + i0.x).rgb;
+  vec3 b = texelFetch(uFrames, row0 + i1.x).rgb;
+  vec3 c = texelFetch(uFrames, row1 + i0.x).rgb;
+  vec3 d = texelFetch(uFrames, row1 + i1.x).rgb;
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
 // featherWeight^p_k from its floor 2^-(120 / max(p, 1)): render::bandWeight.
-// Loops of constant length with selects, not loops to pc.bandSquarings: a loop of unknown
-// length in the pixel loop keeps the compiler from unrolling it, and the pixels' registers
-// spill (2.2x the feather pass's time on llvmpipe).
-const int kMaxBandSquarings = 3;  // render::kFinestBandSquarings
-const int kMaxBandRoots = 2;      // render::kMaxBandRoots
 float bandWeight(float w) {
-  float v = max(w, ldexp(1.0, -(120 >> max(pc.bandSquarings, 0))));
-  for (int i = 0; i < kMaxBandSquarings; ++i) v = i < pc.bandSquarings ? v * v : v;
-  for (int i = 0; i < kMaxBandRoots; ++i) v = i < -pc.bandSquarings ? sqrt(v) : v;
+  float v = max(w, ldexp(1.0, -(120 >> max(kBandSquarings, 0))));
+  for (int i = 0; i < kBandSquarings; ++i) v *= v;
+  for (int i = 0; i < -kBandSquarings; ++i) v = sqrt(v);
   return v;
 }
 
@@ -139,7 +137,9 @@ void main() {
     const vec2 lo = vec2(-0.5 - pc.bandMargin), hi = pc.frameSize - 0.5 + pc.bandMargin;
     for (uint e = begin; e < end; ++e) {
       const int local = int(texelFetch(uTiles, int(e)).x - pc.entryBase);
-      const vec3 r0 = texelFetch(uRotations, 3 * local).xyz;
+      const vec4 t0 = texelFetch(uRotations, 3 * local);
+      const vec3 r0 = t0.xyz;
+      const float scale = t0.w;
       const vec3 r1 = texelFetch(uRotations, 3 * local + 1).xyz;
       const vec3 r2 = texelFetch(uRotations, 3 * local + 2).xyz;
       for (uint i = 0u; i < kPixels; ++i) {
@@ -151,7 +151,7 @@ void main() {
         float w = featherWeight(uv, pc.frameSize);
         if (!(w > 0.0) && pc.bandMargin == 0.0) continue;  // level 0: feather's coverage
         float wk = bandWeight(w);
-        acc[i] += vec4(sampleBand((uv + 0.5) * levelScale - 0.5, local) * wk, wk);
+        acc[i] += vec4(sampleBand((uv + 0.5) * levelScale - 0.5, local) * (scale * wk), wk);
       }
     }
     for (uint i = 0u; i < kPixels; ++i) {

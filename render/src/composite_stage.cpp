@@ -1,6 +1,7 @@
 #include "ukfpano/render/composite_stage.hpp"
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <utility>
 
@@ -33,13 +34,12 @@ struct CompositePush {
   std::uint32_t entry_base;
   std::uint32_t tile_row_base;
   std::uint32_t tile_col_base;
-  float vignetting[4];          ///< a, b, c, vignettingScale(camera); kPhotometric only
-  std::uint32_t band_base;      ///< kBlend 2: first texel of the level (slot 0)
-  std::uint32_t band_size;      ///< kBlend 2: level frame width | height << 16
-  std::int32_t band_squarings;  ///< kBlend 2: log2 p_k, band weight featherWeight^p_k
-  float band_margin;            ///< kBlend 2: samples this far outside the frame (frame pixels)
+  float vignetting[4];      ///< a, b, c, vignettingScale(camera); kPhotometric only
+  std::uint32_t band_base;  ///< kBlend 2: first texel of the level (slot 0)
+  std::uint32_t band_size;  ///< kBlend 2: level frame width | height << 16
+  float band_margin;        ///< kBlend 2: samples this far outside the frame (frame pixels)
 };
-static_assert(sizeof(CompositePush) == 128);
+static_assert(sizeof(CompositePush) == 124);
 
 CompositePush makePush(const StageParams& s) {
   CompositePush p{};
@@ -70,7 +70,6 @@ CompositePush makePush(const StageParams& s) {
     const glm::ivec2 size = layout.size[std::size_t(s.band_level)];
     p.band_base = s.band_base;
     p.band_size = std::uint32_t(size.x) | (std::uint32_t(size.y) << 16);
-    p.band_squarings = bandSquarings(s.band_level);
     p.band_margin = bandMargin(s.pano, s.camera, s.band_level);
   }
   return p;
@@ -197,20 +196,24 @@ CompositeStage::Bindings CompositeStage::bind(const StageResources& r) const {
 }
 
 VkPipeline CompositeStage::pipeline(const StageParams& s, bool roofline) {
-  const auto key = std::tuple{s.pano.projection, s.camera.kind, s.blend, roofline, s.photometric};
+  // The band weight's exponent is a specialization constant: one pipeline per multiband level.
+  const int squarings = s.blend == Blend::kMultiband ? bandSquarings(s.band_level) : 0;
+  const auto key =
+      std::tuple{s.pano.projection, s.camera.kind, s.blend, roofline, s.photometric, squarings};
   auto it = pipelines_.find(key);
   if (it == pipelines_.end()) {
     if (s.blend == Blend::kMultiband)
-      requireFormat(device_.physical_device, VK_FORMAT_R16G16B16A16_SNORM,
+      requireFormat(device_.physical_device, VK_FORMAT_A2B10G10R10_SNORM_PACK32,
                     VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT, 0,
-                    "R16G16B16A16_SNORM frame pyramids (multiband)");
-    const std::array<std::uint32_t, 7> constants = {std::uint32_t(s.pano.projection),
+                    "A2B10G10R10_SNORM_PACK32 frame pyramids (multiband)");
+    const std::array<std::uint32_t, 8> constants = {std::uint32_t(s.pano.projection),
                                                     std::uint32_t(s.camera.kind),
                                                     std::uint32_t(s.blend),
                                                     kTileWidth / 8,
                                                     kTileHeight / 4,
                                                     roofline ? 1u : 0u,
-                                                    s.photometric ? 1u : 0u};
+                                                    s.photometric ? 1u : 0u,
+                                                    std::bit_cast<std::uint32_t>(squarings)};
     it = pipelines_.emplace(key, specialize(device_.device, layout_->pipeline, constants)).first;
   }
   return it->second.get();

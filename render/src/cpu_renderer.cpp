@@ -156,7 +156,7 @@ class CpuAccumulator final : public FrameAccumulator {
 };
 
 /// Bilinear sample of level k of the pyramid in batch slot `slot` at level pixel uv (edges
-/// clamped): shaders/composite.comp's sampleBand.
+/// clamped), in units of the frame's scale: shaders/composite.comp's sampleBand.
 glm::vec3 sampleBand(const std::vector<BandTexel>& buffer, const BandLayout& layout, int k,
                      std::size_t slot, glm::vec2 uv) {
   const glm::ivec2 size = layout.size[std::size_t(k)];
@@ -199,12 +199,13 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     Stopwatch t0;
     const BandLayout layout = bandLayout(batch.camera, batch.size());
     std::vector<BandTexel> buffer(layout.totalTexels());
+    std::vector<float> scale(batch.size());
     const std::vector<glm::vec3> inv_gain = inverseGains(batch);
     const float blur = bandResamplingBlur(batch.pano, batch.camera);
     parallelFor(batch.size(), threads_, [&](std::size_t i) {
       const BandCompensation comp{batch.compensate, inv_gain[i], batch.vignetting};
-      buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp, blur, layout,
-                       i, buffer.data());
+      scale[i] = buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp,
+                                  blur, layout, i, buffer.data());
     });
     if (stats_) stats_->upload_s += t0.seconds();
     const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
@@ -233,7 +234,7 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
               const float wk = bandWeight(w, squarings);
               const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
                                                     layout.size[std::size_t(k)]);
-              acc += glm::vec4(sampleBand(buffer, layout, k, entry, uvk) * wk, wk);
+              acc += glm::vec4(sampleBand(buffer, layout, k, entry, uvk) * (scale[entry] * wk), wk);
             }
           }
       });

@@ -111,7 +111,7 @@ struct GpuRenderer::Impl {
                                          (staged ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
                                      !staged);
       slot.frames_view = ctx.createBufferView(
-          slot.frames, multiband ? VK_FORMAT_R16G16B16A16_SNORM : VK_FORMAT_R8G8B8A8_UNORM);
+          slot.frames, multiband ? VK_FORMAT_A2B10G10R10_SNORM_PACK32 : VK_FORMAT_R8G8B8A8_UNORM);
       slot.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
                                         VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
       slot.rotations_view = ctx.createBufferView(slot.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -273,16 +273,15 @@ class GpuAccumulator final : public FrameAccumulator {
       const std::size_t n = std::min<std::size_t>(capacity_ - first, batch.size() - i);
       auto* dst = static_cast<BandTexel*>(slot().uploadTarget());
       const float blur = bandResamplingBlur(batch.pano, batch.camera);
+      pending_band_scale_.resize(first + n);
       parallelFor(n, 0, [&](std::size_t j) {
         // 1 / gain as packRotations and the CPU reference compute it.
         const glm::vec3 inv = batch.gain.empty() ? glm::vec3(1.0f) : 1.0f / batch.gain[i + j];
-        buildBandPyramid(batch.frames->frame(batch.frame_index[i + j]), batch.camera,
-                         {batch.compensate, inv, batch.vignetting}, blur, layout_, first + j, dst);
+        pending_band_scale_[first + j] = buildBandPyramid(
+            batch.frames->frame(batch.frame_index[i + j]), batch.camera,
+            {batch.compensate, inv, batch.vignetting}, blur, layout_, first + j, dst);
       });
-      for (std::size_t j = 0; j < n; ++j) {
-        pending_.push_back(batch.R_world_cam[i + j]);
-        pending_gain_.push_back(glm::vec3(1.0f));
-      }
+      for (std::size_t j = 0; j < n; ++j) pending_.push_back(batch.R_world_cam[i + j]);
       i += n;
     }
     stats_->upload_s += t0.seconds();
@@ -295,7 +294,6 @@ class GpuAccumulator final : public FrameAccumulator {
     Stopwatch t0;
     const std::vector<glm::mat3> R = std::move(pending_);
     pending_.clear();
-    pending_gain_.clear();
     GpuRenderer::Impl::Slot& s = slot();
     const auto count = std::uint32_t(R.size());
     const bool first = batches_ == 0;
@@ -303,7 +301,10 @@ class GpuAccumulator final : public FrameAccumulator {
     if (first)
       targets_ =
           &gpu_.targets(std::uint32_t(region_.width), std::uint32_t(region_.height), false, K);
-    const std::vector<glm::vec4> rot = packRotations(R);
+    std::vector<glm::vec4> rot = packRotations(R);
+    // The w of an entry's first rotation texel: its pyramid's scale (shader interface).
+    for (std::size_t k = 0; k < R.size(); ++k) rot[3 * k].w = pending_band_scale_[k];
+    pending_band_scale_.clear();
     std::memcpy(s.rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
     s.band_bindings.clear();
     s.band_tiles_view.clear();
@@ -528,12 +529,13 @@ class GpuAccumulator final : public FrameAccumulator {
   std::size_t expected_batches_;
   GpuRenderer::Impl::FrameBuffers* buffers_ = nullptr;
   GpuRenderer::Impl::Targets* targets_ = nullptr;
-  std::vector<glm::mat3> pending_;       ///< rotations of the frames in the batch buffer
-  std::vector<glm::vec3> pending_gain_;  ///< their gains (1 when the job has none)
-  std::size_t batches_ = 0;              ///< dispatched so far
-  std::size_t completed_ = 0;            ///< staged: batches whose submission completed
-  std::size_t slot_ = 0;                 ///< the slot being filled
-  std::uint32_t tiles_y_ = 0;            ///< tile rows of the region
+  std::vector<glm::mat3> pending_;         ///< rotations of the frames in the batch buffer
+  std::vector<glm::vec3> pending_gain_;    ///< their gains (1 when the job has none)
+  std::vector<float> pending_band_scale_;  ///< multiband: their pyramids' scales
+  std::size_t batches_ = 0;                ///< dispatched so far
+  std::size_t completed_ = 0;              ///< staged: batches whose submission completed
+  std::size_t slot_ = 0;                   ///< the slot being filled
+  std::uint32_t tiles_y_ = 0;              ///< tile rows of the region
 };
 
 }  // namespace

@@ -174,22 +174,39 @@ const FloatImage& resamplingBlur(const FloatImage& src, float a, FloatImage& tmp
   return dst;
 }
 
-void quantise(const FloatImage& level, BandTexel* out) {
+/// Largest magnitude of the colour channels of `level` (alpha ignored).
+float largestMagnitude(const FloatImage& level) {
+  float m = 0.0f;
   const std::size_t n = level.v.size();
-  auto* q = reinterpret_cast<std::int16_t*>(out);
-  for (std::size_t j = 0; j < n; ++j) {
-    const float v = std::clamp(level.v[j] * (1.0f / kBandRange), -1.0f, 1.0f);
-    // Round half away from zero without lround (a library call per value: not vectorised).
-    q[j] = std::int16_t(v * 32767.0f + (v < 0.0f ? -0.5f : 0.5f));
+  for (std::size_t j = 0; j < n; j += 4)
+    m = std::max({m, std::abs(level.v[j]), std::abs(level.v[j + 1]), std::abs(level.v[j + 2])});
+  return m;
+}
+
+/// Each texel's colour times `to_unit` (1 / the frame's scale) as 10-bit SNORM, rounded half
+/// away from zero (copysign, then a truncating conversion: branch-free, so the loop
+/// vectorises; lround would be a library call per value).
+void quantise(const FloatImage& level, float to_unit, BandTexel* out) {
+  const std::size_t texels = level.v.size() / 4;
+  const float* v = level.v.data();
+  const float k = to_unit * float(kBandTexelMax);
+  for (std::size_t j = 0; j < texels; ++j) {
+    std::uint32_t packed = 0;
+    for (int c = 0; c < 3; ++c) {
+      const float x = v[4 * j + std::size_t(c)] * k;
+      const auto r =
+          std::clamp(std::int32_t(x + std::copysign(0.5f, x)), -kBandTexelMax, kBandTexelMax);
+      packed |= (std::uint32_t(r) & 0x3ffu) << (10 * c);
+    }
+    out[j] = packed;
   }
-  for (std::size_t j = 3; j < n; j += 4) q[j] = 0;
 }
 
 }  // namespace
 
-void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
-                      const BandCompensation& compensation, float blur, const BandLayout& layout,
-                      std::size_t slot, BandTexel* buffer) {
+float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
+                       const BandCompensation& compensation, float blur, const BandLayout& layout,
+                       std::size_t slot, BandTexel* buffer) {
   UKFPANO_ENSURE(slot < layout.capacity);
   const int w = camera.width, h = camera.height;
   struct Scratch {
@@ -219,8 +236,13 @@ void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
   for (std::size_t k = 0; k + 1 < std::size_t(layout.levels); ++k)
     subtractExpanded(g[k], resamplingBlur(g[k + 1], blur, scratch.tmp, scratch.blurred),
                      scratch.wide);
+  float scale = 0.0f;
   for (int k = 0; k < layout.levels; ++k)
-    quantise(g[std::size_t(k)], buffer + layout.texel(k, slot));
+    scale = std::max(scale, largestMagnitude(g[std::size_t(k)]));
+  const float to_unit = scale > 0.0f ? 1.0f / scale : 0.0f;
+  for (int k = 0; k < layout.levels; ++k)
+    quantise(g[std::size_t(k)], to_unit, buffer + layout.texel(k, slot));
+  return scale;
 }
 
 void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec& pano) {

@@ -25,7 +25,7 @@
 namespace ukfpano::render {
 
 /// Bumped whenever a binding, format, push-constant field or specialization constant changes.
-inline constexpr int kShaderInterfaceVersion = 4;
+inline constexpr int kShaderInterfaceVersion = 5;
 
 /// The caller's device. The queue family is where the caller will submit the recorded
 /// commands; it must support compute.
@@ -68,7 +68,7 @@ struct StageParams {
   /// Blend kMultiband only (render/multiband.hpp): the pass composites band `band_level` at
   /// that level's panorama (`pano` is levelPanorama(full, band_level), `region` all of it),
   /// reading level band_level of each frame's pyramid from binding 0, an
-  /// R16G16B16A16_SNORM view, at texel band_base + i * level texels (BandLayout::texel of
+  /// A2B10G10R10_SNORM_PACK32 view, at texel band_base + i * level texels (BandLayout::texel of
   /// slot 0; i the frame's slot); photometric must be off (compensation is applied when the
   /// pyramid is built).
   int band_level = 0;
@@ -168,7 +168,7 @@ class CompositeStage {
   StageDevice device_;
   VkPhysicalDeviceLimits limits_{};
   std::unique_ptr<Layout> layout_;
-  std::map<std::tuple<Projection, CameraKind, Blend, bool, bool>, PipelineHandle> pipelines_;
+  std::map<std::tuple<Projection, CameraKind, Blend, bool, bool, int>, PipelineHandle> pipelines_;
 };
 
 /// Barrier helpers for the documented transitions, for callers that want them.

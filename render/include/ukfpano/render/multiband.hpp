@@ -37,17 +37,22 @@ inline int levelSize(int size, int k) { return (size + (1 << k) - 1) >> k; }
 /// binning and shader as level 0 (each level wraps at +-180 deg on its own).
 PanoramaSpec levelPanorama(const PanoramaSpec& pano, int k);
 
-/// One quantised pyramid texel: R16G16B16A16_SNORM holding value / kBandRange (alpha 0).
-using BandTexel = std::array<std::int16_t, 4>;
-/// Largest magnitude a pyramid texel holds (levels 0..1 of 8-bit samples, more once
-/// compensation divides by a gain and the fall-off): values are stored as SNORM of
-/// value / kBandRange, a step of kBandRange / 32767 (0.03 of an 8-bit level).
-inline constexpr float kBandRange = 4.0f;
-/// The texel's value, as a SNORM fetch returns it times kBandRange: the shader's decode.
-inline glm::vec3 decodeBandTexel(const BandTexel& t) {
-  return glm::vec3(std::max(float(t[0]) / 32767.0f, -1.0f), std::max(float(t[1]) / 32767.0f, -1.0f),
-                   std::max(float(t[2]) / 32767.0f, -1.0f)) *
-         kBandRange;
+/// One quantised pyramid texel, A2B10G10R10_SNORM_PACK32: red in bits 0-9, green in 10-19,
+/// blue in 20-29 (alpha 0), each the value over its frame's scale (buildBandPyramid's result)
+/// as a 10-bit SNORM integer in [-kBandTexelMax, kBandTexelMax]. One 32-bit word a texel:
+/// llvmpipe loads a texel buffer a word per lane at a time, so a 64-bit texel cost a second
+/// load per tap. The scale is the largest magnitude in the frame's pyramid, so the step is
+/// scale / 511: under half an 8-bit level for an uncompensated frame, whose values lie in
+/// [-1, 1].
+using BandTexel = std::uint32_t;
+inline constexpr int kBandTexelMax = 511;
+/// The texel's value over its frame's scale, as a SNORM fetch returns it: the shader's decode.
+inline glm::vec3 decodeBandTexel(BandTexel t) {
+  const auto channel = [t](int c) {
+    const int raw = int((t >> (10 * c)) & 0x3ffu);
+    return std::max(float(raw >= 512 ? raw - 1024 : raw) / float(kBandTexelMax), -1.0f);
+  };
+  return {channel(0), channel(1), channel(2)};
 }
 
 /// Where the levels of a frame's pyramid live in a batch buffer holding `capacity` frames:
@@ -91,10 +96,12 @@ float bandResamplingBlur(const PanoramaSpec& pano, const CameraModel& camera);
 /// binomial kernel [1 3 3 1] / 8 (edges clamped), L_k = G_k - EXPAND(B G_{k+1}) with EXPAND
 /// the bilinear upsampling that is REDUCE's transpose for even sizes and B the blur
 /// [blur, 1 - 2 blur, blur] (bandResamplingBlur), L_{K-1} = G_{K-1} (Burt-Adelson eq. 1-3).
-/// Each texel is quantised to BandTexel. Vectorised loops; thread-safe per slot.
-void buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
-                      const BandCompensation& compensation, float blur, const BandLayout& layout,
-                      std::size_t slot, BandTexel* buffer);
+/// Each texel is quantised to BandTexel. Returns the frame's scale, the largest magnitude of
+/// its pyramid (0 for a black frame): a texel's decoded value times it is the band's value.
+/// Vectorised loops; thread-safe per slot.
+float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
+                       const BandCompensation& compensation, float blur, const BandLayout& layout,
+                       std::size_t slot, BandTexel* buffer);
 
 /// Band k's seam mask: a frame's weight is featherWeight^p_k with p_k = 2^bandSquarings(k)
 /// = 8 / 2^k: a softmax over log feather weights whose temperature doubles per band. The
@@ -108,8 +115,6 @@ inline int bandSquarings(int k) { return kFinestBandSquarings - k; }
 /// the same float operations), from max(w, 2^-(120 / max(p, 1))): the floor keeps every
 /// sample's weight a normal float (>= 2^-120), so a pixel that a frame covers never has a sum
 /// of weights of zero, and the weights stay continuous.
-/// Square roots of the coarsest band (kMaxBands levels).
-inline constexpr int kMaxBandRoots = kMaxBands - 1 - kFinestBandSquarings;
 inline float bandWeight(float feather_weight, int squarings) {
   float v = std::max(feather_weight, std::ldexp(1.0f, -(120 >> std::max(squarings, 0))));
   for (int i = 0; i < squarings; ++i) v *= v;
