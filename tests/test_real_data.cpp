@@ -49,8 +49,8 @@ constexpr double kLeaveOneOutMeanDeg = 1.87;
 /// The same forward passes smoothed (OrientationSmoother, same Q/R), bounds measured + 10-15 %
 /// (measured 2026-12-22, geodesic mean / roll RMS / pitch RMS in deg, on the row's right).
 /// Issue 18's targets: worst roll/pitch RMS <= 1.0 deg (met: set 5's roll, 0.858) and mean
-/// <= 1.6 deg (missed, 1.630: heading, which gravity cannot observe, dominates it;
-/// docs/filter.md#smoothing).
+/// <= 1.6 deg (missed, 1.630: heading, which gravity cannot observe, dominates it, most of it
+/// lost in the spans where all three gyro channels drop out; docs/filter.md#smoothing).
 constexpr SetBounds kSmoothedLeaveOneOutBounds[9] = {
     {0.54, 0.27, 0.32},  // set 1: 0.478 / 0.237 / 0.278
     {1.22, 0.29, 0.37},  // set 2: 1.087 / 0.250 / 0.323
