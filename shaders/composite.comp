@@ -21,7 +21,7 @@ layout(constant_id = 5) const uint kRoofline = 0u;
 layout(constant_id = 6) const uint kPhotometric = 0u;
 // kBlend 2: log2 of the band weight's exponent p_k of this pass's level (render::bandSquarings;
 // negative: square roots). A constant, so that bandWeight is straight-line code: read from a
-// push constant it cost 15 % of the multiband passes on llvmpipe.
+// push constant, the multiband passes took about 8 % longer on llvmpipe (docs/rendering.md).
 layout(constant_id = 7) const int kBandSquarings = 0;
 
 #include "geometry.glsl"
