@@ -1,22 +1,24 @@
 #version 450
-// Multi-band collapse (Burt-Adelson eq. 4), one level per dispatch from the coarsest down:
-// level k's mean plus the bilinear EXPAND of the collapsed level k + 1, wrapping in x (both
-// projections span 360 deg of longitude) and clamped in y; the last dispatch writes the RGBA8
-// output from level 0 (alpha from its coverage). render::collapseBands is the CPU twin.
+// Multi-band collapse (Burt-Adelson eq. 4 on bands formed in panorama space), one level per
+// dispatch from the coarsest down: out_k = mean_k + EXPAND(residual_{k+1}), the bilinear EXPAND
+// wrapping in x (both projections span 360 deg of longitude) and clamped in y; levels k >= 1
+// store residual_k = out_k - lowpass_k back (lowpass_k: rows [H, 2H), the level's sums with band
+// k - 1's weights), level 0 writes the RGBA8 output (alpha from its coverage).
+// render::collapseBands is the CPU twin.
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
-layout(set = 0, binding = 0, rgba32f) uniform readonly image2D uCoarse;  // level k + 1, collapsed
-layout(set = 0, binding = 1, rgba32f) uniform image2D uFine;  // level k: sum w c, sum w
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D uCoarse;  // level k + 1, residual
+layout(set = 0, binding = 1, rgba32f) uniform image2D uFine;  // level k: sum w c, sum w (2 sets)
 layout(set = 0, binding = 2, rgba8) uniform writeonly image2D uOut;
 
 layout(push_constant) uniform Push {
-  ivec2 fineSize;
+  ivec2 fineSize;    // the level's panorama size (its accumulator: twice as tall for k >= 1)
   ivec2 coarseSize;
   uint flags;
 }
 pc;
 
-const uint kHasCoarse = 1u;   // add the expanded coarse level (every level but the coarsest)
+const uint kHasCoarse = 1u;    // add the expanded coarse level (every level but the coarsest)
 const uint kWriteOutput = 2u;  // level 0: write the clamped result to uOut, not back to uFine
 
 // A level pixel's value from its sums (rgb = sum w c, a = sum w): render::bandMean.
@@ -43,6 +45,7 @@ void main() {
     rgb = rgb + mix(top, bottom, t.y);
   }
   if ((pc.flags & kWriteOutput) == 0u) {
+    rgb -= bandMean(imageLoad(uFine, p + ivec2(0, pc.fineSize.y)));
     imageStore(uFine, p, vec4(rgb * f.w, f.w));
     return;
   }

@@ -26,14 +26,15 @@ layout(constant_id = 7) const int kBandSquarings = 0;
 
 #include "geometry.glsl"
 
-// RGBA8 frames, one after another; multiband: the batch's frame pyramids
-// (A2B10G10R10_SNORM_PACK32, level-major, render::BandLayout)
+// RGBA8 frames, one after another; kBlend 2: the batch's frame pyramids (levels 1.. of
+// render::BandLayout, Gaussian levels as A2B10G10R10_UNORM_PACK32 of value / scale)
 layout(set = 0, binding = 0) uniform samplerBuffer uFrames;
-// R_cam_world rows, 3 per entry; w: 1 / gain (kPhotometric), multiband: the first's is the
+// R_cam_world rows, 3 per entry; w: 1 / gain (kPhotometric); kBlend 2: the first's is the
 // frame's pyramid scale
 layout(set = 0, binding = 1) uniform samplerBuffer uRotations;
 layout(set = 0, binding = 2) uniform usamplerBuffer uTiles;  // offsets[tiles + 1], entries
-// batches: sum rgb*w, sum w (multiband: of the level, with the band weights)
+// batches: sum rgb*w, sum w (kBlend 2: twice the level's height, rows [H, 2H) the same samples
+// with the next finer band's weights)
 layout(set = 0, binding = 3, rgba32f) uniform image2D uAccum;
 layout(set = 0, binding = 4, rgba8) uniform writeonly image2D uOut;
 
@@ -99,11 +100,11 @@ vec3 sampleBand(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
-// featherWeight^p_k from its floor 2^-(120 / max(p, 1)): render::bandWeight.
-float bandWeight(float w) {
-  float v = max(w, ldexp(1.0, -(120 >> max(kBandSquarings, 0))));
-  for (int i = 0; i < kBandSquarings; ++i) v *= v;
-  for (int i = 0; i < -kBandSquarings; ++i) v = sqrt(v);
+// featherWeight^(2^squarings) from its floor 2^-(120 / max(2^squarings, 1)): render::bandWeight.
+float bandWeight(float w, int squarings) {
+  float v = max(w, ldexp(1.0, -(120 >> max(squarings, 0))));
+  for (int i = 0; i < squarings; ++i) v *= v;
+  for (int i = 0; i < -squarings; ++i) v = sqrt(v);
   return v;
 }
 
@@ -133,6 +134,15 @@ void main() {
     acc[i] = ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p) : vec4(0.0);
   }
   if (kBlend == 2u) {
+    // The second set of sums, rows [H, 2H) of the accumulator: band k - 1's weights.
+    const ivec2 finerRows = ivec2(0, pc.regionSize.y);
+    vec4 accFiner[kPixels];
+    for (uint i = 0u; i < kPixels; ++i) {
+      ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
+      bool inside = all(lessThan(p, pc.regionSize));
+      accFiner[i] =
+          ((pc.flags & kLoadAccumulator) != 0u && inside) ? imageLoad(uAccum, p + finerRows) : vec4(0.0);
+    }
     const vec2 levelScale = vec2(float(pc.bandSize & 0xffffu), float(pc.bandSize >> 16)) / pc.frameSize;
     const vec2 lo = vec2(-0.5 - pc.bandMargin), hi = pc.frameSize - 0.5 + pc.bandMargin;
     for (uint e = begin; e < end; ++e) {
@@ -149,14 +159,18 @@ void main() {
             !(uv.x >= lo.x && uv.x <= hi.x && uv.y >= lo.y && uv.y <= hi.y))
           continue;
         float w = featherWeight(uv, pc.frameSize);
-        if (!(w > 0.0) && pc.bandMargin == 0.0) continue;  // level 0: feather's coverage
-        float wk = bandWeight(w);
-        acc[i] += vec4(sampleBand((uv + 0.5) * levelScale - 0.5, local) * (scale * wk), wk);
+        vec3 c = sampleBand((uv + 0.5) * levelScale - 0.5, local) * scale;
+        float wk = bandWeight(w, kBandSquarings);
+        acc[i] += vec4(c * wk, wk);
+        float wFiner = bandWeight(w, kBandSquarings + 1);
+        accFiner[i] += vec4(c * wFiner, wFiner);
       }
     }
     for (uint i = 0u; i < kPixels; ++i) {
       ivec2 p = tileOrigin + lane + ivec2(8 * int(i % kPixelsX), 4 * int(i / kPixelsX));
-      if (all(lessThan(p, pc.regionSize))) imageStore(uAccum, p, acc[i]);
+      if (!all(lessThan(p, pc.regionSize))) continue;
+      imageStore(uAccum, p, acc[i]);
+      imageStore(uAccum, p + finerRows, accFiner[i]);
     }
     return;
   }

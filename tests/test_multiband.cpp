@@ -37,9 +37,9 @@ TEST(MultibandBands, CountFollowsTheFrameSize) {
   EXPECT_EQ(l.texel(1, 2), 3 * 76800u + 2 * 19200u);
 }
 
-// One frame alone: the bands collapse back to the frame, so the multiband render is the
-// feather render of that frame up to the resampling of each band at its own level and the
-// quantisation of the pyramid.
+// One frame alone: the bands are differences of the frame's own resampled levels, so the
+// collapse telescopes to level 0, the feather render of that frame; only float rounding of
+// the coarse levels' two weighted means (equal for one frame) is left.
 TEST(Multiband, OneFrameReproducesItsFeatherRender) {
   const CameraModel cam = defaultPinhole();
   for (const glm::mat3& R : {test::rotationFromYawPitchRoll(30 * kDeg, 10 * kDeg, 0),
@@ -53,9 +53,10 @@ TEST(Multiband, OneFrameReproducesItsFeatherRender) {
     EXPECT_EQ(multi.coveredPixels(), feather.coveredPixels());
     const double psnr = test::psnrCovered(multi, feather);
     std::printf("one frame: multiband against feather %.2f dB\n", psnr);
-    // Measured 2026-12-18: 41.05 and 42.32 dB (each band is resampled at its panorama level;
-    // without the resampling blur of bandResamplingBlur, 36.12 and 47.49; with one band, 72).
-    constexpr double kMinOneFramePsnrDb = 39.0;
+    // Measured 2026-12-22: identical, and 106.2 dB (a handful of pixels one level apart). With
+    // the Laplacian taken in frame space, before the resampling, until that day: 41.1 and
+    // 42.3 dB.
+    constexpr double kMinOneFramePsnrDb = 90.0;
     EXPECT_GT(psnr, kMinOneFramePsnrDb);
   }
 }
@@ -92,7 +93,8 @@ TEST(Multiband, SeamAtPlusMinus180DegreesDoesNotShow) {
 
 // Frames whose exposures differ (gains 0.7 to 1.4, no compensation): against the panorama of
 // the same frames at one exposure, multi-band blending spreads each exposure step over a
-// wider transition in the coarse bands than feather and is closer.
+// wider transition in the coarse bands than feather and is closer (measured 2026-12-22:
+// 22.57 dB against feather's 21.24).
 TEST(Multiband, RemovesAnExposureStepBetterThanFeather) {
   const CameraModel cam = defaultPinhole();
   std::vector<glm::mat3> R;

@@ -513,12 +513,10 @@ TEST_F(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
 }
 
 /// The multi-band targets, on the same frames, uncompensated (--exposure off), PSNR
-/// against the world as above: better than feather on the perturbed frames (measured
-/// 2026-12-18: 29.21 dB against 28.67), and within 0.5 dB of feather on the clean ones, which
-/// is missed (34.76 dB against 35.96: each band is resampled from its frame level to its
-/// panorama level before the collapse expands it, docs/rendering.md#multi-band-blending). The
-/// test holds the clean loss to the measured one with a margin instead, as a regression bound.
-constexpr double kMaxMultibandCleanLossDb = 1.5;
+/// against the world as above: better than feather on the perturbed frames, and within 0.5 dB
+/// of feather on the clean ones (measured 2026-12-22: perturbed 29.10 dB against 28.67, clean
+/// 35.94 against 35.96).
+constexpr double kMaxMultibandCleanLossDb = 0.5;
 
 TEST_F(Set8Exposure, MultibandMeetsTheTargetsAgainstFeather) {
   makeFrames();

@@ -44,13 +44,12 @@ void BandCollapse::bind(std::span<const Level> levels, VkImageView output) {
   UKFPANO_ENSURE(!levels.empty() && output != VK_NULL_HANDLE);
   release();
   levels_.assign(levels.begin(), levels.end());
-  // Dispatch j collapses level k = K - 2 - j into itself (level 0: into the output); one
-  // level alone goes straight to the output.
+  // Dispatch j collapses level k = K - 1 - j into itself (level 0: into the output).
   const int K = int(levels.size());
-  for (int k = std::max(K - 2, 0); k >= 0; --k) {
+  for (int k = K - 1; k >= 0; --k) {
     const VkDescriptorSet set = allocateSet(device_, layout_);
     sets_.push_back(set);
-    const VkImageView coarse = K > 1 ? levels[std::size_t(k) + 1].view : levels[0].view;
+    const VkImageView coarse = k + 1 < K ? levels[std::size_t(k) + 1].view : levels[0].view;
     const std::array<VkDescriptorImageInfo, 3> info = {
         VkDescriptorImageInfo{VK_NULL_HANDLE, coarse, VK_IMAGE_LAYOUT_GENERAL},
         VkDescriptorImageInfo{VK_NULL_HANDLE, levels[std::size_t(k)].view, VK_IMAGE_LAYOUT_GENERAL},
@@ -66,12 +65,12 @@ void BandCollapse::record(VkCommandBuffer cmd) const {
   const int K = int(levels_.size());
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
   for (std::size_t j = 0; j < sets_.size(); ++j) {
-    const int k = std::max(K - 2, 0) - int(j);
+    const int k = K - 1 - int(j);
     const Level& fine = levels_[std::size_t(k)];
-    const Level& coarse = K > 1 ? levels_[std::size_t(k) + 1] : fine;
+    const Level& coarse = k + 1 < K ? levels_[std::size_t(k) + 1] : fine;
     const CollapsePush push{{fine.width, fine.height},
                             {coarse.width, coarse.height},
-                            (K > 1 ? kHasCoarse : 0u) | (k == 0 ? kWriteOutput : 0u)};
+                            (k + 1 < K ? kHasCoarse : 0u) | (k == 0 ? kWriteOutput : 0u)};
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.layout.get(), 0, 1,
                             &sets_[j], 0, nullptr);
     vkCmdPushConstants(cmd, layout_.layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push,

@@ -66,7 +66,8 @@ CompositePush makePush(const StageParams& s) {
   p.vignetting[3] = vignettingScale(s.camera);
   if (s.blend == Blend::kMultiband) {
     const BandLayout layout = bandLayout(s.camera, 1);
-    UKFPANO_ENSURE(s.band_level >= 0 && s.band_level < layout.levels && !s.photometric);
+    // Level 0 is a feather pass (render/multiband.hpp).
+    UKFPANO_ENSURE(s.band_level >= 1 && s.band_level < layout.levels && !s.photometric);
     const glm::ivec2 size = layout.size[std::size_t(s.band_level)];
     p.band_base = s.band_base;
     p.band_size = std::uint32_t(size.x) | (std::uint32_t(size.y) << 16);
@@ -203,9 +204,9 @@ VkPipeline CompositeStage::pipeline(const StageParams& s, bool roofline) {
   auto it = pipelines_.find(key);
   if (it == pipelines_.end()) {
     if (s.blend == Blend::kMultiband)
-      requireFormat(device_.physical_device, VK_FORMAT_A2B10G10R10_SNORM_PACK32,
+      requireFormat(device_.physical_device, VK_FORMAT_A2B10G10R10_UNORM_PACK32,
                     VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT, 0,
-                    "A2B10G10R10_SNORM_PACK32 frame pyramids (multiband)");
+                    "A2B10G10R10_UNORM_PACK32 frame pyramids (multiband)");
     const std::array<std::uint32_t, 8> constants = {std::uint32_t(s.pano.projection),
                                                     std::uint32_t(s.camera.kind),
                                                     std::uint32_t(s.blend),

@@ -155,7 +155,7 @@ class CpuAccumulator final : public FrameAccumulator {
   std::vector<glm::vec4> sums_;
 };
 
-/// Bilinear sample of level k of the pyramid in batch slot `slot` at level pixel uv (edges
+/// Bilinear sample of level k >= 1 of the pyramid in batch slot `slot` at level pixel uv (edges
 /// clamped), in units of the frame's scale: shaders/composite.comp's sampleBand.
 glm::vec3 sampleBand(const std::vector<BandTexel>& buffer, const BandLayout& layout, int k,
                      std::size_t slot, glm::vec2 uv) {
@@ -189,7 +189,9 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     const int levels = bandCount(shape.camera.width, shape.camera.height);
     for (int k = 0; k < levels; ++k) {
       const PanoramaSpec p = levelPanorama(shape.pano, k);
-      levels_.emplace_back(std::size_t(p.width) * std::size_t(p.height), glm::vec4(0.0f));
+      levels_.emplace_back(
+          std::size_t(bandSumSets(k)) * std::size_t(p.width) * std::size_t(p.height),
+          glm::vec4(0.0f));
     }
   }
 
@@ -199,17 +201,30 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     Stopwatch t0;
     const BandLayout layout = bandLayout(batch.camera, batch.size());
     std::vector<BandTexel> buffer(layout.totalTexels());
-    std::vector<float> scale(batch.size());
     const std::vector<glm::vec3> inv_gain = inverseGains(batch);
-    const float blur = bandResamplingBlur(batch.pano, batch.camera);
+    std::vector<float> scale(batch.size());
     parallelFor(batch.size(), threads_, [&](std::size_t i) {
       const BandCompensation comp{batch.compensate, inv_gain[i], batch.vignetting};
       scale[i] = buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp,
-                                  blur, layout, i, buffer.data());
+                                  layout, i, buffer.data());
     });
     if (stats_) stats_->upload_s += t0.seconds();
     const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
-    for (int k = 0; k < layout.levels; ++k) {
+    // Level 0: the feather composite of the frames themselves.
+    {
+      const Region region = batch.fullRegion();
+      const TileBins bins = binWithStats(batch, region, stats_);
+      t0.restart();
+      std::vector<glm::vec4>& sums = levels_[0];
+      parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
+        accumulateTile(batch, region, bins, R_cam_world, inv_gain, t,
+                       [&](int x, int y) -> glm::vec4& {
+                         return sums[std::size_t(y) * std::size_t(region.width) + std::size_t(x)];
+                       });
+      });
+      if (stats_) stats_->gpu_s += t0.seconds();
+    }
+    for (int k = 1; k < layout.levels; ++k) {
       CompositeJob level = batch;
       level.pano = levelPanorama(batch.pano, k);
       const float margin = bandMargin(level.pano, batch.camera, k);
@@ -219,23 +234,29 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
       t0.restart();
       const int squarings = bandSquarings(k);
       std::vector<glm::vec4>& sums = levels_[std::size_t(k)];
+      const std::size_t pixels = std::size_t(region.width) * std::size_t(region.height);
       parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
         const int tx = int(t % bins.tiles_x), ty = int(t / bins.tiles_x);
         for (int y = ty * kTileHeight; y < std::min((ty + 1) * kTileHeight, region.height); ++y)
           for (int x = tx * kTileWidth; x < std::min((tx + 1) * kTileWidth, region.width); ++x) {
             const glm::vec3 d = panoramaDirection(level.pano, float(x), float(y));
-            glm::vec4& acc = sums[std::size_t(y) * std::size_t(region.width) + std::size_t(x)];
+            const std::size_t i = std::size_t(y) * std::size_t(region.width) + std::size_t(x);
+            glm::vec4 acc = sums[i], acc_finer = sums[pixels + i];
             for (std::uint32_t e = bins.offsets[t]; e < bins.offsets[t + 1]; ++e) {
               const std::uint32_t entry = bins.entries[e];
               const auto uv = projectToCamera(batch.camera, R_cam_world[entry] * d);
               if (!uv || !insideFrameMargin(batch.camera, *uv, margin)) continue;
               const float w = featherWeight(batch.camera, *uv);
-              if (!(w > 0.0f) && margin == 0.0f) continue;  // level 0: feather's coverage
-              const float wk = bandWeight(w, squarings);
               const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
                                                     layout.size[std::size_t(k)]);
-              acc += glm::vec4(sampleBand(buffer, layout, k, entry, uvk) * (scale[entry] * wk), wk);
+              const glm::vec3 c = sampleBand(buffer, layout, k, entry, uvk) * scale[entry];
+              const float wk = bandWeight(w, squarings);
+              acc += glm::vec4(c * wk, wk);
+              const float w_finer = bandWeight(w, squarings + 1);
+              acc_finer += glm::vec4(c * w_finer, w_finer);
             }
+            sums[i] = acc;
+            sums[pixels + i] = acc_finer;
           }
       });
       if (stats_) stats_->gpu_s += t0.seconds();
@@ -264,7 +285,9 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
   CompositeJob shape_;
   unsigned threads_;
   RenderStats* stats_;
-  std::vector<std::vector<glm::vec4>> levels_;  ///< per level: sum w_k c, sum w_k
+  /// Per level: sum w_k c, sum w_k; levels k >= 1 then the same with band k - 1's weights
+  /// (bandSumSets).
+  std::vector<std::vector<glm::vec4>> levels_;
 };
 
 }  // namespace

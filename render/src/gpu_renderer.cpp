@@ -51,8 +51,11 @@ struct GpuRenderer::Impl {
   /// destroyed first, it waits).
   struct Slot {
     Buffer staging, frames, rotations, tiles;
+    Buffer band_rotations;           ///< multiband: the rotations with each pyramid's scale
     std::vector<Buffer> band_tiles;  ///< multiband: each level's tile lists
-    BufferViewHandle frames_view, rotations_view, tiles_view;
+    /// band_frames_view: multiband, levels 1.. of the pyramids in `frames` (frames_view reads
+    /// their level 0, the frames themselves).
+    BufferViewHandle frames_view, band_frames_view, rotations_view, band_rotations_view, tiles_view;
     std::vector<BufferViewHandle> band_tiles_view;
     std::optional<CompositeStage::Bindings> bindings;
     std::vector<CompositeStage::Bindings> band_bindings;
@@ -75,11 +78,12 @@ struct GpuRenderer::Impl {
     targets_cache.reset();
     Targets r;
     r.key = key;
-    // Multi-band: a float accumulator per level (16 bytes a pixel, 4/3 of the panorama).
+    // Multi-band: a float accumulator per level, its sets of sums stacked (bandSumSets; 16
+    // bytes a sum, 5/3 of the panorama's pixels).
     for (int k = 0; k < bands; ++k)
       r.bands.push_back(
           ctx.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, std::uint32_t(levelSize(int(W), k)),
-                          std::uint32_t(levelSize(int(H), k)), 1,
+                          std::uint32_t(bandSumSets(k) * levelSize(int(H), k)), 1,
                           VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT));
     r.out = ctx.createImage(VK_FORMAT_R8G8B8A8_UNORM, W, H, 1,
                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
@@ -110,11 +114,16 @@ struct GpuRenderer::Impl {
                                      VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                          (staged ? VK_BUFFER_USAGE_TRANSFER_DST_BIT : 0),
                                      !staged);
-      slot.frames_view = ctx.createBufferView(
-          slot.frames, multiband ? VK_FORMAT_A2B10G10R10_SNORM_PACK32 : VK_FORMAT_R8G8B8A8_UNORM);
+      slot.frames_view = ctx.createBufferView(slot.frames, VK_FORMAT_R8G8B8A8_UNORM);
       slot.rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
                                         VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
       slot.rotations_view = ctx.createBufferView(slot.rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
+      if (!multiband) continue;
+      slot.band_frames_view = ctx.createBufferView(slot.frames, VK_FORMAT_A2B10G10R10_UNORM_PACK32);
+      slot.band_rotations = ctx.createBuffer(VkDeviceSize(batch) * 3 * sizeof(glm::vec4),
+                                             VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+      slot.band_rotations_view =
+          ctx.createBufferView(slot.band_rotations, VK_FORMAT_R32G32B32A32_SFLOAT);
     }
     return frames_cache.emplace(std::move(r));
   }
@@ -142,7 +151,7 @@ struct GpuRenderer::Impl {
   /// Frames per dispatch: the frame budget, the device's limit, the option, and no more than
   /// the frames expected (0: unknown).
   std::uint32_t batchSize(const CameraModel& camera, Blend blend, std::size_t expected) const {
-    // Multi-band: a frame is its pyramid, about 4/3 of its texels at 8 bytes each.
+    // Multi-band: a frame is its pyramid, about 4/3 of its texels at 4 bytes each.
     const bool multiband = blend == Blend::kMultiband;
     const std::uint64_t texels = multiband
                                      ? bandLayout(camera, 1).frame_texels
@@ -272,16 +281,18 @@ class GpuAccumulator final : public FrameAccumulator {
       const std::size_t first = pending_.size();
       const std::size_t n = std::min<std::size_t>(capacity_ - first, batch.size() - i);
       auto* dst = static_cast<BandTexel*>(slot().uploadTarget());
-      const float blur = bandResamplingBlur(batch.pano, batch.camera);
       pending_band_scale_.resize(first + n);
       parallelFor(n, 0, [&](std::size_t j) {
         // 1 / gain as packRotations and the CPU reference compute it.
         const glm::vec3 inv = batch.gain.empty() ? glm::vec3(1.0f) : 1.0f / batch.gain[i + j];
-        pending_band_scale_[first + j] = buildBandPyramid(
-            batch.frames->frame(batch.frame_index[i + j]), batch.camera,
-            {batch.compensate, inv, batch.vignetting}, blur, layout_, first + j, dst);
+        pending_band_scale_[first + j] =
+            buildBandPyramid(batch.frames->frame(batch.frame_index[i + j]), batch.camera,
+                             {batch.compensate, inv, batch.vignetting}, layout_, first + j, dst);
       });
-      for (std::size_t j = 0; j < n; ++j) pending_.push_back(batch.R_world_cam[i + j]);
+      for (std::size_t j = 0; j < n; ++j) {
+        pending_.push_back(batch.R_world_cam[i + j]);
+        pending_gain_.push_back(batch.gain.empty() ? glm::vec3(1.0f) : batch.gain[i + j]);
+      }
       i += n;
     }
     stats_->upload_s += t0.seconds();
@@ -301,11 +312,16 @@ class GpuAccumulator final : public FrameAccumulator {
     if (first)
       targets_ =
           &gpu_.targets(std::uint32_t(region_.width), std::uint32_t(region_.height), false, K);
-    std::vector<glm::vec4> rot = packRotations(R);
-    // The w of an entry's first rotation texel: its pyramid's scale (shader interface).
-    for (std::size_t k = 0; k < R.size(); ++k) rot[3 * k].w = pending_band_scale_[k];
-    pending_band_scale_.clear();
+    // Level 0, a feather pass, reads the gains (compensating per sample); levels 1.. read the
+    // pyramids' scales from the w of each entry's first rotation texel (shader interface).
+    const std::vector<glm::vec3> gains = std::move(pending_gain_);
+    pending_gain_.clear();
+    const std::vector<glm::vec4> rot = packRotations(R, gains);
     std::memcpy(s.rotations.mapped, rot.data(), rot.size() * sizeof(glm::vec4));
+    std::vector<glm::vec4> band_rot = packRotations(R);
+    for (std::size_t k = 0; k < R.size(); ++k) band_rot[3 * k].w = pending_band_scale_[k];
+    pending_band_scale_.clear();
+    std::memcpy(s.band_rotations.mapped, band_rot.data(), band_rot.size() * sizeof(glm::vec4));
     s.band_bindings.clear();
     s.band_tiles_view.clear();
     s.band_tiles.clear();
@@ -325,22 +341,28 @@ class GpuAccumulator final : public FrameAccumulator {
                                               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true));
       std::memcpy(s.band_tiles.back().mapped, lists.data(), lists.size() * sizeof(std::uint32_t));
       s.band_tiles_view.push_back(ctx.createBufferView(s.band_tiles.back(), VK_FORMAT_R32_UINT));
-      params.push_back({level.pano,
-                        shape_.camera,
-                        Blend::kMultiband,
-                        region,
-                        false,
-                        {},
-                        k,
-                        std::uint32_t(layout_.texel(k, 0))});
+      if (k == 0)
+        params.push_back({shape_.pano, shape_.camera, Blend::kFeather, region, shape_.compensate,
+                          shape_.vignetting});
+      else
+        params.push_back({level.pano,
+                          shape_.camera,
+                          Blend::kMultiband,
+                          region,
+                          false,
+                          {},
+                          k,
+                          std::uint32_t(layout_.texel(k, 0))});
     }
     stats_->bin_s += t0.seconds();
     t0.restart();
     Image& out = targets_->out;
     for (int k = 0; k < K; ++k)
-      s.band_bindings.push_back(gpu_.stage.bind(
-          {s.frames_view.get(), s.rotations_view.get(), s.band_tiles_view[std::size_t(k)].get(),
-           targets_->bands[std::size_t(k)].view.get(), out.view.get()}));
+      s.band_bindings.push_back(
+          gpu_.stage.bind({k == 0 ? s.frames_view.get() : s.band_frames_view.get(),
+                           k == 0 ? s.rotations_view.get() : s.band_rotations_view.get(),
+                           s.band_tiles_view[std::size_t(k)].get(),
+                           targets_->bands[std::size_t(k)].view.get(), out.view.get()}));
     if (last) {
       std::vector<BandCollapse::Level> levels;
       for (int k = 0; k < K; ++k)

@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstring>
 
 #include "ukfpano/core/ensure.hpp"
 
@@ -33,12 +34,6 @@ BandLayout bandLayout(const CameraModel& camera, std::size_t capacity) {
     l.frame_texels += l.texels[k];
   }
   return l;
-}
-
-float bandResamplingBlur(const PanoramaSpec& pano, const CameraModel& camera) {
-  // s: panorama pixels in frame pixels at the equator (2 pi / W rad at fx pixels per rad).
-  const float s = camera.fx * 2.0f * 3.14159265f / float(pano.width);
-  return std::max(0.0f, (4.0f * s * s - 1.0f) / 48.0f);
 }
 
 float bandMargin(const PanoramaSpec& level, const CameraModel& camera, int k) {
@@ -107,84 +102,17 @@ void reduce(const FloatImage& src, FloatImage& tmp, std::vector<float>& padded, 
   }
 }
 
-/// Bilinear taps of fine pixel i in a coarse axis (expandCoordinate), clamped.
-struct Tap {
-  int i0, i1;
-  float t;
-};
-std::vector<Tap> clampedTaps(int fine, int coarse) {
-  std::vector<Tap> taps(static_cast<std::size_t>(fine));
-  for (int i = 0; i < fine; ++i) {
-    const float p = expandCoordinate(i, fine, coarse);
-    const float f = std::floor(p);
-    taps[std::size_t(i)] = {std::clamp(int(f), 0, coarse - 1),
-                            std::clamp(int(f) + 1, 0, coarse - 1), p - f};
-  }
-  return taps;
-}
-
-/// fine -= EXPAND(coarse): bilinear upsampling to fine's size, edges clamped.
-void subtractExpanded(FloatImage& fine, const FloatImage& coarse, FloatImage& wide) {
-  const std::vector<Tap> tx = clampedTaps(fine.width, coarse.width);
-  const std::vector<Tap> ty = clampedTaps(fine.height, coarse.height);
-  wide.resize(fine.width, coarse.height);
-  for (int y = 0; y < coarse.height; ++y) {
-    const float* s = coarse.row(y);
-    float* d = wide.row(y);
-    for (int x = 0; x < fine.width; ++x) {
-      const Tap& t = tx[std::size_t(x)];
-      for (int c = 0; c < 4; ++c)
-        d[x * 4 + c] = s[t.i0 * 4 + c] + t.t * (s[t.i1 * 4 + c] - s[t.i0 * 4 + c]);
-    }
-  }
-  const std::size_t n = std::size_t(fine.width) * 4;
-  for (int y = 0; y < fine.height; ++y) {
-    const Tap& t = ty[std::size_t(y)];
-    const float* a = wide.row(t.i0);
-    const float* b = wide.row(t.i1);
-    float* d = fine.row(y);
-    for (std::size_t j = 0; j < n; ++j) d[j] -= a[j] + t.t * (b[j] - a[j]);
-  }
-}
-
-/// [a, 1 - 2a, a] along x then y, edges clamped (bandResamplingBlur); a = 0: src itself, no
-/// copy.
-const FloatImage& resamplingBlur(const FloatImage& src, float a, FloatImage& tmp, FloatImage& dst) {
-  if (a == 0.0f) return src;
-  tmp.resize(src.width, src.height);
-  dst.resize(src.width, src.height);
-  const float c0 = 1.0f - 2.0f * a;
-  for (int y = 0; y < src.height; ++y) {
-    const float* s = src.row(y);
-    float* d = tmp.row(y);
-    for (int x = 0; x < src.width; ++x) {
-      const int l = std::max(x - 1, 0), r = std::min(x + 1, src.width - 1);
-      for (int c = 0; c < 4; ++c)
-        d[x * 4 + c] = a * (s[l * 4 + c] + s[r * 4 + c]) + c0 * s[x * 4 + c];
-    }
-  }
-  const std::size_t n = std::size_t(src.width) * 4;
-  for (int y = 0; y < src.height; ++y) {
-    const float* a0 = tmp.row(std::max(y - 1, 0));
-    const float* b = tmp.row(y);
-    const float* c = tmp.row(std::min(y + 1, src.height - 1));
-    float* d = dst.row(y);
-    for (std::size_t j = 0; j < n; ++j) d[j] = a * (a0[j] + c[j]) + c0 * b[j];
-  }
-  return dst;
-}
-
-/// Largest magnitude of the colour channels of `level` (alpha ignored).
-float largestMagnitude(const FloatImage& level) {
+/// Largest value of the colour channels of `level` (alpha ignored; every value is >= 0).
+float largestValue(const FloatImage& level) {
   float m = 0.0f;
   const std::size_t n = level.v.size();
   for (std::size_t j = 0; j < n; j += 4)
-    m = std::max({m, std::abs(level.v[j]), std::abs(level.v[j + 1]), std::abs(level.v[j + 2])});
+    m = std::max({m, level.v[j], level.v[j + 1], level.v[j + 2]});
   return m;
 }
 
-/// Each texel's colour times `to_unit` (1 / the frame's scale) as 10-bit SNORM, rounded half
-/// away from zero (copysign, then a truncating conversion: branch-free, so the loop
+/// Each texel's colour times `to_unit` (1 / the frame's scale) as 10-bit UNORM, rounded to
+/// nearest (+0.5, then a truncating conversion of a value >= 0: branch-free, so the loop
 /// vectorises; lround would be a library call per value).
 void quantise(const FloatImage& level, float to_unit, BandTexel* out) {
   const std::size_t texels = level.v.size() / 4;
@@ -193,10 +121,9 @@ void quantise(const FloatImage& level, float to_unit, BandTexel* out) {
   for (std::size_t j = 0; j < texels; ++j) {
     std::uint32_t packed = 0;
     for (int c = 0; c < 3; ++c) {
-      const float x = v[4 * j + std::size_t(c)] * k;
       const auto r =
-          std::clamp(std::int32_t(x + std::copysign(0.5f, x)), -kBandTexelMax, kBandTexelMax);
-      packed |= (std::uint32_t(r) & 0x3ffu) << (10 * c);
+          std::clamp(std::int32_t(v[4 * j + std::size_t(c)] * k + 0.5f), 0, kBandTexelMax);
+      packed |= std::uint32_t(r) << (10 * c);
     }
     out[j] = packed;
   }
@@ -205,76 +132,85 @@ void quantise(const FloatImage& level, float to_unit, BandTexel* out) {
 }  // namespace
 
 float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
-                       const BandCompensation& compensation, float blur, const BandLayout& layout,
+                       const BandCompensation& compensation, const BandLayout& layout,
                        std::size_t slot, BandTexel* buffer) {
   UKFPANO_ENSURE(slot < layout.capacity);
   const int w = camera.width, h = camera.height;
+  const std::size_t n = std::size_t(w) * std::size_t(h) * 4;
+  std::memcpy(buffer + layout.texel(0, slot), rgba, n);
+  if (layout.levels == 1) return 0.0f;
   struct Scratch {
     std::array<FloatImage, kMaxBands> g;
-    FloatImage tmp, blurred, wide;
+    FloatImage tmp;
     std::vector<float> padded;
   };
   thread_local Scratch scratch;
   auto& g = scratch.g;
   g[0].resize(w, h);
-  const std::size_t n = std::size_t(w) * std::size_t(h) * 4;
   for (std::size_t j = 0; j < n; ++j) g[0].v[j] = float(rgba[j]) * (1.0f / 255.0f);
   if (compensation.enabled) {
-    const float scale = vignettingScale(camera);
+    const float v_scale = vignettingScale(camera);
     for (int y = 0; y < h; ++y) {
       float* r = g[0].row(y);
       for (int x = 0; x < w; ++x) {
-        const float V =
-            vignettingFactor(camera, compensation.vignetting, scale, glm::vec2(float(x), float(y)));
+        const float V = vignettingFactor(camera, compensation.vignetting, v_scale,
+                                         glm::vec2(float(x), float(y)));
         const glm::vec3 k = compensation.inv_gain / V;
         for (int c = 0; c < 3; ++c) r[x * 4 + c] *= k[c];
       }
     }
   }
-  for (std::size_t k = 1; k < std::size_t(layout.levels); ++k)
-    reduce(g[k - 1], scratch.tmp, scratch.padded, g[k]);
-  for (std::size_t k = 0; k + 1 < std::size_t(layout.levels); ++k)
-    subtractExpanded(g[k], resamplingBlur(g[k + 1], blur, scratch.tmp, scratch.blurred),
-                     scratch.wide);
   float scale = 0.0f;
-  for (int k = 0; k < layout.levels; ++k)
-    scale = std::max(scale, largestMagnitude(g[std::size_t(k)]));
+  for (std::size_t k = 1; k < std::size_t(layout.levels); ++k) {
+    reduce(g[k - 1], scratch.tmp, scratch.padded, g[k]);
+    scale = std::max(scale, largestValue(g[k]));
+  }
   const float to_unit = scale > 0.0f ? 1.0f / scale : 0.0f;
-  for (int k = 0; k < layout.levels; ++k)
+  for (int k = 1; k < layout.levels; ++k)
     quantise(g[std::size_t(k)], to_unit, buffer + layout.texel(k, slot));
   return scale;
 }
 
 void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec& pano) {
-  for (int k = int(levels.size()) - 2; k >= 0; --k) {
-    const PanoramaSpec fine = levelPanorama(pano, k), coarse = levelPanorama(pano, k + 1);
+  const int K = int(levels.size());
+  for (int k = 0; k < K; ++k) {
+    const PanoramaSpec l = levelPanorama(pano, k);
+    UKFPANO_ENSURE(levels[std::size_t(k)].size() ==
+                   std::size_t(bandSumSets(k)) * std::size_t(l.width) * std::size_t(l.height));
+  }
+  for (int k = K - 1; k >= 0; --k) {
+    const PanoramaSpec fine = levelPanorama(pano, k);
+    const std::size_t fine_pixels = std::size_t(fine.width) * std::size_t(fine.height);
     std::vector<glm::vec4>& f = levels[std::size_t(k)];
-    const std::vector<glm::vec4>& c = levels[std::size_t(k) + 1];
-    UKFPANO_ENSURE(f.size() == std::size_t(fine.width) * std::size_t(fine.height));
-    UKFPANO_ENSURE(c.size() == std::size_t(coarse.width) * std::size_t(coarse.height));
-    for (int y = 0; y < fine.height; ++y) {
-      // Rows clamp; columns wrap (both projections span 360 deg of longitude).
-      const float py = expandCoordinate(y, fine.height, coarse.height);
-      const float fy = std::floor(py);
-      const float ty = py - fy;
-      const int y0 = std::clamp(int(fy), 0, coarse.height - 1);
-      const int y1 = std::clamp(int(fy) + 1, 0, coarse.height - 1);
+    for (int y = 0; y < fine.height; ++y)
       for (int x = 0; x < fine.width; ++x) {
-        const float px = expandCoordinate(x, fine.width, coarse.width);
-        const float fx = std::floor(px);
-        const float tx = px - fx;
-        int x0 = int(fx), x1 = int(fx) + 1;
-        if (x0 < 0) x0 += coarse.width;
-        if (x1 >= coarse.width) x1 -= coarse.width;
-        const auto at = [&](int cx, int cy) {
-          return bandMean(c[std::size_t(cy) * std::size_t(coarse.width) + std::size_t(cx)]);
-        };
-        const glm::vec3 top = glm::mix(at(x0, y0), at(x1, y0), tx);
-        const glm::vec3 bottom = glm::mix(at(x0, y1), at(x1, y1), tx);
-        glm::vec4& p = f[std::size_t(y) * std::size_t(fine.width) + std::size_t(x)];
-        p = glm::vec4((bandMean(p) + glm::mix(top, bottom, ty)) * p.w, p.w);
+        const std::size_t i = std::size_t(y) * std::size_t(fine.width) + std::size_t(x);
+        glm::vec3 rgb = bandMean(f[i]);
+        if (k + 1 < K) {
+          // Rows clamp; columns wrap (both projections span 360 deg of longitude).
+          const PanoramaSpec coarse = levelPanorama(pano, k + 1);
+          const std::vector<glm::vec4>& c = levels[std::size_t(k) + 1];
+          const float py = expandCoordinate(y, fine.height, coarse.height);
+          const float fy = std::floor(py);
+          const float ty = py - fy;
+          const int y0 = std::clamp(int(fy), 0, coarse.height - 1);
+          const int y1 = std::clamp(int(fy) + 1, 0, coarse.height - 1);
+          const float px = expandCoordinate(x, fine.width, coarse.width);
+          const float fx = std::floor(px);
+          const float tx = px - fx;
+          int x0 = int(fx), x1 = int(fx) + 1;
+          if (x0 < 0) x0 += coarse.width;
+          if (x1 >= coarse.width) x1 -= coarse.width;
+          const auto at = [&](int cx, int cy) {
+            return bandMean(c[std::size_t(cy) * std::size_t(coarse.width) + std::size_t(cx)]);
+          };
+          const glm::vec3 top = glm::mix(at(x0, y0), at(x1, y0), tx);
+          const glm::vec3 bottom = glm::mix(at(x0, y1), at(x1, y1), tx);
+          rgb += glm::mix(top, bottom, ty);
+        }
+        if (k > 0) rgb -= bandMean(f[fine_pixels + i]);  // the residual the finer level expands
+        f[i] = glm::vec4(rgb * f[i].w, f[i].w);
       }
-    }
   }
 }
 

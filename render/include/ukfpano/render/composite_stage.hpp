@@ -25,7 +25,7 @@
 namespace ukfpano::render {
 
 /// Bumped whenever a binding, format, push-constant field or specialization constant changes.
-inline constexpr int kShaderInterfaceVersion = 5;
+inline constexpr int kShaderInterfaceVersion = 6;
 
 /// The caller's device. The queue family is where the caller will submit the recorded
 /// commands; it must support compute.
@@ -47,7 +47,8 @@ struct StageResources {
   /// R32_UINT uniform texel buffer: the tile lists (tileLists()).
   VkBufferView tiles = VK_NULL_HANDLE;
   /// R32G32B32A32_SFLOAT storage image in GENERAL layout, region-sized when a pass loads or
-  /// stores the accumulator, any size (1x1) otherwise.
+  /// stores the accumulator, any size (1x1) otherwise; a multiband pass needs it twice the
+  /// region's height (render::bandSumSets).
   VkImageView accumulator = VK_NULL_HANDLE;
   /// R8G8B8A8_UNORM storage image in GENERAL layout, at least region-sized.
   VkImageView output = VK_NULL_HANDLE;
@@ -65,12 +66,14 @@ struct StageParams {
   /// `vignetting` (push constant). Off: the shader of interface version 2.
   bool photometric = false;
   Vignetting vignetting = {};
-  /// Blend kMultiband only (render/multiband.hpp): the pass composites band `band_level` at
-  /// that level's panorama (`pano` is levelPanorama(full, band_level), `region` all of it),
-  /// reading level band_level of each frame's pyramid from binding 0, an
-  /// A2B10G10R10_SNORM_PACK32 view, at texel band_base + i * level texels (BandLayout::texel of
-  /// slot 0; i the frame's slot); photometric must be off (compensation is applied when the
-  /// pyramid is built).
+  /// Blend kMultiband only (render/multiband.hpp): the pass composites level `band_level`
+  /// (>= 1; level 0 is a feather pass) at that level's panorama (`pano` is
+  /// levelPanorama(full, band_level), `region` all of it) into two sets of sums (the
+  /// accumulator twice the region's height), reading level band_level of each frame's pyramid
+  /// from binding 0, an A2B10G10R10_UNORM_PACK32 view of value / scale (the frame's scale in
+  /// the w of its first rotation texel), at texel band_base + i * level texels
+  /// (BandLayout::texel of slot 0; i the frame's slot); photometric must be off (compensation
+  /// is applied when the pyramid is built).
   int band_level = 0;
   std::uint32_t band_base = 0;
 };

@@ -1,13 +1,16 @@
 #pragma once
 /// Multi-band blending (Burt and Adelson 1983, "A multiresolution spline with application to
 /// image mosaics", ACM TOG 2(4)) in the renderer's inverse-mapping shape
-/// (docs/rendering.md#multi-band-blending). Each frame is split on the CPU into a Laplacian
-/// pyramid in frame space (eq. 1-3 of the paper with a centred binomial kernel); band k is
-/// composited at panorama level k (a panorama ceil(W / 2^k) x ceil(H / 2^k)) from level k of
-/// every frame, weighted by a seam mask whose transition widens with the band; the bands are
-/// collapsed in panorama space (eq. 4). The GPU (shaders/composite.comp with kBlend 2,
-/// shaders/collapse.comp) and the CPU reference (cpu_renderer.cpp) run the same math from the
-/// same quantised pyramid texels.
+/// (docs/rendering.md#multi-band-blending). Each frame is reduced on the CPU into a Gaussian
+/// pyramid in frame space (eq. 1 of the paper with a centred binomial kernel). Panorama level 0
+/// is the feather composite of the frames themselves; each coarser level k (a panorama
+/// ceil(W / 2^k) x ceil(H / 2^k)) composites level k of every frame twice, with band k's seam
+/// weights and with band k - 1's. Band k of the result is level k's blend minus the EXPAND of
+/// level k + 1's blend with band k's weights, and the bands are collapsed in panorama space
+/// (eq. 4): the Laplacian is taken after the resampling, so a frame alone collapses back to its
+/// feather render. The GPU (shaders/composite.comp with kBlend 1 for level 0 and 2 for the
+/// others, shaders/collapse.comp) and the CPU reference (cpu_renderer.cpp) run the same math
+/// from the same texels.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -37,20 +40,21 @@ inline int levelSize(int size, int k) { return (size + (1 << k) - 1) >> k; }
 /// binning and shader as level 0 (each level wraps at +-180 deg on its own).
 PanoramaSpec levelPanorama(const PanoramaSpec& pano, int k);
 
-/// One quantised pyramid texel, A2B10G10R10_SNORM_PACK32: red in bits 0-9, green in 10-19,
-/// blue in 20-29 (alpha 0), each the value over its frame's scale (buildBandPyramid's result)
-/// as a 10-bit SNORM integer in [-kBandTexelMax, kBandTexelMax]. One 32-bit word a texel:
-/// llvmpipe loads a texel buffer a word per lane at a time, so a 64-bit texel cost a second
-/// load per tap. The scale is the largest magnitude in the frame's pyramid, so the step is
-/// scale / 511: under half an 8-bit level for an uncompensated frame, whose values lie in
-/// [-1, 1].
+/// One texel of a pyramid's levels k >= 1, A2B10G10R10_UNORM_PACK32: red in bits 0-9, green
+/// in 10-19, blue in 20-29 (alpha 0), each the value over its frame's scale (buildBandPyramid's
+/// result) as a 10-bit UNORM integer in [0, kBandTexelMax]. One 32-bit word a texel: llvmpipe
+/// loads a texel buffer a word per lane at a time, so a 64-bit texel cost a second load per
+/// tap. The step is scale / 1023: at most a quarter of an 8-bit level for an uncompensated
+/// frame, whose values lie in [0, 1]. Level 0 holds the
+/// frame's RGBA8 texels in the same words (the feather pass reads them through an
+/// R8G8B8A8_UNORM view of the same buffer).
 using BandTexel = std::uint32_t;
-inline constexpr int kBandTexelMax = 511;
-/// The texel's value over its frame's scale, as a SNORM fetch returns it: the shader's decode.
+static_assert(sizeof(BandTexel) == 4, "level 0 holds an RGBA8 texel per word");
+inline constexpr int kBandTexelMax = 1023;
+/// The texel's value over its frame's scale, as a UNORM fetch returns it: the shader's decode.
 inline glm::vec3 decodeBandTexel(BandTexel t) {
   const auto channel = [t](int c) {
-    const int raw = int((t >> (10 * c)) & 0x3ffu);
-    return std::max(float(raw >= 512 ? raw - 1024 : raw) / float(kBandTexelMax), -1.0f);
+    return float((t >> (10 * c)) & 0x3ffu) / float(kBandTexelMax);
   };
   return {channel(0), channel(1), channel(2)};
 }
@@ -80,37 +84,24 @@ struct BandCompensation {
   Vignetting vignetting;
 };
 
-/// The blur `a` of [a, 1 - 2a, a] that the pyramid applies to G_{k+1} before expanding it into
-/// L_k (buildBandPyramid), for panoramas like `pano`. The panorama's collapse expands level
-/// k + 1 after the shader sampled it bilinearly from the frame's level k + 1: two linear
-/// interpolations where the frame's own collapse has one, i.e. a tent of the panorama level's
-/// pixel instead of the frame level's. Their variances differ by (4 s^2 - 1) / 6 level-k frame
-/// pixels^2, s the panorama pixel in frame pixels (at the equator), so G_{k+1} is blurred by
-/// that much (variance 2a in level-(k+1) pixels) and the collapse gives back what the frame
-/// held: a = max(0, (4 s^2 - 1) / 48); 0 where the panorama is at least twice as fine as the
-/// frame. At 2048 wide (s = 0.85) a = 0.039: measured best near 0.04-0.055.
-float bandResamplingBlur(const PanoramaSpec& pano, const CameraModel& camera);
-
-/// The Laplacian pyramid of one RGBA8 frame (alpha ignored) into `buffer` at slot `slot` of
-/// `layout`: G_0 the frame (compensated), G_{k+1} = REDUCE(G_k) with the separable centred
-/// binomial kernel [1 3 3 1] / 8 (edges clamped), L_k = G_k - EXPAND(B G_{k+1}) with EXPAND
-/// the bilinear upsampling that is REDUCE's transpose for even sizes and B the blur
-/// [blur, 1 - 2 blur, blur] (bandResamplingBlur), L_{K-1} = G_{K-1} (Burt-Adelson eq. 1-3).
-/// Each texel is quantised to BandTexel. Returns the frame's scale, the largest magnitude of
-/// its pyramid (0 for a black frame): a texel's decoded value times it is the band's value.
-/// Vectorised loops; thread-safe per slot.
+/// One RGBA8 frame's pyramid into `buffer` at slot `slot` of `layout`: level 0 the frame's
+/// RGBA8 texels as they are (the feather pass reads them and compensates per sample), levels
+/// k >= 1 the Gaussian levels G_k of the compensated frame G_0, G_{k+1} = REDUCE(G_k) with the
+/// separable centred binomial kernel [1 3 3 1] / 8 (edges clamped; Burt-Adelson eq. 1), each
+/// quantised to BandTexel. Returns the frame's scale, the largest value of its levels k >= 1
+/// (0 for a black frame, or with one level): a texel's decoded value times it is the level's
+/// value. Vectorised loops; thread-safe per slot.
 float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
-                       const BandCompensation& compensation, float blur, const BandLayout& layout,
+                       const BandCompensation& compensation, const BandLayout& layout,
                        std::size_t slot, BandTexel* buffer);
 
 /// Band k's seam mask: a frame's weight is featherWeight^p_k with p_k = 2^bandSquarings(k)
-/// = 8 / 2^k: a softmax over log feather weights whose temperature doubles per band. The
-/// finest band follows the frame that sees a pixel best through a seam a few pixels wide; band
-/// 3 weighs as feather does; the coarsest (p = 1 / 2 at K = 5) averages more widely than
-/// feather, which is what evens out exposure differences.
-inline constexpr int kFinestBandSquarings = 3;
-/// log2 p_k: squarings of the weight (negative: square roots).
-inline int bandSquarings(int k) { return kFinestBandSquarings - k; }
+/// = 1 / 2^k: a softmax over log feather weights whose temperature doubles per band. Band 0
+/// weighs as feather does (level 0 is the feather pass); the coarser bands average more widely,
+/// which is what evens out exposure differences. Measured on set 8 against p_k = 2^(s - k) for
+/// s = -1..3 (docs/rendering.md#multi-band-blending): s = 0 was best on clean and
+/// exposure-perturbed frames, and on frames with 0.1 deg rotation errors.
+inline int bandSquarings(int k) { return -k; }
 /// featherWeight^p_k by repeated squaring or square roots (shaders/composite.comp's bandWeight,
 /// the same float operations), from max(w, 2^-(120 / max(p, 1))): the floor keeps every
 /// sample's weight a normal float (>= 2^-120), so a pixel that a frame covers never has a sum
@@ -125,7 +116,7 @@ inline float bandWeight(float feather_weight, int squarings) {
 /// the weight floor, so that a coarse pixel whose centre lies just beyond the covered area
 /// still holds the colour there and the collapse does not darken the coverage border: twice
 /// the pixel of `level` (levelPanorama(pano, k)) in frame pixels at the frame's focal length;
-/// 0 at level 0, whose coverage is feather's.
+/// 0 at level 0, the feather pass.
 float bandMargin(const PanoramaSpec& level, const CameraModel& camera, int k);
 /// insideFrame widened by `margin` frame pixels on every side (margin 0: insideFrame).
 inline bool insideFrameMargin(const CameraModel& cam, glm::vec2 uv, float margin) {
@@ -141,17 +132,28 @@ inline glm::vec2 levelCoordinate(glm::vec2 uv, glm::ivec2 frame, glm::ivec2 leve
   return (uv + 0.5f) * (glm::vec2(level) / glm::vec2(frame)) - 0.5f;
 }
 
-/// A level pixel's running sums are those of feather: rgb = sum(w_k c), a = sum(w_k), w_k the
-/// band weight; its value is rgb / a (0 where a = 0: no sample).
+/// A level pixel's running sums are those of feather: rgb = sum(w c), a = sum(w), w a band
+/// weight; its value is rgb / a (0 where a = 0: no sample).
 inline glm::vec3 bandMean(const glm::vec4& sums) {
   return sums.w > 0.0f ? glm::vec3(sums) / sums.w : glm::vec3(0.0f);
 }
 
-/// The collapse (Burt-Adelson eq. 4): from the coarsest level down, level k's mean plus the
-/// bilinear EXPAND of the collapsed level k + 1's means (wrapping in x: both projections span
-/// 360 deg of longitude; clamped in y), stored back as sums (times level k's sum of weights),
-/// in place in `levels` (level sizes of levelPanorama). The result is bandMean of level 0
-/// (clamped to [0, 1] on output); alpha from level 0's coverage. shaders/collapse.comp's math.
+/// Sets of running sums that panorama level k keeps, stacked as rows of one accumulator (level
+/// k's W_k x (sets H_k) pixels): rows [0, H_k) weigh each sample with band k's weight (level 0:
+/// feather's accumulator); levels k >= 1 also keep, in rows [H_k, 2 H_k), the same samples with
+/// band k - 1's weight, from which the collapse takes band k - 1's low-pass.
+inline int bandSumSets(int k) { return k == 0 ? 1 : 2; }
+
+/// The collapse (Burt-Adelson eq. 4 on bands formed in panorama space): from the coarsest
+/// level down, out_k = mean_k + EXPAND(out_{k+1} - lowpass_{k+1}), mean_k level k's blend with
+/// band k's weights (its first set of sums), lowpass_{k+1} level k + 1's blend with band k's
+/// weights (its second set), out_{K-1} = mean_{K-1}; EXPAND bilinear, wrapping in x (both
+/// projections span 360 deg of longitude) and clamped in y. So band k of the result is
+/// mean_k - EXPAND(lowpass_{k+1}), the band-pass of one blend, and a frame alone gives its own
+/// render: the sum telescopes to mean_0. The residual out_k - lowpass_k is stored back into
+/// level k's first set (times its sum of weights), in place in `levels` (sizes of
+/// levelPanorama times bandSumSets); level 0 ends as out_0 (clamped to [0, 1] on output), alpha
+/// from its coverage. shaders/collapse.comp's math.
 void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec& pano);
 
 /// Bilinear position in the coarse level of a fine-level pixel centre along one axis:

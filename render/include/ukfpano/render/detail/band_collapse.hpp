@@ -1,7 +1,7 @@
 #pragma once
 /// The multi-band collapse on the GPU (shaders/collapse.comp): from the coarsest level's
-/// accumulator down, each level plus the bilinear EXPAND of the one below, then level 0 into
-/// the RGBA8 output (render::collapseBands is the CPU twin).
+/// accumulator down, each level plus the bilinear EXPAND of the residual of the one below, then
+/// level 0 into the RGBA8 output (render::collapseBands is the CPU twin).
 #include <vulkan/vulkan.h>
 
 #include <span>
@@ -19,7 +19,8 @@ class BandCollapse {
   BandCollapse(const BandCollapse&) = delete;
   BandCollapse& operator=(const BandCollapse&) = delete;
 
-  /// One image of a level: its view and size.
+  /// One image of a level: its view and the level's panorama size (the image of a level k >= 1
+  /// is twice as tall: render::bandSumSets).
   struct Level {
     VkImageView view = VK_NULL_HANDLE;
     int width = 0, height = 0;
