@@ -119,8 +119,9 @@ TEST(Multiband, RemovesAnExposureStepBetterThanFeather) {
 }
 
 // The GPU composite (kBlend 2) and collapse against the CPU reference of the same math, from
-// the same quantised pyramids: one batch and batches of 3 frames, with and without exposure
-// compensation, the +-180 deg seam and both poles among the orientations.
+// the same quantised pyramids: one batch, batches of 3 frames, and staged uploads in batches
+// of 4 (the last one of 2: each level's slots are copied, not the buffer's first bytes), with
+// and without exposure compensation, the +-180 deg seam and both poles among the orientations.
 TEST(MultibandGpu, MatchesTheCpuReference) {
   UKFPANO_REQUIRE_GPU();
   const CameraModel cam = defaultPinhole();
@@ -128,6 +129,8 @@ TEST(MultibandGpu, MatchesTheCpuReference) {
   const FrameStack frames = test::framesOf(cam, world(), R);
   GpuRenderer gpu(*test::gpuContext());
   GpuRenderer gpu3(*test::gpuContext(), GpuRenderOptions{.max_frames_per_batch = 3});
+  GpuRenderer staged(*test::gpuContext(),
+                     GpuRenderOptions{.upload = FrameUpload::kStaged, .max_frames_per_batch = 4});
   for (const bool compensate : {false, true}) {
     CompositeJob job = test::jobOf({1024, 512}, cam, Blend::kMultiband, frames, R);
     if (compensate) {
@@ -136,10 +139,13 @@ TEST(MultibandGpu, MatchesTheCpuReference) {
       setPhotometric(job, model);
     }
     const Rgba8Image c = renderCpu(job, job.fullRegion());
-    for (GpuRenderer* g : {&gpu, &gpu3}) {
+    for (GpuRenderer* g : {&gpu, &gpu3, &staged}) {
       const test::ImageAgreement a = test::compareImages(g->render(job, job.fullRegion()), c);
       std::printf("compensate %d, %s: agreement %.7f, max difference %d levels\n", compensate,
-                  g == &gpu ? "one batch" : "batches of 3", a.fraction(), a.max_diff);
+                  g == &gpu    ? "one batch"
+                  : g == &gpu3 ? "batches of 3"
+                               : "staged, batches of 4",
+                  a.fraction(), a.max_diff);
       EXPECT_GT(a.covered, 0u);
       // The renderer's bound (test_render.cpp kMinGpuCpuAgreement).
       constexpr double kMinMultibandAgreement = 0.99999;

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <map>
 #include <optional>
+#include <span>
 #include <tuple>
 
 #include "ukfpano/core/ensure.hpp"
@@ -269,7 +270,8 @@ class GpuAccumulator final : public FrameAccumulator {
   std::size_t totalBatches() const { return std::max<std::size_t>(expected_batches_, batches_); }
 
   /// Multi-band: each frame's pyramid built into the batch buffer (buildBandPyramid, the
-  /// frames of a batch in parallel), compensated there.
+  /// frames of a batch in parallel): levels 1.. compensated there, level 0 the frame as it is
+  /// (the feather pass compensates it per sample).
   void addPyramids(const CompositeJob& batch) {
     Stopwatch t0;
     for (std::size_t i = 0; i < batch.size();) {
@@ -377,11 +379,17 @@ class GpuAccumulator final : public FrameAccumulator {
     const std::uint32_t flags =
         (first ? 0u : kLoadAccumulator) | kStoreAccumulator | kSkipEmptyTiles;
     const bool staged = gpu_.upload == FrameUpload::kStaged;
-    const VkDeviceSize batch_bytes = VkDeviceSize(count) * layout_.frame_texels * sizeof(BandTexel);
+    // Level-major: each level's first `count` slots, wherever the batch ends.
+    std::vector<VkBufferCopy> upload;
+    for (int k = 0; k < K; ++k) {
+      const VkDeviceSize offset = VkDeviceSize(layout_.texel(k, 0)) * sizeof(BandTexel);
+      upload.push_back({offset, offset,
+                        VkDeviceSize(count) * layout_.texels[std::size_t(k)] * sizeof(BandTexel)});
+    }
     ++batches_;
     t0.restart();
     auto record = [&](VkCommandBuffer cmd) {
-      if (staged) recordUpload(cmd, s, batch_bytes);
+      if (staged) recordUpload(cmd, s, upload);
       if (first) {
         imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
                      VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
@@ -468,7 +476,7 @@ class GpuAccumulator final : public FrameAccumulator {
       const std::uint32_t rows = std::min(chunk_rows, tiles_y_ - row0);
       const bool first_chunk = row0 == 0, last_chunk = row0 + rows == tiles_y_;
       auto record = [&](VkCommandBuffer cmd) {
-        if (staged) recordUpload(cmd, s, batch_bytes);
+        if (staged) recordUpload(cmd, s, std::array{VkBufferCopy{0, 0, batch_bytes}});
         if (first && first_chunk) {
           imageBarrier(cmd, out.image.get(), 1, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL,
                        VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
@@ -525,17 +533,18 @@ class GpuAccumulator final : public FrameAccumulator {
 
   /// The staged batch from the staging buffer into the device-local frames, visible to the
   /// shader that follows.
+  /// The staging buffer's `regions` into the frame buffer, visible to the shader after it.
   static void recordUpload(VkCommandBuffer cmd, const GpuRenderer::Impl::Slot& s,
-                           VkDeviceSize bytes) {
-    const VkBufferCopy region{0, 0, bytes};
-    vkCmdCopyBuffer(cmd, s.staging.buffer.get(), s.frames.buffer.get(), 1, &region);
+                           std::span<const VkBufferCopy> regions) {
+    vkCmdCopyBuffer(cmd, s.staging.buffer.get(), s.frames.buffer.get(),
+                    std::uint32_t(regions.size()), regions.data());
     VkBufferMemoryBarrier barrier{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
     barrier.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
     barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
     barrier.buffer = s.frames.buffer.get();
     barrier.offset = 0;
-    barrier.size = bytes;
+    barrier.size = VK_WHOLE_SIZE;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                          0, 0, nullptr, 1, &barrier, 0, nullptr);
   }

@@ -179,7 +179,7 @@ void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec&
                    std::size_t(bandSumSets(k)) * std::size_t(l.width) * std::size_t(l.height));
   }
   for (int k = K - 1; k >= 0; --k) {
-    const PanoramaSpec fine = levelPanorama(pano, k);
+    const PanoramaSpec fine = levelPanorama(pano, k), coarse = levelPanorama(pano, k + 1);
     const std::size_t fine_pixels = std::size_t(fine.width) * std::size_t(fine.height);
     std::vector<glm::vec4>& f = levels[std::size_t(k)];
     for (int y = 0; y < fine.height; ++y)
@@ -188,7 +188,6 @@ void collapseBands(std::span<std::vector<glm::vec4>> levels, const PanoramaSpec&
         glm::vec3 rgb = bandMean(f[i]);
         if (k + 1 < K) {
           // Rows clamp; columns wrap (both projections span 360 deg of longitude).
-          const PanoramaSpec coarse = levelPanorama(pano, k + 1);
           const std::vector<glm::vec4>& c = levels[std::size_t(k) + 1];
           const float py = expandCoordinate(y, fine.height, coarse.height);
           const float fy = std::floor(py);

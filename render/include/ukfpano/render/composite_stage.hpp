@@ -39,7 +39,8 @@ struct StageDevice {
 /// execution. Usage flags and layouts: docs/shader-interface.md.
 struct StageResources {
   /// R8G8B8A8_UNORM uniform texel buffer: the batch's frames back to back, row-major,
-  /// camera.width * camera.height texels each.
+  /// camera.width * camera.height texels each. Blend kMultiband: an A2B10G10R10_UNORM_PACK32
+  /// view of the batch's pyramids (StageParams::band_level).
   VkBufferView frames = VK_NULL_HANDLE;
   /// R32G32B32A32_SFLOAT uniform texel buffer: three texels per frame, the rows of
   /// R_cam_world (packRotations()).

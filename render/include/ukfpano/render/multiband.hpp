@@ -101,7 +101,10 @@ float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
 /// which is what evens out exposure differences. Measured on set 8 against p_k = 2^(s - k) for
 /// s = -1..3 (docs/rendering.md#multi-band-blending): s = 0 was best on clean and
 /// exposure-perturbed frames, and on frames with 0.1 deg rotation errors.
-inline int bandSquarings(int k) { return -k; }
+constexpr int bandSquarings(int k) { return -k; }
+// Level 0 is rendered by the feather pass, so band 0 must weigh as feather does; a level's
+// second set of sums weighs with bandSquarings(k) + 1, band k - 1's exponent for every k.
+static_assert(bandSquarings(0) == 0);
 /// featherWeight^p_k by repeated squaring or square roots (shaders/composite.comp's bandWeight,
 /// the same float operations), from max(w, 2^-(120 / max(p, 1))): the floor keeps every
 /// sample's weight a normal float (>= 2^-120), so a pixel that a frame covers never has a sum
