@@ -100,12 +100,12 @@ vec3 sampleBand(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
-// featherWeight^(2^squarings) from its floor 2^-(120 / max(2^squarings, 1)): render::bandWeight.
+// featherWeight^(2^squarings), squarings <= 0, from its floor 2^-120, times 2^24
+// (render::kBandWeightFloor, kBandWeightScale): render::bandWeight.
 float bandWeight(float w, int squarings) {
-  float v = max(w, ldexp(1.0, -(120 >> max(squarings, 0))));
-  for (int i = 0; i < squarings; ++i) v *= v;
+  float v = max(w, ldexp(1.0, -120));
   for (int i = 0; i < -squarings; ++i) v = sqrt(v);
-  return v;
+  return v * ldexp(1.0, 24);
 }
 
 void main() {

@@ -19,6 +19,7 @@
 #include <span>
 #include <vector>
 
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/geometry.hpp"
 #include "ukfpano/render/photometric.hpp"
 
@@ -105,15 +106,23 @@ constexpr int bandSquarings(int k) { return -k; }
 // Level 0 is rendered by the feather pass, so band 0 must weigh as feather does; a level's
 // second set of sums weighs with bandSquarings(k) + 1, band k - 1's exponent for every k.
 static_assert(bandSquarings(0) == 0);
-/// featherWeight^p_k by repeated squaring or square roots (shaders/composite.comp's bandWeight,
-/// the same float operations), from max(w, 2^-(120 / max(p, 1))): the floor keeps every
-/// sample's weight a normal float (>= 2^-120), so a pixel that a frame covers never has a sum
-/// of weights of zero, and the weights stay continuous.
+/// The least feather weight a band weight starts from: every sample then weighs at least this
+/// (square roots only raise it), so a pixel that a frame covers never has a sum of weights of
+/// zero and the weights stay continuous.
+inline constexpr float kBandWeightFloor = 0x1p-120f;
+/// Every band weight is scaled by this power of two, which changes no mean (the scaling is
+/// exact) but keeps a weighted colour c w a normal float for every texel value c >= 1 / 1023
+/// (2^-106 > 2^-126): a GPU that flushes subnormals (Vulkan does not require them) then
+/// computes what the CPU reference does.
+inline constexpr float kBandWeightScale = 0x1p24f;
+/// featherWeight^p_k, p_k = 2^squarings with squarings <= 0: -squarings square roots of
+/// max(w, kBandWeightFloor), times kBandWeightScale (shaders/composite.comp's bandWeight, the
+/// same float operations).
 inline float bandWeight(float feather_weight, int squarings) {
-  float v = std::max(feather_weight, std::ldexp(1.0f, -(120 >> std::max(squarings, 0))));
-  for (int i = 0; i < squarings; ++i) v *= v;
+  UKFPANO_ENSURE(squarings <= 0);
+  float v = std::max(feather_weight, kBandWeightFloor);
   for (int i = 0; i < -squarings; ++i) v = std::sqrt(v);
-  return v;
+  return v * kBandWeightScale;
 }
 /// Coarse levels also take samples up to this far outside a frame (level-0 frame pixels), at
 /// the weight floor, so that a coarse pixel whose centre lies just beyond the covered area
