@@ -20,7 +20,7 @@ layout(constant_id = 5) const uint kRoofline = 0u;
 // three rotation texels: red, green, blue) over the vignetting V(r) of pc.vignetting.
 layout(constant_id = 6) const uint kPhotometric = 0u;
 // kBlend 2: log2 of the band weight's exponent p_k of this pass's level (render::bandSquarings;
-// negative: square roots). A constant, so that bandWeight is straight-line code: read from a
+// negative: square roots). A constant, so that bandWeights is straight-line code: read from a
 // push constant, the multiband passes took about 8 % longer on llvmpipe (docs/rendering.md).
 layout(constant_id = 7) const int kBandSquarings = 0;
 
@@ -100,12 +100,13 @@ vec3 sampleBand(vec2 uv, int layer) {
   return mix(mix(a, b, t.x), mix(c, d, t.x), t.y);
 }
 
-// featherWeight^(2^squarings), squarings <= 0, from its floor 2^-120, times 2^24
-// (render::kBandWeightFloor, kBandWeightScale): render::bandWeight.
-float bandWeight(float w, int squarings) {
+// Band k's weight (x) and band k - 1's (y) of a sample: -kBandSquarings square roots of the
+// feather weight from its floor 2^-120, the finer band's one fewer, times 2^24
+// (render::kBandWeightFloor, kBandWeightScale): render::bandWeights.
+vec2 bandWeights(float w) {
   float v = max(w, ldexp(1.0, -120));
-  for (int i = 0; i < -squarings; ++i) v = sqrt(v);
-  return v * ldexp(1.0, 24);
+  for (int i = 0; i < -kBandSquarings - 1; ++i) v = sqrt(v);
+  return vec2(sqrt(v), v) * ldexp(1.0, 24);
 }
 
 void main() {
@@ -160,10 +161,9 @@ void main() {
           continue;
         float w = featherWeight(uv, pc.frameSize);
         vec3 c = sampleBand((uv + 0.5) * levelScale - 0.5, local) * scale;
-        float wk = bandWeight(w, kBandSquarings);
-        acc[i] += vec4(c * wk, wk);
-        float wFiner = bandWeight(w, kBandSquarings + 1);
-        accFiner[i] += vec4(c * wFiner, wFiner);
+        vec2 wk = bandWeights(w);
+        acc[i] += vec4(c * wk.x, wk.x);
+        accFiner[i] += vec4(c * wk.y, wk.y);
       }
     }
     for (uint i = 0u; i < kPixels; ++i) {

@@ -250,10 +250,9 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
               const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
                                                     layout.size[std::size_t(k)]);
               const glm::vec3 c = sampleBand(buffer, layout, k, entry, uvk) * scale[entry];
-              const float wk = bandWeight(w, squarings);
-              acc += glm::vec4(c * wk, wk);
-              const float w_finer = bandWeight(w, squarings + 1);
-              acc_finer += glm::vec4(c * w_finer, w_finer);
+              const BandWeights wk = bandWeights(w, squarings);
+              acc += glm::vec4(c * wk.band, wk.band);
+              acc_finer += glm::vec4(c * wk.finer, wk.finer);
             }
             sums[i] = acc;
             sums[pixels + i] = acc_finer;

@@ -115,14 +115,19 @@ inline constexpr float kBandWeightFloor = 0x1p-120f;
 /// (2^-106 > 2^-126): a GPU that flushes subnormals (Vulkan does not require them) then
 /// computes what the CPU reference does.
 inline constexpr float kBandWeightScale = 0x1p24f;
-/// featherWeight^p_k, p_k = 2^squarings with squarings <= 0: -squarings square roots of
-/// max(w, kBandWeightFloor), times kBandWeightScale (shaders/composite.comp's bandWeight, the
-/// same float operations).
-inline float bandWeight(float feather_weight, int squarings) {
-  UKFPANO_ENSURE(squarings <= 0);
+/// A coarse level's two weights of one sample (its two sets of sums, bandSumSets): band k's,
+/// featherWeight^p_k with p_k = 2^squarings, and band k - 1's, with 2 p_k; squarings =
+/// bandSquarings(k) < 0. -squarings square roots of max(w, kBandWeightFloor), the finer band's
+/// one fewer, both times kBandWeightScale (shaders/composite.comp's bandWeights, the same float
+/// operations).
+struct BandWeights {
+  float band, finer;
+};
+inline BandWeights bandWeights(float feather_weight, int squarings) {
+  UKFPANO_ENSURE(squarings < 0);
   float v = std::max(feather_weight, kBandWeightFloor);
-  for (int i = 0; i < -squarings; ++i) v = std::sqrt(v);
-  return v * kBandWeightScale;
+  for (int i = 0; i < -squarings - 1; ++i) v = std::sqrt(v);
+  return {std::sqrt(v) * kBandWeightScale, v * kBandWeightScale};
 }
 /// Coarse levels also take samples up to this far outside a frame (level-0 frame pixels), at
 /// the weight floor, so that a coarse pixel whose centre lies just beyond the covered area
