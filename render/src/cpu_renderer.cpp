@@ -111,6 +111,23 @@ TileBins binWithStats(const CompositeJob& job, const Region& region, RenderStats
   return bins;
 }
 
+/// Adds the frames of `batch` to the feather (or latest) sums of `region`, one per region pixel,
+/// row-major: binning, then every tile in parallel. R_cam_world and inv_gain: camFromWorld and
+/// inverseGains of the batch.
+void accumulateRegion(const CompositeJob& batch, const Region& region,
+                      const std::vector<glm::mat3>& R_cam_world,
+                      const std::vector<glm::vec3>& inv_gain, unsigned threads, RenderStats* stats,
+                      std::vector<glm::vec4>& sums) {
+  const TileBins bins = binWithStats(batch, region, stats);
+  const Stopwatch t0;
+  parallelFor(bins.tileCount(), threads, [&](std::size_t t) {
+    accumulateTile(batch, region, bins, R_cam_world, inv_gain, t, [&](int x, int y) -> glm::vec4& {
+      return sums[std::size_t(y) * std::size_t(region.width) + std::size_t(x)];
+    });
+  });
+  if (stats) stats->gpu_s += t0.seconds();
+}
+
 class CpuAccumulator final : public FrameAccumulator {
  public:
   CpuAccumulator(const CompositeJob& shape, const Region& region, unsigned threads,
@@ -125,17 +142,8 @@ class CpuAccumulator final : public FrameAccumulator {
 
   void add(const CompositeJob& batch) override {
     ensureValid(batch, region_);
-    const TileBins bins = binWithStats(batch, region_, stats_);
-    const Stopwatch t0;
-    const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
-    const std::vector<glm::vec3> inv_gain = inverseGains(batch);
-    parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
-      accumulateTile(batch, region_, bins, R_cam_world, inv_gain, t,
-                     [&](int x, int y) -> glm::vec4& {
-                       return sums_[std::size_t(y) * std::size_t(region_.width) + std::size_t(x)];
-                     });
-    });
-    if (stats_) stats_->gpu_s += t0.seconds();
+    accumulateRegion(batch, region_, camFromWorld(batch), inverseGains(batch), threads_, stats_,
+                     sums_);
   }
 
   Rgba8Image finish() override {
@@ -211,19 +219,8 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     if (stats_) stats_->upload_s += t0.seconds();
     const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
     // Level 0: the feather composite of the frames themselves.
-    {
-      const Region region = batch.fullRegion();
-      const TileBins bins = binWithStats(batch, region, stats_);
-      t0.restart();
-      std::vector<glm::vec4>& sums = levels_[0];
-      parallelFor(bins.tileCount(), threads_, [&](std::size_t t) {
-        accumulateTile(batch, region, bins, R_cam_world, inv_gain, t,
-                       [&](int x, int y) -> glm::vec4& {
-                         return sums[std::size_t(y) * std::size_t(region.width) + std::size_t(x)];
-                       });
-      });
-      if (stats_) stats_->gpu_s += t0.seconds();
-    }
+    accumulateRegion(batch, batch.fullRegion(), R_cam_world, inv_gain, threads_, stats_,
+                     levels_[0]);
     for (int k = 1; k < layout.levels; ++k) {
       CompositeJob level = batch;
       level.pano = levelPanorama(batch.pano, k);

@@ -178,6 +178,11 @@ namespace {
 /// frame arrives (as a middle batch: sums kept in the float accumulator), the last one at
 /// finish() (sums normalised into the output), so a render that fits one batch needs no
 /// accumulator.
+/// Entry i's gain in a job (1 when the job has none).
+glm::vec3 gainOf(const CompositeJob& job, std::size_t i) {
+  return job.gain.empty() ? glm::vec3(1.0f) : job.gain[i];
+}
+
 class GpuAccumulator final : public FrameAccumulator {
  public:
   GpuAccumulator(GpuRenderer::Impl& gpu, const CompositeJob& shape, const Region& region,
@@ -231,7 +236,7 @@ class GpuAccumulator final : public FrameAccumulator {
       std::memcpy(dst + pending_.size() * frames.frameBytes(), frames.frame(batch.frame_index[i]),
                   frames.frameBytes());
       pending_.push_back(batch.R_world_cam[i]);
-      pending_gain_.push_back(batch.gain.empty() ? glm::vec3(1.0f) : batch.gain[i]);
+      pending_gain_.push_back(gainOf(batch, i));
     }
     stats_->upload_s += t0.seconds();
   }
@@ -286,14 +291,14 @@ class GpuAccumulator final : public FrameAccumulator {
       pending_band_scale_.resize(first + n);
       parallelFor(n, 0, [&](std::size_t j) {
         // 1 / gain as packRotations and the CPU reference compute it.
-        const glm::vec3 inv = batch.gain.empty() ? glm::vec3(1.0f) : 1.0f / batch.gain[i + j];
+        const glm::vec3 inv = 1.0f / gainOf(batch, i + j);
         pending_band_scale_[first + j] =
             buildBandPyramid(batch.frames->frame(batch.frame_index[i + j]), batch.camera,
                              {batch.compensate, inv, batch.vignetting}, layout_, first + j, dst);
       });
       for (std::size_t j = 0; j < n; ++j) {
         pending_.push_back(batch.R_world_cam[i + j]);
-        pending_gain_.push_back(batch.gain.empty() ? glm::vec3(1.0f) : batch.gain[i + j]);
+        pending_gain_.push_back(gainOf(batch, i + j));
       }
       i += n;
     }
