@@ -140,8 +140,8 @@ ukfpano_tests(test_render_stress LABELS unit gpu FILTER "-RenderStress.TenThousa
 ukfpano_tests(test_render_stress LABELS unit gpu slow FILTER "RenderStress.TenThousandFrames*")
 ukfpano_test(test_photometric LIBS ukfpano::align ukfpano::render ukfpano::media ukfpano::sim)
 ukfpano_tests(test_photometric LABELS unit
-  FILTER "-Compensation.Gpu*:Compensation.Identity*:Set8Exposure.*")
-ukfpano_tests(test_photometric LABELS unit gpu dataset slow FILTER "Set8Exposure.*")
+  FILTER "-Compensation.Gpu*:Compensation.Identity*:*Set8Exposure.*")
+ukfpano_tests(test_photometric LABELS unit gpu dataset slow FILTER "*Set8Exposure.*")
 ukfpano_tests(test_photometric LABELS unit gpu FILTER "Compensation.Gpu*:Compensation.Identity*")
 ukfpano_test(test_multiband LIBS ukfpano::render ukfpano::sim)
 ukfpano_tests(test_multiband LABELS unit FILTER "-MultibandGpu.*")

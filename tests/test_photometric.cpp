@@ -297,7 +297,7 @@ double cornerVignettingError(const CameraModel& cam, const Vignetting& est,
 }
 
 /// The issue's targets (gains within 2 %, vignetting within 2 % at the corners). Measured
-/// 2026-12-17 on the sweep below: gains within 0.10 %, the corners within 0.28 %.
+/// 2026-12-22 on the sweep below: gains within 0.21 %, the corners within 0.05 %.
 constexpr double kMaxGainError = 0.02, kMaxCornerVignettingError = 0.02;
 
 TEST(PhotometricEstimate, RecoversLogNormalGainsAndTheFallOff) {
@@ -344,6 +344,25 @@ TEST(PhotometricEstimate, RecoversWhiteBalancePerChannel) {
             kMaxCornerVignettingError);
 }
 
+// A frame over a dark blue sea has its red below min_level everywhere: its green and blue still
+// link it (before 2026-12-22 a sample needed all three channels, and such frames kept gain 1).
+TEST(PhotometricEstimate, LinksFramesByTheirUsableChannels) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(2048);
+  const auto R = sweepRotations();
+  FrameStack frames = test::framesOf(cam, world, R);
+  for (std::size_t i = 0; i < frames.rgba.size(); i += 4) frames.rgba[i] = 4;
+  const PhotometricModel truth{.gains = sim::logNormalGains(R.size(), 0.15, 3),
+                               .vignetting = {-0.35f, 0.0f, 0.0f}};
+  sim::applyPhotometric(frames, cam, truth, 2);
+  const auto e = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam);
+  ASSERT_TRUE(e) << e.reason();
+  EXPECT_EQ(e->report.linked, R.size());
+  EXPECT_LE(worstGainError(e->model.gains, truth.gains), kMaxGainError);
+  EXPECT_LE(cornerVignettingError(cam, e->model.vignetting, truth.vignetting),
+            kMaxCornerVignettingError);
+}
+
 // Clean frames: the estimate is (nearly) the identity.
 TEST(PhotometricEstimate, FindsGainOneAndNoFallOffOnCleanFrames) {
   const CameraModel cam = defaultPinhole();
@@ -357,7 +376,7 @@ TEST(PhotometricEstimate, FindsGainOneAndNoFallOffOnCleanFrames) {
   const double corner_error = cornerVignettingError(cam, e->model.vignetting, {});
   std::printf("clean: gains within %.3f %%, corner within %.3f %%\n", 100 * gain_error,
               100 * corner_error);
-  // Measured 2026-12-17: gains within 0.12 %, the corners within 0.42 %.
+  // Measured 2026-12-22: gains within 0.19 %, the corners within 0.26 %.
   constexpr double kCleanTolerance = 0.01;
   EXPECT_LE(gain_error, kCleanTolerance);
   EXPECT_LE(corner_error, kCleanTolerance);
@@ -382,7 +401,7 @@ TEST(PhotometricEstimate, ReportsWhyItCannotEstimate) {
   EXPECT_NE(no_grids.reason().find("no photometric grids"), std::string::npos);
 }
 
-TEST(PhotometricEstimate, GridLeavesClippedBlocksOut) {
+TEST(PhotometricEstimate, GridLeavesClippedChannelsOut) {
   FrameStack frames;
   frames.width = 16;
   frames.height = 8;
@@ -393,13 +412,33 @@ TEST(PhotometricEstimate, GridLeavesClippedBlocksOut) {
   ASSERT_EQ(d.photometric_grid.size(), 1u);
   ASSERT_EQ(d.photometric_grid[0].size(), 2u * 1u * 3u);
   EXPECT_FLOAT_EQ(d.photometric_grid[0][0], 100.0f);
-  EXPECT_TRUE(std::isnan(d.photometric_grid[0][3]));
+  EXPECT_FLOAT_EQ(d.photometric_grid[0][3], 100.0f);  // red and blue are not clipped there
+  EXPECT_TRUE(std::isnan(d.photometric_grid[0][4]));
+  EXPECT_FLOAT_EQ(d.photometric_grid[0][5], 100.0f);
 }
+
+/// A world to synthesise the issue's frames from.
+struct ExposureWorld {
+  const char* name;  ///< the test's suffix, and the folder of its figures
+  const char* file;  ///< under the data folder
+  /// Whether the issue's >= 42 dB is asked against the world itself (see kExposureWorlds).
+  bool issue_world;
+};
+
+/// Blue Marble is the world whose clean frames give the issue's figure for them (46.57 dB here
+/// against the issue's 46.7; Jordan Pond gives 35.96, the hotel room 37.23, measured
+/// 2026-12-22), so the issue's targets are asked of it as written. Jordan Pond, the
+/// registration's world, holds detail finer than the frames' pixels at 2048 wide
+/// (docs/rendering.md#resolution): its clean frames reach only 35.96 dB against it, so there
+/// the 42 dB is asked against the clean frames' own panorama, what compensation can restore.
+const ExposureWorld kExposureWorlds[] = {
+    {"BlueMarble", "worlds/earth_bluemarble_2700x1350.jpg", true},
+    {"JordanPond", "worlds/jordan_pond_4096x2048.jpg", false}};
 
 /// The issue's workload: synth frames of Vicon set 8 at 10 Hz (supersample 4, as `synth`
 /// makes them), rendered with the Vicon rotations at 2048 x 1024 (feather, the default
 /// prefilter), PSNR against the area-resized world after one gain per channel.
-class Set8Exposure : public ::testing::Test {
+class Set8Exposure : public ::testing::TestWithParam<ExposureWorld> {
  protected:
   struct Rendered {
     double psnr_off_db = 0, psnr_auto_db = 0;  ///< against the world
@@ -409,7 +448,7 @@ class Set8Exposure : public ::testing::Test {
 
   void SetUp() override {
     UKFPANO_REQUIRE_GPU();
-    world_path_ = test::dataDir() / "worlds/jordan_pond_4096x2048.jpg";
+    world_path_ = test::dataDir() / GetParam().file;
     UKFPANO_REQUIRE_DATA(world_path_);
     UKFPANO_REQUIRE_DATA(test::viconFile(8));
   }
@@ -456,7 +495,7 @@ class Set8Exposure : public ::testing::Test {
                            const std::string& first = "off", const std::string& second = "auto") {
     const char* dir = std::getenv("UKFPANO_EXPOSURE_FIGURES");
     if (!dir || !*dir) return;
-    const std::filesystem::path d(dir);
+    const std::filesystem::path d = std::filesystem::path(dir) / GetParam().name;
     std::filesystem::create_directories(d);
     constexpr int kX = 1040, kY = 290, kW = 384, kH = 192;
     media::writeImage(d / (name + "_" + first + ".png"), media::crop(r.off, kX, kY, kW, kH));
@@ -471,14 +510,14 @@ class Set8Exposure : public ::testing::Test {
 };
 
 /// The issue's targets: >= 42 dB compensated, the clean frames within 0.2 dB of no
-/// compensation. The 42 dB is read here against the clean frames' own panorama (what the
-/// compensation can restore: measured 50.98 dB, 29.55 uncompensated): against the world the
-/// clean frames themselves reach only 35.96 dB in this measure (the frames' resolution,
-/// docs/rendering.md#resolution), not the issue's 46.7, so the compensated 35.85 dB is held
-/// instead to the clean frames' figure within the same 0.2 dB (measured 0.11 short).
+/// compensation. On every world the compensated panorama is asked to reach 42 dB against the
+/// clean frames' panorama and to stay within 0.2 dB of the clean frames' figure against the
+/// world; on the issue's world (kExposureWorlds) also 42 dB against the world. Measured
+/// 2026-12-22: Blue Marble 46.51 dB against the world (clean 46.57), 56.98 against the clean
+/// panorama; Jordan Pond 35.85 (clean 35.96) and 50.98.
 constexpr double kMinCompensatedPsnrDb = 42.0, kMaxCleanPsnrChangeDb = 0.2;
 
-TEST_F(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
+TEST_P(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
   makeFrames();
   const Rendered clean = renderBoth(clean_);
   writeFigures("exposure_clean", clean);
@@ -496,15 +535,18 @@ TEST_F(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
   const double corner_error =
       cornerVignettingError(cam_, perturbed.estimate.model.vignetting, truth.vignetting);
   std::printf(
-      "set 8, 10 Hz, %zu frames, gains %.3f-%.3f: against the world clean %.2f dB off, %.2f dB "
+      "%s, set 8, 10 Hz, %zu frames, gains %.3f-%.3f: against the world clean %.2f dB off, %.2f dB "
       "auto; perturbed %.2f dB off, %.2f dB auto; against the clean panorama perturbed %.2f dB "
       "off, %.2f dB auto; gains within %.2f %%, corners within %.2f %%; estimate %.2f s (%zu "
       "pairs, %zu samples)\n",
-      dim.count(), double(lo), double(hi), clean.psnr_off_db, clean.psnr_auto_db,
+      GetParam().name, dim.count(), double(lo), double(hi), clean.psnr_off_db, clean.psnr_auto_db,
       perturbed.psnr_off_db, perturbed.psnr_auto_db, unrestored_db, restored_db, 100 * gain_error,
       100 * corner_error, perturbed.estimate.report.solve_s, perturbed.estimate.report.pairs,
       perturbed.estimate.report.samples);
   EXPECT_GE(restored_db, kMinCompensatedPsnrDb);
+  if (GetParam().issue_world) {
+    EXPECT_GE(perturbed.psnr_auto_db, kMinCompensatedPsnrDb);
+  }
   EXPECT_GE(perturbed.psnr_auto_db, clean.psnr_off_db - kMaxCleanPsnrChangeDb);
   EXPECT_LE(gain_error, kMaxGainError);
   EXPECT_LE(corner_error, kMaxCornerVignettingError);
@@ -514,11 +556,12 @@ TEST_F(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
 
 /// The issue's multi-band targets, on the same frames, uncompensated (--exposure off), PSNR
 /// against the world as above: better than feather on the perturbed frames, and within 0.5 dB
-/// of feather on the clean ones (measured 2026-12-22: perturbed 29.10 dB against 28.67, clean
-/// 35.94 against 35.96).
+/// of feather on the clean ones (measured 2026-12-22: Blue Marble perturbed 34.42 dB against
+/// 34.06, clean 46.10 against 46.57; Jordan Pond perturbed 29.10 against 28.67, clean 35.94
+/// against 35.96).
 constexpr double kMaxMultibandCleanLossDb = 0.5;
 
-TEST_F(Set8Exposure, MultibandMeetsTheTargetsAgainstFeather) {
+TEST_P(Set8Exposure, MultibandMeetsTheTargetsAgainstFeather) {
   makeFrames();
   FrameStack dim = clean_;
   sim::applyPhotometric(
@@ -540,13 +583,16 @@ TEST_F(Set8Exposure, MultibandMeetsTheTargetsAgainstFeather) {
     writeFigures(set == 0 ? "multiband_clean" : "multiband_perturbed", r, "feather", "multiband");
   }
   std::printf(
-      "set 8, 10 Hz, %zu frames, --exposure off, against the world: clean feather %.2f dB, "
+      "%s, set 8, 10 Hz, %zu frames, --exposure off, against the world: clean feather %.2f dB, "
       "multiband %.2f dB; perturbed feather %.2f dB, multiband %.2f dB\n",
-      dim.count(), psnr[0][0], psnr[0][1], psnr[1][0], psnr[1][1]);
+      GetParam().name, dim.count(), psnr[0][0], psnr[0][1], psnr[1][0], psnr[1][1]);
   EXPECT_GE(psnr[0][1], psnr[0][0] - kMaxMultibandCleanLossDb);
   EXPECT_GT(psnr[1][1], psnr[1][0]);
   test::expectNoValidationMessages();
 }
+
+INSTANTIATE_TEST_SUITE_P(Worlds, Set8Exposure, ::testing::ValuesIn(kExposureWorlds),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace ukfpano

@@ -29,26 +29,27 @@ std::size_t floatBytes(const std::vector<std::vector<float>>& v) {
 /// FrameDigest::photometric_grid of one RGBA frame.
 std::vector<float> photometricGrid(const std::uint8_t* rgba, int width, int height) {
   constexpr int B = FrameDigest::kPhotometricBlock;
-  // A clipped channel records less than the scene: a ratio with it would bias the gains.
+  // A clipped channel records less than the scene: a ratio with it would bias the gains. The
+  // other channels of the block are still usable.
   constexpr std::uint8_t kLowClip = 2, kHighClip = 253;
   const int gw = width / B, gh = height / B;
   std::vector<float> grid(std::size_t(gw) * std::size_t(gh) * 3);
   for (int by = 0; by < gh; ++by)
     for (int bx = 0; bx < gw; ++bx) {
       std::uint32_t sum[3] = {0, 0, 0};
-      bool clipped = false;
+      bool clipped[3] = {false, false, false};
       for (int y = by * B; y < (by + 1) * B; ++y) {
         const std::uint8_t* p =
             rgba + (std::size_t(y) * std::size_t(width) + std::size_t(bx * B)) * 4;
         for (int x = 0; x < B; ++x, p += 4)
           for (int c = 0; c < 3; ++c) {
             sum[c] += p[c];
-            clipped = clipped || p[c] <= kLowClip || p[c] >= kHighClip;
+            clipped[c] = clipped[c] || p[c] <= kLowClip || p[c] >= kHighClip;
           }
       }
       float* g = grid.data() + (std::size_t(by) * std::size_t(gw) + std::size_t(bx)) * 3;
       for (int c = 0; c < 3; ++c)
-        g[c] = clipped ? std::numeric_limits<float>::quiet_NaN() : float(sum[c]) / float(B * B);
+        g[c] = clipped[c] ? std::numeric_limits<float>::quiet_NaN() : float(sum[c]) / float(B * B);
     }
   return grid;
 }

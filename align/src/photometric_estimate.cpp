@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <numeric>
 #include <thread>
@@ -17,11 +18,14 @@ namespace ukfpano::align {
 namespace {
 
 /// One grid sample seen in two frames: the log of each channel in each, and r^2 (half-
-/// diagonals^2) at each.
+/// diagonals^2) at each. A channel that is clipped or dark in either frame is left out on its
+/// own (bit c of `channels` clear), so a frame over a dark blue sea, whose red is below
+/// `min_level` everywhere, is still linked by its green and blue.
 struct PhotometricSample {
   std::uint32_t i = 0, j = 0;  ///< entries of MatchedFrames
   double log_i[3] = {}, log_j[3] = {};
   double s_i = 0, s_j = 0;
+  std::uint8_t channels = 0;  ///< bit c: channel c is usable in both frames
 };
 
 /// log V(s) = log(1 + a s + b s^2 + c s^3), s = r^2; false where V <= 0 (Ceres rejects the
@@ -44,7 +48,8 @@ struct PhotometricPairCost {
     if (!logVignetting(v, s.s_i, lv_i) || !logVignetting(v, s.s_j, lv_j)) return false;
     for (int c = 0; c < 3; ++c) {
       const int g = G == 3 ? c : 0;
-      r[c] = (s.log_i[c] - gi[g] - lv_i) - (s.log_j[c] - gj[g] - lv_j);
+      const bool kept = (s.channels >> c) & 1u;
+      r[c] = kept ? (s.log_i[c] - gi[g] - lv_i) - (s.log_j[c] - gj[g] - lv_j) : T(0.0);
     }
     return true;
   }
@@ -61,8 +66,8 @@ struct PhotometricPriorCost {
   }
 };
 
-/// The grid's bilinear value at frame pixel uv, or false where uv is off the grid's centres or
-/// a neighbour is clipped.
+/// The grid's bilinear value at frame pixel uv (NaN in a channel where a neighbour is clipped),
+/// or false where uv is off the grid's centres.
 bool gridAt(const std::vector<float>& grid, int gw, int gh, glm::vec2 uv, double out[3]) {
   constexpr float B = float(FrameDigest::kPhotometricBlock);
   const float gx = (uv.x - 0.5f * (B - 1.0f)) / B, gy = (uv.y - 0.5f * (B - 1.0f)) / B;
@@ -73,12 +78,9 @@ bool gridAt(const std::vector<float>& grid, int gw, int gh, glm::vec2 uv, double
   const auto at = [&](int x, int y, int c) {
     return grid[(std::size_t(y) * std::size_t(gw) + std::size_t(x)) * 3 + std::size_t(c)];
   };
-  for (int c = 0; c < 3; ++c) {
-    const float v = (1 - ty) * ((1 - tx) * at(x0, y0, c) + tx * at(x0 + 1, y0, c)) +
-                    ty * ((1 - tx) * at(x0, y0 + 1, c) + tx * at(x0 + 1, y0 + 1, c));
-    if (!std::isfinite(v)) return false;
-    out[c] = v;
-  }
+  for (int c = 0; c < 3; ++c)
+    out[c] = (1 - ty) * ((1 - tx) * at(x0, y0, c) + tx * at(x0 + 1, y0, c)) +
+             ty * ((1 - tx) * at(x0, y0 + 1, c) + tx * at(x0 + 1, y0 + 1, c));
   return true;
 }
 
@@ -101,25 +103,29 @@ void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& fra
   const glm::mat3 R_b_a = glm::transpose(frames.R_world_cam[b]) * frames.R_world_cam[a];
   std::vector<PhotometricSample> found;
   const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));
+  // NaN (clipped) fails the comparison too.
+  const auto usable = [&](double v) { return v > double(o.min_level); };
   // Every block would cost a projection each for a few samples kept: a stride instead.
   const int stride = std::max(1, int(std::sqrt(double(gw) * double(gh) / (4.0 * double(cap)))));
   for (int by = stride / 2; by < gh; by += stride)
     for (int bx = stride / 2; bx < gw; bx += stride) {
       const float* va = ga.data() + (std::size_t(by) * std::size_t(gw) + std::size_t(bx)) * 3;
-      if (!std::isfinite(va[0]) || !std::isfinite(va[1]) || !std::isfinite(va[2])) continue;
-      if (std::min({va[0], va[1], va[2]}) <= o.min_level) continue;
+      if (!usable(va[0]) && !usable(va[1]) && !usable(va[2])) continue;
       const glm::vec2 p(float(bx * B) + 0.5f * float(B - 1), float(by * B) + 0.5f * float(B - 1));
       const auto q = render::projectToCamera(cam, R_b_a * render::cameraRay(cam, p.x, p.y));
       if (!q) continue;
       double vb[3];
-      if (!gridAt(gb, gw, gh, *q, vb) || std::min({vb[0], vb[1], vb[2]}) <= o.min_level) continue;
+      if (!gridAt(gb, gw, gh, *q, vb)) continue;
       PhotometricSample s;
-      s.i = a;
-      s.j = b;
       for (int c = 0; c < 3; ++c) {
+        if (!usable(va[c]) || !usable(vb[c])) continue;
+        s.channels |= std::uint8_t(1u << c);
         s.log_i[c] = std::log(double(va[c]));
         s.log_j[c] = std::log(vb[c]);
       }
+      if (!s.channels) continue;
+      s.i = a;
+      s.j = b;
       s.s_i = radius2(cam, p);
       s.s_j = radius2(cam, *q);
       found.push_back(s);
@@ -136,12 +142,14 @@ template <int G>
 double logRatioRms(const std::vector<PhotometricSample>& samples,
                    const std::vector<std::array<double, 3>>& log_gain, const double v[3]) {
   double sum = 0;
+  std::size_t terms = 0;
   for (const PhotometricSample& s : samples) {
     double r[3];
     if (!PhotometricPairCost<G>{s}(log_gain[s.i].data(), log_gain[s.j].data(), v, r)) continue;
     sum += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    terms += std::size_t(std::popcount(s.channels));
   }
-  return samples.empty() ? 0.0 : std::sqrt(sum / (3.0 * double(samples.size())));
+  return terms ? std::sqrt(sum / double(terms)) : 0.0;
 }
 
 template <int G>

@@ -52,7 +52,7 @@ struct FrameDigest {
   std::vector<std::vector<float>> grey_coarse, grey_fine;
   /// estimatePhotometric's grids: frame k's RGB means over kPhotometricBlock-pixel blocks,
   /// photometricGridWidth() x photometricGridHeight(), row-major, 3 floats a block (0..255),
-  /// NaN for a block holding a clipped pixel (a channel <= 2 or >= 253); empty without
+  /// NaN in a channel where the block holds a clipped value of it (<= 2 or >= 253); empty without
   /// DigestOptions::photometric_grid. 3.6 k floats for 320 x 240.
   static constexpr int kPhotometricBlock = 8;
   std::vector<std::vector<float>> photometric_grid;

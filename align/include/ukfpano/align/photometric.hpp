@@ -67,8 +67,8 @@ struct PhotometricEstimate {
 /// The model that makes overlapping frames agree: for a grid sample p of frame i seen at q in
 /// frame j (by `frames`' rotations and `camera`), per channel c the residual
 /// `(log I_i(p) - log g_i - log V(r_p)) - (log I_j(q) - log g_j - log V(r_q))`, I_j bilinear in
-/// j's grid, Huber-robust, over both directions of every pair; plus the weak priors. Samples
-/// where either grid is clipped or dark are left out. `frames` indexes the digest
+/// j's grid, Huber-robust, over both directions of every pair; plus the weak priors. A channel
+/// that either grid has clipped or dark is left out of its sample. `frames` indexes the digest
 /// (render::matchFrames of digest.ts). Failure (no exception) when the digest holds no grids,
 /// no pair has samples, Ceres fails, or the estimated vignetting reaches zero inside the frame.
 Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
