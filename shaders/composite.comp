@@ -101,12 +101,12 @@ vec3 sampleBand(vec2 uv, int layer) {
 }
 
 // Band k's weight (x) and band k - 1's (y) of a sample: -kBandSquarings square roots of the
-// feather weight from its floor 2^-120, the finer band's one fewer, times 2^24
+// feather weight, the finer band's one fewer, each at least 2^-120, times 2^24
 // (render::kBandWeightFloor, kBandWeightScale): render::bandWeights.
 vec2 bandWeights(float w) {
-  float v = max(w, ldexp(1.0, -120));
+  float v = w;
   for (int i = 0; i < -kBandSquarings - 1; ++i) v = sqrt(v);
-  return vec2(sqrt(v), v) * ldexp(1.0, 24);
+  return max(vec2(sqrt(v), v), vec2(ldexp(1.0, -120))) * ldexp(1.0, 24);
 }
 
 void main() {

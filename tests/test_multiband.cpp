@@ -94,7 +94,7 @@ TEST(Multiband, SeamAtPlusMinus180DegreesDoesNotShow) {
 // Frames whose exposures differ (gains 0.7 to 1.4, no compensation): against the panorama of
 // the same frames at one exposure, multi-band blending spreads each exposure step over a
 // wider transition in the coarse bands than feather and is closer (measured 2026-12-22:
-// 22.57 dB against feather's 21.24).
+// 22.50 dB against feather's 21.24).
 TEST(Multiband, RemovesAnExposureStepBetterThanFeather) {
   const CameraModel cam = defaultPinhole();
   std::vector<glm::mat3> R;

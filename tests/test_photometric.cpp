@@ -556,8 +556,8 @@ TEST_P(Set8Exposure, TenHertzGainsAndVignettingMeetTheTargets) {
 
 /// The multi-band targets, on the same frames, uncompensated (--exposure off), PSNR
 /// against the world as above: better than feather on the perturbed frames, and within 0.5 dB
-/// of feather on the clean ones (measured 2026-12-22: Blue Marble perturbed 34.42 dB against
-/// 34.06, clean 46.10 against 46.57; Jordan Pond perturbed 29.10 against 28.67, clean 35.94
+/// of feather on the clean ones (measured 2026-12-22: Blue Marble perturbed 34.36 dB against
+/// 34.06, clean 46.42 against 46.57; Jordan Pond perturbed 29.10 against 28.67, clean 35.96
 /// against 35.96).
 constexpr double kMaxMultibandCleanLossDb = 0.5;
 

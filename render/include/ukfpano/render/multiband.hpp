@@ -106,9 +106,11 @@ constexpr int bandSquarings(int k) { return -k; }
 // Level 0 is rendered by the feather pass, so band 0 must weigh as feather does; a level's
 // second set of sums weighs with bandSquarings(k) + 1, band k - 1's exponent for every k.
 static_assert(bandSquarings(0) == 0);
-/// The least feather weight a band weight starts from: every sample then weighs at least this
-/// (square roots only raise it), so a pixel that a frame covers never has a sum of weights of
-/// zero and the weights stay continuous.
+/// The least band weight, taken after the square roots: a pixel that a frame covers never has
+/// a sum of weights of zero, and the weights stay continuous. A sample of feather weight 0 (on
+/// the frame's border, or in the margin outside it, bandMargin) weighs just this at every
+/// level; floored before the roots it weighed 2^(-120 p_k), 2^-7.5 at band 4, and the margin's
+/// clamped texels moved set 8's clean Blue Marble panorama by 0.32 dB (docs/rendering.md).
 inline constexpr float kBandWeightFloor = 0x1p-120f;
 /// Every band weight is scaled by this power of two, which changes no mean (the scaling is
 /// exact) but keeps a weighted colour c w a normal float for every texel value c >= 1 / 1023
@@ -117,17 +119,18 @@ inline constexpr float kBandWeightFloor = 0x1p-120f;
 inline constexpr float kBandWeightScale = 0x1p24f;
 /// A coarse level's two weights of one sample (its two sets of sums, bandSumSets): band k's,
 /// featherWeight^p_k with p_k = 2^squarings, and band k - 1's, with 2 p_k; squarings =
-/// bandSquarings(k) < 0. -squarings square roots of max(w, kBandWeightFloor), the finer band's
-/// one fewer, both times kBandWeightScale (shaders/composite.comp's bandWeights, the same float
-/// operations).
+/// bandSquarings(k) < 0. -squarings square roots of w, the finer band's one fewer, each at
+/// least kBandWeightFloor, both times kBandWeightScale (shaders/composite.comp's bandWeights,
+/// the same float operations).
 struct BandWeights {
   float band, finer;
 };
 inline BandWeights bandWeights(float feather_weight, int squarings) {
   UKFPANO_ENSURE(squarings < 0);
-  float v = std::max(feather_weight, kBandWeightFloor);
+  float v = feather_weight;
   for (int i = 0; i < -squarings - 1; ++i) v = std::sqrt(v);
-  return {std::sqrt(v) * kBandWeightScale, v * kBandWeightScale};
+  return {std::max(std::sqrt(v), kBandWeightFloor) * kBandWeightScale,
+          std::max(v, kBandWeightFloor) * kBandWeightScale};
 }
 /// Coarse levels also take samples up to this far outside a frame (level-0 frame pixels), at
 /// the weight floor, so that a coarse pixel whose centre lies just beyond the covered area
