@@ -66,7 +66,9 @@ bool imuToCamFromFrames(const RenderArgs& a) {
 
 /// Exposure compensation needs the frames' photometric grids before the render pass. The
 /// growing video is not compensated (render::Panorama adds frames as they are).
-bool estimatesExposure(const RenderArgs& a) { return a.exposure == "auto" && a.video.path.empty(); }
+bool estimatesExposure(const RenderArgs& a) {
+  return compensatesExposure(a.exposure) && a.video.path.empty();
+}
 
 /// True when only the render pass needs the frames' pixels: no clock offset, IMU-to-camera
 /// rotation or exposure to estimate from them, no growing video. Such renders stream
@@ -97,7 +99,7 @@ int runRender(const RenderArgs& a) {
     std::fprintf(stderr, "ukfpano: error: %s\n", problem->c_str());
     return kExitUsage;
   }
-  if (a.exposure == "auto" && !a.video.path.empty())
+  if (compensatesExposure(a.exposure) && !a.video.path.empty())
     std::fprintf(stderr, "exposure: off (%s)\n", kVideoUncompensated);
   media::PanoramaFile out(a.out, pano);
   ExposureResult exposure;
@@ -126,7 +128,8 @@ int runRender(const RenderArgs& a) {
     const double time_offset_s = a.time_offset == "auto"
                                      ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                      : std::stod(a.time_offset);
-    if (needs.photometric) exposure = estimateExposure(digest, log, time_offset_s, camera);
+    if (needs.photometric)
+      exposure = estimateExposure(a.exposure, digest, log, time_offset_s, camera);
     digest = align::FrameDigest{};
     if (a.video.path.empty())
       return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
@@ -152,7 +155,8 @@ int runRender(const RenderArgs& a) {
   const double time_offset_s = a.time_offset == "auto"
                                    ? autoTimeOffset(digest, camera, log, 1.0, gyro_offset_s)
                                    : std::stod(a.time_offset);
-  if (estimatesExposure(a)) exposure = estimateExposure(digest, log, time_offset_s, camera);
+  if (estimatesExposure(a))
+    exposure = estimateExposure(a.exposure, digest, log, time_offset_s, camera);
   const render::StitchPlan plan = render::planStitch(frames, camera, log,
                                                      {.pano = pano,
                                                       .blend = *render::parseBlend(a.blend),

@@ -89,7 +89,7 @@ int runRun(const RunArgs& a) {
                           .registration = a.refine == "on"
                                               ? std::optional(align::featureSettings(options))
                                               : std::nullopt,
-                          .photometric = a.exposure == "auto" && a.video.path.empty()};
+                          .photometric = compensatesExposure(a.exposure) && a.video.path.empty()};
   align::FrameDigest frames =
       needs.time_offset || needs.imu_to_cam || needs.registration || needs.photometric
           ? digestCameraFrames(std::move(reader), a.cam, needs)
@@ -151,10 +151,11 @@ int runRun(const RunArgs& a) {
     if (render::matchFrames(kept_ts, rotations, offset).frame_index.empty()) throw noFrame();
   }
   ExposureResult exposure;
-  if (a.exposure == "auto" && !a.video.path.empty()) exposure.failure = kVideoUncompensated;
+  if (compensatesExposure(a.exposure) && !a.video.path.empty())
+    exposure.failure = kVideoUncompensated;
   if (needs.photometric && frames.count() > 0) {
     t.restart();
-    exposure = estimateExposure(frames, rotations, offset, camera);
+    exposure = estimateExposure(a.exposure, frames, rotations, offset, camera);
     stages.push_back({"exposure", t.seconds()});
   }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ukfpano/core/ensure.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
 
 namespace ukfpano::app {
@@ -19,17 +20,23 @@ double cornerFactor(const render::Vignetting& v, const render::CameraModel& came
 void addExposureOption(CLI::App& c, std::string& exposure) {
   c.add_option("--exposure", exposure,
                "exposure compensation: auto (default) estimates a gain per frame and the lens "
-               "vignetting from the overlaps and divides them out; off renders the frames as "
-               "they are")
-      ->check(CLI::IsMember({"auto", "off"}));
+               "vignetting from the overlaps and divides them out; rgb estimates a gain per "
+               "channel of each frame instead (white balance that changes from frame to "
+               "frame); off renders the frames as they are")
+      ->check(CLI::IsMember({"auto", "rgb", "off"}));
 }
 
-ExposureResult estimateExposure(const align::FrameDigest& digest, const RotationLog& log,
-                                double time_offset_s, const render::CameraModel& camera) {
+ExposureResult estimateExposure(const std::string& mode, const align::FrameDigest& digest,
+                                const RotationLog& log, double time_offset_s,
+                                const render::CameraModel& camera) {
+  UKFPANO_ENSURE(mode == "auto" || mode == "rgb");
   ExposureResult r;
-  r.mode = "auto";
+  r.mode = mode;
   const render::MatchedFrames frames = render::matchFrames(digest.ts, log, time_offset_s);
-  Result<align::PhotometricEstimate> e = align::estimatePhotometric(digest, frames, camera);
+  align::PhotometricOptions options;
+  options.per_channel = mode == "rgb";
+  Result<align::PhotometricEstimate> e =
+      align::estimatePhotometric(digest, frames, camera, options);
   if (e)
     r.estimate = std::move(e).value();
   else
@@ -80,18 +87,24 @@ void printExposure(std::FILE* out, const ExposureResult& e, const render::Camera
     return;
   }
   const align::PhotometricEstimate& p = *e.estimate;
-  float lo = 1e9f, hi = 0.0f;
+  glm::vec3 lo(1e9f), hi(0.0f);
   for (const glm::vec3& g : p.model.gains) {
-    lo = std::min({lo, g.r, g.g, g.b});
-    hi = std::max({hi, g.r, g.g, g.b});
+    lo = glm::min(lo, g);
+    hi = glm::max(hi, g);
   }
+  char gains[96];
+  if (e.mode == "rgb")
+    std::snprintf(gains, sizeof gains, "r %.3f-%.3f, g %.3f-%.3f, b %.3f-%.3f", double(lo.r),
+                  double(hi.r), double(lo.g), double(hi.g), double(lo.b), double(hi.b));
+  else
+    std::snprintf(gains, sizeof gains, "%.3f-%.3f", double(lo.r), double(hi.r));
   const render::Vignetting& v = p.model.vignetting;
   const align::PhotometricReport& r = p.report;
   std::fprintf(out,
-               "exposure: gains %.3f-%.3f over %zu frames (%zu linked), vignetting 1 %+.3f r^2 "
-               "%+.3f r^4 %+.3f r^6 (%.3f at the corners); log-ratio RMS %.3f -> %.3f over %zu "
-               "pairs, %.2f s\n",
-               double(lo), double(hi), r.frames, r.linked, double(v.a), double(v.b), double(v.c),
+               "exposure: gains %s over %zu frames (%zu linked), vignetting 1 %+.3f r^2 %+.3f r^4 "
+               "%+.3f r^6 (%.3f at the corners); log-ratio RMS %.3f -> %.3f over %zu pairs, "
+               "%.2f s\n",
+               gains, r.frames, r.linked, double(v.a), double(v.b), double(v.c),
                cornerFactor(v, camera), r.rms_before, r.rms_after, r.pairs, r.solve_s);
 }
 

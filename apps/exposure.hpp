@@ -1,8 +1,8 @@
 #pragma once
-/// `--exposure auto|off` of `render` and `run`: the photometric model (exposure gains, lens
+/// `--exposure auto|rgb|off` of `render` and `run`: the photometric model (exposure gains, lens
 /// vignetting; render/photometric.hpp) estimated from the frames' digest and the rotations
-/// (align::estimatePhotometric), applied by the render pass (docs/rendering.md#exposure-and-
-/// vignetting).
+/// (align::estimatePhotometric; rgb: a gain per channel, for white balance), applied by the
+/// render pass (docs/rendering.md#exposure-and-vignetting).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -17,6 +17,9 @@
 namespace ukfpano::app {
 
 void addExposureOption(CLI::App& c, std::string& exposure);
+
+/// Whether `--exposure` asks for an estimate (auto or rgb).
+inline bool compensatesExposure(const std::string& exposure) { return exposure != "off"; }
 
 /// Why `--video` renders are not compensated (the growing render::Panorama adds frames as
 /// they are).
@@ -35,10 +38,12 @@ struct ExposureResult {
   }
 };
 
-/// The estimate over `digest` (which holds photometric grids) with the frames' rotations from
-/// `log` at `time_offset_s`; prints its line (or the failure) on stderr.
-ExposureResult estimateExposure(const align::FrameDigest& digest, const RotationLog& log,
-                                double time_offset_s, const render::CameraModel& camera);
+/// The estimate of `mode` ("auto" or "rgb") over `digest` (which holds photometric grids) with
+/// the frames' rotations from `log` at `time_offset_s`; prints its line (or the failure) on
+/// stderr.
+ExposureResult estimateExposure(const std::string& mode, const align::FrameDigest& digest,
+                                const RotationLog& log, double time_offset_s,
+                                const render::CameraModel& camera);
 
 /// The report's "exposure" object: mode, vignetting (a, b, c and V at the farthest corner),
 /// the gains per frame of the input (a number for grey gains, [r, g, b] otherwise), the

@@ -9,6 +9,7 @@
 #include "cli_support.hpp"
 #include "lens_support.hpp"
 #include "mat_writer.hpp"
+#include "render_support.hpp"
 #include "ukfpano/filter/imu_to_camera.hpp"
 #include "ukfpano/filter/interpolation.hpp"
 #include "ukfpano/io/cam_file.hpp"
@@ -157,6 +158,38 @@ TEST_F(CliRender, ExposureAutoCompensatesAndOffRendersTheFramesAsTheyAre) {
     if (a.pixels[i + 3] && b.pixels[i + 3]) sum_on += a.pixels[i + 1], sum_off += b.pixels[i + 1];
   EXPECT_GT(sum_on, sum_off);
   EXPECT_NE(runCli("render --exposure on --cam x --rotations y --out z.png").exit_code, 0);
+}
+
+// --exposure rgb estimates a gain per channel of each frame: frames whose white balance drifts
+// along the pan (red 0.8 -> 1.25, blue 1.25 -> 0.8, green 1) render closer to the clean frames'
+// panorama than with one grey gain a frame (auto), and the line gives each channel's range.
+// Measured 2026-12-22: auto 24.42 dB, rgb 33.50 dB.
+constexpr double kMinRgbGainDb = 5.0;
+
+TEST_F(CliRender, ExposureRgbBalancesColoursThatAutoCannot) {
+  ASSERT_EQ(synth("--cpu").exit_code, 0);
+  const std::size_t n = io::loadCameraFile(path("cam.mat")).count();
+  ASSERT_GE(n, 3u);
+  fs::rename(path("cam.mat"), path("clean.mat"));
+  std::vector<glm::vec3> gains;
+  for (std::size_t k = 0; k < n; ++k) {
+    const float t = float(k) / float(n - 1);
+    gains.emplace_back(0.8f + 0.45f * t, 1.0f, 1.25f - 0.45f * t);
+  }
+  media::writeGainsFile(path("wb.txt"), gains);
+  ASSERT_EQ(synth("--cpu --gains " + path("wb.txt")).exit_code, 0);
+  ASSERT_EQ(render(path("clean.mat"), path("clean.png"), "--cpu --exposure off").exit_code, 0);
+  const CliRun grey = render(path("cam.mat"), path("auto.png"), "--cpu --exposure auto");
+  ASSERT_EQ(grey.exit_code, 0) << grey.output;
+  const CliRun rgb = render(path("cam.mat"), path("rgb.png"), "--cpu --exposure rgb");
+  ASSERT_EQ(rgb.exit_code, 0) << rgb.output;
+  EXPECT_NE(rgb.output.find("exposure: gains r "), std::string::npos) << rgb.output;
+  const Rgba8Image clean = media::readImage(path("clean.png"));
+  const double auto_db = test::psnrGainFitted(media::readImage(path("auto.png")), clean);
+  const double rgb_db = test::psnrGainFitted(media::readImage(path("rgb.png")), clean);
+  std::printf("white balance drift: against the clean panorama auto %.2f dB, rgb %.2f dB\n",
+              auto_db, rgb_db);
+  EXPECT_GT(rgb_db, auto_db + kMinRgbGainDb);
 }
 
 // --blend multiband streams batch by batch like the other blends (the same image as the
