@@ -174,15 +174,15 @@ struct GpuRenderer::Impl {
 
 namespace {
 
-/// Frames gathered into the renderer's batch buffer; a full buffer is dispatched when the next
-/// frame arrives (as a middle batch: sums kept in the float accumulator), the last one at
-/// finish() (sums normalised into the output), so a render that fits one batch needs no
-/// accumulator.
 /// Entry i's gain in a job (1 when the job has none).
 glm::vec3 gainOf(const CompositeJob& job, std::size_t i) {
   return job.gain.empty() ? glm::vec3(1.0f) : job.gain[i];
 }
 
+/// Frames gathered into the renderer's batch buffer; a full buffer is dispatched when the next
+/// frame arrives (as a middle batch: sums kept in the float accumulator), the last one at
+/// finish() (sums normalised into the output), so a render that fits one batch needs no
+/// accumulator.
 class GpuAccumulator final : public FrameAccumulator {
  public:
   GpuAccumulator(GpuRenderer::Impl& gpu, const CompositeJob& shape, const Region& region,
@@ -536,9 +536,8 @@ class GpuAccumulator final : public FrameAccumulator {
                  VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
   }
 
-  /// The staged batch from the staging buffer into the device-local frames, visible to the
-  /// shader that follows.
-  /// The staging buffer's `regions` into the frame buffer, visible to the shader after it.
+  /// The staging buffer's `regions` into the device-local frame buffer, visible to the shader
+  /// that follows.
   static void recordUpload(VkCommandBuffer cmd, const GpuRenderer::Impl::Slot& s,
                            std::span<const VkBufferCopy> regions) {
     vkCmdCopyBuffer(cmd, s.staging.buffer.get(), s.frames.buffer.get(),
