@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -165,8 +166,8 @@ class CpuAccumulator final : public FrameAccumulator {
 
 /// Bilinear sample of level k >= 1 of the pyramid in batch slot `slot` at level pixel uv (edges
 /// clamped), in units of the frame's scale: shaders/composite.comp's sampleBand.
-glm::vec3 sampleBand(const std::vector<BandTexel>& buffer, const BandLayout& layout, int k,
-                     std::size_t slot, glm::vec2 uv) {
+glm::vec3 sampleBand(const BandTexel* buffer, const BandLayout& layout, int k, std::size_t slot,
+                     glm::vec2 uv) {
   const glm::ivec2 size = layout.size[std::size_t(k)];
   const glm::vec2 fl = glm::floor(uv);
   const glm::vec2 t = uv - fl;
@@ -174,7 +175,7 @@ glm::vec3 sampleBand(const std::vector<BandTexel>& buffer, const BandLayout& lay
             x1 = std::clamp(int(fl.x) + 1, 0, size.x - 1);
   const int y0 = std::clamp(int(fl.y), 0, size.y - 1),
             y1 = std::clamp(int(fl.y) + 1, 0, size.y - 1);
-  const BandTexel* base = buffer.data() + layout.texel(k, slot);
+  const BandTexel* base = buffer + layout.texel(k, slot);
   auto at = [&](int x, int y) {
     return decodeBandTexel(base[std::size_t(y) * std::size_t(size.x) + std::size_t(x)]);
   };
@@ -208,13 +209,15 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
     if (batch.size() == 0) return;
     Stopwatch t0;
     const BandLayout layout = bandLayout(batch.camera, batch.size());
-    std::vector<BandTexel> buffer(layout.totalTexels());
+    // Levels 1.. only: level 0 is sampled from the frames themselves, so its part of the
+    // buffer is neither copied into nor zeroed.
+    const auto buffer = std::make_unique_for_overwrite<BandTexel[]>(layout.totalTexels());
     const std::vector<glm::vec3> inv_gain = inverseGains(batch);
     std::vector<float> scale(batch.size());
     parallelFor(batch.size(), threads_, [&](std::size_t i) {
       const BandCompensation comp{batch.compensate, inv_gain[i], batch.vignetting};
-      scale[i] = buildBandPyramid(batch.frames->frame(batch.frame_index[i]), batch.camera, comp,
-                                  layout, i, buffer.data());
+      scale[i] = buildBandLevels(batch.frames->frame(batch.frame_index[i]), batch.camera, comp,
+                                 layout, i, buffer.get());
     });
     if (stats_) stats_->upload_s += t0.seconds();
     const std::vector<glm::mat3> R_cam_world = camFromWorld(batch);
@@ -246,7 +249,7 @@ class CpuMultibandAccumulator final : public FrameAccumulator {
               const float w = featherWeight(batch.camera, *uv);
               const glm::vec2 uvk = levelCoordinate(*uv, {batch.camera.width, batch.camera.height},
                                                     layout.size[std::size_t(k)]);
-              const glm::vec3 c = sampleBand(buffer, layout, k, entry, uvk) * scale[entry];
+              const glm::vec3 c = sampleBand(buffer.get(), layout, k, entry, uvk) * scale[entry];
               const BandWeights wk = bandWeights(w, squarings);
               acc += glm::vec4(c * wk.band, wk.band);
               acc_finer += glm::vec4(c * wk.finer, wk.finer);

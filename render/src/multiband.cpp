@@ -135,10 +135,17 @@ float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
                        const BandCompensation& compensation, const BandLayout& layout,
                        std::size_t slot, BandTexel* buffer) {
   UKFPANO_ENSURE(slot < layout.capacity);
+  std::memcpy(buffer + layout.texel(0, slot), rgba, layout.texels[0] * sizeof(BandTexel));
+  return buildBandLevels(rgba, camera, compensation, layout, slot, buffer);
+}
+
+float buildBandLevels(const std::uint8_t* rgba, const CameraModel& camera,
+                      const BandCompensation& compensation, const BandLayout& layout,
+                      std::size_t slot, BandTexel* buffer) {
+  UKFPANO_ENSURE(slot < layout.capacity);
+  if (layout.levels == 1) return 0.0f;
   const int w = camera.width, h = camera.height;
   const std::size_t n = std::size_t(w) * std::size_t(h) * 4;
-  std::memcpy(buffer + layout.texel(0, slot), rgba, n);
-  if (layout.levels == 1) return 0.0f;
   struct Scratch {
     std::array<FloatImage, kMaxBands> g;
     FloatImage tmp;

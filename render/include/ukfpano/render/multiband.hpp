@@ -87,14 +87,21 @@ struct BandCompensation {
 
 /// One RGBA8 frame's pyramid into `buffer` at slot `slot` of `layout`: level 0 the frame's
 /// RGBA8 texels as they are (the feather pass reads them and compensates per sample), levels
-/// k >= 1 the Gaussian levels G_k of the compensated frame G_0, G_{k+1} = REDUCE(G_k) with the
-/// separable centred binomial kernel [1 3 3 1] / 8 (edges clamped; Burt-Adelson eq. 1), each
-/// quantised to BandTexel. Returns the frame's scale, the largest value of its levels k >= 1
-/// (0 for a black frame, or with one level): a texel's decoded value times it is the level's
-/// value. Vectorised loops; thread-safe per slot.
+/// k >= 1 as buildBandLevels writes them. Returns buildBandLevels' scale.
 float buildBandPyramid(const std::uint8_t* rgba, const CameraModel& camera,
                        const BandCompensation& compensation, const BandLayout& layout,
                        std::size_t slot, BandTexel* buffer);
+
+/// Levels k >= 1 of one RGBA8 frame's pyramid into `buffer` at slot `slot` of `layout`, level
+/// 0 left untouched (the CPU reference samples the frame itself there): the Gaussian levels
+/// G_k of the compensated frame G_0, G_{k+1} = REDUCE(G_k) with the separable centred binomial
+/// kernel [1 3 3 1] / 8 (edges clamped; Burt-Adelson eq. 1), each quantised to BandTexel.
+/// Returns the frame's scale, the largest value of its levels k >= 1 (0 for a black frame, or
+/// with one level): a texel's decoded value times it is the level's value. Vectorised loops;
+/// thread-safe per slot.
+float buildBandLevels(const std::uint8_t* rgba, const CameraModel& camera,
+                      const BandCompensation& compensation, const BandLayout& layout,
+                      std::size_t slot, BandTexel* buffer);
 
 /// Band k's seam mask: a frame's weight is featherWeight^p_k with p_k = 2^bandSquarings(k)
 /// = 1 / 2^k: a softmax over log feather weights whose temperature doubles per band. Band 0
