@@ -354,13 +354,13 @@ TEST_F(CliRender, JpegPanoramasCarryPhotoSphereMetadata) {
 }
 
 /// The offset `ukfpano run` finds for the fixture against the UKF's rotations of set 8 (printed
-/// to 0.1 ms), smoothed by default. The fixture is rendered from Vicon at +0.120 s, and both
-/// rotation logs of set 8 fit Vicon best 10 ms later (t_vicon = t_imu + 0.010 s, docs/filter.md,
-/// Smoothing), so against the IMU's rotations the frames' offset is 0.130 s. Measured +0.1296 s
-/// (2026-12-22; +0.1280 s with fault_rate_noise 1.0, which left set 8's gyro fault span
-/// following the accelerometer); the causal filter's rotations (`--smooth off`) give about
-/// +0.124 s. The bound is 3 ms about 0.130 s.
-constexpr double kRunOffsetAgainstImuS = 0.130, kRunOffsetErrorS = 0.003;
+/// to 0.1 ms), smoothed by default. The fixture is rendered from Vicon at +0.120 s, and the
+/// smoothed rotations of set 8 fit Vicon best 5-6 ms later (t_vicon = t_imu + 0.005..0.006 s,
+/// docs/filter.md, Smoothing), so against the IMU's rotations the frames' offset is about
+/// 0.125 s. Measured +0.1246 s (2026-12-22, the gyro integrated by the trapezoid rule; +0.1296 s
+/// at each interval's end rate, whose rotations fit Vicon 10 ms later); the causal filter's
+/// rotations (`--smooth off`) give +0.1215 s. The bound is 3 ms about 0.125 s.
+constexpr double kRunOffsetAgainstImuS = 0.125, kRunOffsetErrorS = 0.003;
 
 /// `run --lens-out` writes a self-calibrated lens; with the lens given (here the default
 /// model of 320 x 240 frames) there is none to write: one line, exit 2, no output.

@@ -2,7 +2,9 @@
 /// free fall, saturation, gimbal attitudes. Bounds are stated per test and asserted; tilt is
 /// the angle between the estimated and the true "up" direction (heading is unobservable from
 /// gravity and is not bounded here).
+#include <optional>
 #include <random>
+#include <utility>
 
 #include "test_support.hpp"
 #include "ukfpano/filter/evaluation.hpp"
@@ -19,8 +21,9 @@ double tiltError(const Quat& estimate, const Quat& truth) {
   return std::acos(std::clamp(up_est.dot(up_true), -1.0, 1.0));
 }
 
-/// Ground truth integrated exactly from a piecewise-constant rate, and the sensor readings a
-/// real IMU would give (noise, optional linear acceleration and clipping).
+/// Ground truth from a continuous, piecewise-linear rate (a new rate drawn now and then is
+/// reached by the end of that interval), integrated on substeps, and the readings a real IMU
+/// would give at each sample time (noise, optional linear acceleration and clipping).
 struct Motion {
   std::mt19937 rng{42};
   Quat q = Quat::Identity();
@@ -31,6 +34,7 @@ struct Motion {
   double accel_sigma = 0.01;  ///< g
   double linear_g = 0.05;     ///< 1-sigma random linear acceleration
   double gyro_clip = 1e9, accel_clip = 1e9;
+  std::optional<Vec3> ramp_to;  ///< the rate the next step ramps to, instead of a random one
 
   struct Reading {
     double t;
@@ -39,8 +43,14 @@ struct Motion {
   Reading step(double dt) {
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     std::normal_distribution<double> n(0.0, 1.0);
+    const Vec3 start = rate;
     if (u(rng) > 0.96) rate = test::draw3(u, rng) * max_rate;  // a new rate now and then
-    q = (q * expMap(rate * dt)).normalized();
+    if (ramp_to) rate = *std::exchange(ramp_to, std::nullopt);
+    constexpr int kSubsteps = 8;
+    for (int s = 0; s < kSubsteps; ++s) {
+      const double f = (s + 0.5) / kSubsteps;
+      q = (q * expMap(((1.0 - f) * start + f * rate) * (dt / kSubsteps))).normalized();
+    }
     t += dt;
     Vec3 gyro = rate + gyro_sigma * test::draw3(n, rng);
     const Vec3 accel_noise = test::draw3(n, rng);  // drawn before the linear acceleration
@@ -64,8 +74,8 @@ struct Motion {
   return ::testing::AssertionSuccess();
 }
 
-/// Worst tilt over the million random steps (deg). Measured 0.798 deg (3-D state) and
-/// 0.805 deg (6-D) (2026-12-15); 12 % margin over the worse (was 3 deg).
+/// Worst tilt over the million random steps (deg). Measured 0.82 deg with both states
+/// (2026-12-22, the continuous rate); 10 % margin (was 3 deg).
 constexpr double kRandomMotionTiltDeg = 0.9;
 
 /// Stated bound: 10^6 steps (about 2.8 h at 100 Hz) of rates up to 8 rad/s per axis, changing
@@ -100,13 +110,15 @@ void stressRandomMotion(bool bias_state) {
 TEST(FilterStress, MillionStepsOfFastRandomMotion3D) { stressRandomMotion(false); }
 TEST(FilterStress, MillionStepsOfFastRandomMotion6D) { stressRandomMotion(true); }
 
-/// Tilt 2 s after each gap of 1-5 s (deg). Measured 0.517, 0.191, 0.519, 0.103, 0.256 deg
-/// (2026-12-15); 12-17 % margin (rounded; was 5 deg after every gap).
-constexpr double kTiltAfterGapDeg[5] = {0.58, 0.22, 0.59, 0.12, 0.29};
+/// Tilt 2 s after each gap of 1-5 s (deg). Measured 0.37, 0.31, 0.06, 0.49, 0.27 deg
+/// (2026-12-22, the continuous rate; integrating each interval at its end's rate instead of
+/// the trapezoid gave 0.94, 0.23, 0.74, 0.26, 0.42); 12-17 % margin (rounded; was 5 deg after
+/// every gap).
+constexpr double kTiltAfterGapDeg[5] = {0.43, 0.36, 0.07, 0.56, 0.31};
 
-/// Degenerate time: repeated timestamps (dt = 0) and gaps of 1-5 s (the gyro reading after the
-/// gap is applied over the whole gap). Stated bound: healthy throughout, and tilt back under
-/// kTiltAfterGapDeg within 2 s of data after each gap.
+/// Degenerate time: repeated timestamps (dt = 0) and gaps of 1-5 s (the mean of the gyro
+/// readings before and after the gap is applied over the whole gap). Stated bound: healthy
+/// throughout, and tilt back under kTiltAfterGapDeg within 2 s of data after each gap.
 TEST(FilterStress, ZeroDtAndGapsOfSeconds) {
   OrientationFilter filter(FilterParams{});
   Motion m;
@@ -166,7 +178,7 @@ TEST(FilterStress, FreeFallAndSaturation) {
     ASSERT_TRUE(Healthy(filter.update(r.t, r.gyro, r.accel)));
   }
   m.max_rate = 1.0;
-  m.rate = Vec3::Zero();
+  m.ramp_to = Vec3::Zero();
   m.gyro_clip = m.accel_clip = 1e9;
   m.linear_g = 0.05;
   for (int k = 0; k < 300; ++k) {

@@ -28,44 +28,44 @@ struct SetBounds {
   double geodesic_mean, roll_rms, pitch_rms;
 };
 
-/// Leave-one-out UKF errors of sets 1-9, bounds measured + 10-15 % (measured 2026-12-22, in
-/// deg, geodesic mean / roll RMS / pitch RMS, on the row's right). Issue 2's targets were
-/// 8 / 2 / 2 deg per set.
+/// Leave-one-out UKF errors of sets 1-9, bounds measured + 10-15 % (measured 2026-12-22, the
+/// gyro integrated by the trapezoid rule, in deg, geodesic mean / roll RMS / pitch RMS, on the
+/// row's right). Issue 2's targets were 8 / 2 / 2 deg per set.
 constexpr SetBounds kLeaveOneOutBounds[9] = {
-    {0.59, 0.33, 0.44},  // set 1: 0.519 / 0.285 / 0.386
-    {1.28, 0.41, 0.46},  // set 2: 1.139 / 0.359 / 0.405
-    {0.99, 0.66, 0.64},  // set 3: 0.891 / 0.589 / 0.567
-    {7.3, 0.88, 0.77},   // set 4: 6.528 / 0.782 / 0.676
-    {2.1, 1.17, 1.23},   // set 5: 1.868 / 1.039 / 1.096
-    {0.98, 1.04, 0.65},  // set 6: 0.873 / 0.926 / 0.573
-    {1.02, 0.66, 0.52},  // set 7: 0.908 / 0.583 / 0.464
-    {0.74, 0.45, 0.45},  // set 8: 0.656 / 0.399 / 0.402
-    {2.2, 0.77, 0.47},   // set 9: 1.947 / 0.678 / 0.418
+    {0.56, 0.31, 0.41},  // set 1: 0.494 / 0.271 / 0.366
+    {1.26, 0.38, 0.43},  // set 2: 1.117 / 0.339 / 0.378
+    {0.84, 0.58, 0.60},  // set 3: 0.746 / 0.516 / 0.533
+    {7.3, 0.89, 0.76},   // set 4: 6.505 / 0.788 / 0.675
+    {2.1, 1.20, 1.26},   // set 5: 1.866 / 1.065 / 1.117
+    {0.83, 0.87, 0.61},  // set 6: 0.737 / 0.775 / 0.536
+    {0.97, 0.60, 0.45},  // set 7: 0.859 / 0.529 / 0.401
+    {0.72, 0.45, 0.45},  // set 8: 0.635 / 0.394 / 0.396
+    {2.25, 0.77, 0.47},  // set 9: 1.992 / 0.682 / 0.415
 };
-/// Mean over the nine sets of the leave-one-out geodesic mean error (deg). Measured 1.703 deg
+/// Mean over the nine sets of the leave-one-out geodesic mean error (deg). Measured 1.661 deg
 /// (2026-12-22); 10 % margin (issue 2's target was 3.5 deg).
-constexpr double kLeaveOneOutMeanDeg = 1.87;
+constexpr double kLeaveOneOutMeanDeg = 1.83;
 
 /// The same forward passes smoothed (OrientationSmoother, same Q/R), bounds measured + 10-15 %
 /// (measured 2026-12-22, geodesic mean / roll RMS / pitch RMS in deg, on the row's right).
-/// Issue 18's targets: worst roll/pitch RMS <= 1.0 deg (met: set 5's roll, 0.858) and mean
-/// <= 1.6 deg (missed, 1.630: heading, which gravity cannot observe, dominates it, most of it
-/// lost in the spans where all three gyro channels drop out; docs/filter.md#smoothing).
 constexpr SetBounds kSmoothedLeaveOneOutBounds[9] = {
-    {0.54, 0.27, 0.32},  // set 1: 0.478 / 0.237 / 0.278
-    {1.22, 0.29, 0.37},  // set 2: 1.087 / 0.250 / 0.323
-    {0.96, 0.64, 0.61},  // set 3: 0.857 / 0.573 / 0.547
-    {7.2, 0.69, 0.56},   // set 4: 6.494 / 0.610 / 0.495
-    {1.9, 0.96, 0.77},   // set 5: 1.690 / 0.858 / 0.681
-    {0.91, 0.95, 0.63},  // set 6: 0.812 / 0.849 / 0.560
-    {0.96, 0.55, 0.46},  // set 7: 0.852 / 0.488 / 0.407
-    {0.63, 0.31, 0.30},  // set 8: 0.556 / 0.273 / 0.264
-    {2.05, 0.33, 0.33},  // set 9: 1.840 / 0.293 / 0.294
+    {0.53, 0.27, 0.31},  // set 1: 0.465 / 0.238 / 0.274
+    {1.20, 0.27, 0.34},  // set 2: 1.069 / 0.238 / 0.301
+    {0.78, 0.55, 0.55},  // set 3: 0.688 / 0.486 / 0.482
+    {7.25, 0.65, 0.55},  // set 4: 6.468 / 0.579 / 0.488
+    {1.89, 1.01, 0.78},  // set 5: 1.681 / 0.894 / 0.693
+    {0.75, 0.77, 0.59},  // set 6: 0.665 / 0.687 / 0.519
+    {0.88, 0.44, 0.32},  // set 7: 0.781 / 0.388 / 0.284
+    {0.60, 0.30, 0.29},  // set 8: 0.527 / 0.262 / 0.258
+    {2.15, 0.33, 0.33},  // set 9: 1.884 / 0.293 / 0.293
 };
-/// Mean of the smoothed leave-one-out geodesic mean errors (deg). Measured 1.630 deg
-/// (2026-12-22); 10 % margin.
-constexpr double kSmoothedLeaveOneOutMeanDeg = 1.79;
-/// Issue 18's target on every set's smoothed roll and pitch RMS (deg).
+/// Issue 18's target on the mean of the smoothed leave-one-out geodesic mean errors (deg),
+/// asserted as written: measured 1.581 deg (2026-12-22; 1.630 before the trapezoid rule).
+/// Heading, which gravity cannot observe, is most of it, and most of that is lost in the spans
+/// where all three gyro channels drop out (docs/filter.md#smoothing).
+constexpr double kSmoothedLeaveOneOutMeanDeg = 1.6;
+/// Issue 18's target on every set's smoothed roll and pitch RMS (deg): measured 0.894 (set 5's
+/// roll, 2026-12-22).
 constexpr double kSmoothedWorstRollPitchDeg = 1.0;
 
 /// Issue 2's accuracy test, leave-one-out: each set filtered with calibration and Q/R learned
@@ -112,23 +112,23 @@ TEST(RealData, LeaveOneOutAccuracyMeetsTargets) {
 }
 
 /// Shipped defaults on sets 1-9: upper bounds on the UKF's geodesic mean error (deg) and on
-/// the magnitude of the estimated Vicon lag (s, found on a 0.5 ms grid). Measured 2026-12-15
-/// with fault_rate_noise 1.0 (on the row's right; with 0.2, since 2026-12-22, every set stays
-/// within them); error bounds measured + 10-15 %, lag bounds measured + 10-15 % or
-/// + 1 ms (two grid steps), whichever is more. The earlier bounds were 8 deg and 50 ms.
+/// the magnitude of the estimated Vicon lag (s, found on a 0.5 ms grid). Measured 2026-12-22
+/// (the trapezoid rule, calibration and Q/R learned with it; on the row's right); error bounds
+/// measured + 10-15 %, lag bounds measured + 10-15 % or + 1 ms (two grid steps), whichever is
+/// more. The earlier bounds were 8 deg and 50 ms.
 struct ShippedBounds {
   double geodesic_mean_deg, abs_lag_s;
 };
 constexpr ShippedBounds kShippedBounds[9] = {
-    {0.57, 0.031},   // set 1: 0.507 deg, lag 27.5 ms
-    {1.35, 0.026},   // set 2: 1.209 deg, lag 23.0 ms
-    {1.04, 0.001},   // set 3: 0.925 deg, lag 0.0 ms
-    {7.8, 0.009},    // set 4: 6.969 deg, lag 8.0 ms
-    {2.0, 0.011},    // set 5: 1.766 deg, lag 9.5 ms
-    {0.98, 0.0015},  // set 6: 0.871 deg, lag 0.5 ms
-    {1.04, 0.006},   // set 7: 0.922 deg, lag 5.0 ms
-    {0.81, 0.004},   // set 8: 0.722 deg, lag 3.0 ms
-    {2.35, 0.0065},  // set 9: 2.087 deg, lag 5.5 ms
+    {0.53, 0.031},   // set 1: 0.475 deg, lag 27.5 ms
+    {1.25, 0.026},   // set 2: 1.113 deg, lag 23.0 ms
+    {0.90, 0.001},   // set 3: 0.798 deg, lag 0.0 ms
+    {7.3, 0.009},    // set 4: 6.506 deg, lag 8.0 ms
+    {1.95, 0.011},   // set 5: 1.728 deg, lag 9.5 ms
+    {0.82, 0.0015},  // set 6: 0.733 deg, lag 0.5 ms
+    {0.97, 0.006},   // set 7: 0.861 deg, lag 5.0 ms
+    {0.69, 0.004},   // set 8: 0.613 deg, lag 3.0 ms
+    {2.2, 0.0065},   // set 9: 1.977 deg, lag 5.5 ms
 };
 
 /// Shipped defaults (learned on all of 1-9) on the training sets themselves.
@@ -155,17 +155,18 @@ constexpr double kAccelSensitivityDeviation[3] = {
     0.015,  // z: ratio 0.9864 (0.0136 off)
 };
 constexpr double kGyroSensitivityDeviation[3] = {
-    0.095,  // x: ratio 0.9157 (0.0843 off)
-    0.06,   // y: ratio 0.9466 (0.0534 off)
-    0.04,   // z: ratio 1.0358 (0.0358 off)
+    0.095,  // x: ratio 0.9153 (0.0847 off; 0.9157 before the trapezoid rule, 2026-12-22)
+    0.06,   // y: ratio 0.9476 (0.0524 off; 0.9466)
+    0.04,   // z: ratio 1.0361 (0.0361 off; 1.0358)
 };
 /// Gyro cross-axis terms as a fraction of the row's diagonal term, bounds on |g(i,j) / g(i,i)|.
-/// Measured 2026-12-15: 0.0082 0.0154 / 0.0106 0.0056 / 0.0092 0.0033 (off-diagonal, row by
-/// row); 10-18 % margin (rounded). The earlier bound was 0.05 for every term.
+/// Measured 2026-12-22 (the trapezoid rule in the fit): 0.0098 0.0159 / 0.0094 0.0052 / 0.0093
+/// 0.0035 (off-diagonal, row by row); 10-18 % margin (rounded). The earlier bound was 0.05 for
+/// every term.
 constexpr double kGyroCrossAxis[3][3] = {
-    {0.0, 0.0092, 0.017},
-    {0.012, 0.0, 0.0064},
-    {0.0104, 0.0037, 0.0},
+    {0.0, 0.0112, 0.0176},
+    {0.0106, 0.0, 0.0060},
+    {0.0104, 0.0040, 0.0},
 };
 
 TEST(RealData, LearnedCalibrationIsPhysical) {

@@ -328,8 +328,12 @@ TEST(Smoother, SmoothedRelativeRotationsAreNearerTheTruth) {
     ASSERT_EQ(truth.size(), r.smoothed.q_world_body.size());
     for (std::size_t m : {1u, 10u, 50u, 100u, 500u}) {
       SCOPED_TRACE("spacing " + std::to_string(m));
-      EXPECT_LT(relativeErrorDeg(r.smoothed.q_world_body, truth, m),
-                relativeErrorDeg(r.filtered.q_world_body, truth, m));
+      const double smoothed = relativeErrorDeg(r.smoothed.q_world_body, truth, m);
+      const double filtered = relativeErrorDeg(r.filtered.q_world_body, truth, m);
+      std::printf("%s, %zu samples apart: smoothed %.3f deg, filtered %.3f deg\n",
+                  motion == sim::Motion::kRandom ? "tumbling" : "panorama capture", m, smoothed,
+                  filtered);
+      EXPECT_LT(smoothed, filtered);
     }
   }
 }

@@ -96,11 +96,12 @@ std::vector<GyroRow> gyroRows(const TrainingSet& set, const PreparedImu& prep, d
     const auto qb = interpolateRotation(set.vicon, raw.t[j] + lag, kMaxViconGapS);
     if (!qa || !qb) continue;
     GyroRow row{Vec3::Zero(), boxminus(*qb, *qa)};
-    bool faulty = false;
+    bool faulty = (prep.fault_mask[i] >> kWx) != 0;
+    // The trapezoid rule on the rate samples, as the filter integrates them.
     for (std::size_t k = i + 1; k <= j; ++k) {
       faulty |= (prep.fault_mask[k] >> kWx) != 0;
-      row.sum_counts_dt +=
-          (gyroCounts(raw.counts[k]) - prep.gyro_bias_counts) * (raw.t[k] - raw.t[k - 1]);
+      const Vec3 mean_counts = 0.5 * (gyroCounts(raw.counts[k - 1]) + gyroCounts(raw.counts[k]));
+      row.sum_counts_dt += (mean_counts - prep.gyro_bias_counts) * (raw.t[k] - raw.t[k - 1]);
     }
     if (!faulty && row.rotation.norm() < 0.6) rows.push_back(row);
   }

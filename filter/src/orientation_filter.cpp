@@ -1,6 +1,7 @@
 #include "ukfpano/filter/orientation_filter.hpp"
 
 #include <cmath>
+#include <optional>
 #include <variant>
 
 #include "ukfpano/filter/detail/forward_pass.hpp"
@@ -62,6 +63,9 @@ struct OrientationFilter::Impl {
   std::size_t updates = 0, rejected = 0, resets = 0, skipped = 0;
   /// The smoother's forward-pass record, or null (the streaming filter keeps nothing).
   detail::ForwardPass* pass = nullptr;
+  /// The last accepted sample's gyro and its gyro fault bits: the start of the next interval.
+  std::optional<Vec3> interval_start_gyro;
+  std::uint8_t interval_start_faults = 0;
 
   Impl(const FilterParams& params, FilterMode m)
       : p(params),
@@ -79,6 +83,7 @@ struct OrientationFilter::Impl {
   }
 
   void initialize(double t, const Quat& q) {
+    interval_start_gyro.reset();
     const AttitudeState x0{q.normalized(), Vec3::Zero()};
     if (p.bias_state)
       ukf.emplace<QuaternionUkf<6>>(x0, P0_6);
@@ -212,16 +217,26 @@ struct OrientationFilter::Impl {
       }
       return last;
     }
+    constexpr std::uint8_t kGyroBits = 0x38u;  // channels kWx..kWz
     if (std::holds_alternative<std::monostate>(ukf)) {
       initialize(t, attitudeFromGravity(accel));
+      interval_start_gyro = gyro;
+      interval_start_faults = faults & kGyroBits;
       return last;
     }
     const double dt = t - last.t;
+    // The gyro samples the rate at its stamps, so the interval's mean rate is the trapezoid
+    // of its two ends; an axis stuck at either end is stuck over the interval. Only the first
+    // interval after initialize(t, q) has no start sample, and takes its end's rate.
+    const Vec3 mean_gyro = interval_start_gyro ? Vec3(0.5 * (*interval_start_gyro + gyro)) : gyro;
+    const std::uint8_t interval_faults = faults | interval_start_faults;
+    interval_start_gyro = gyro;
+    interval_start_faults = faults & kGyroBits;
     StepKind kind;
     if (auto* f6 = std::get_if<QuaternionUkf<6>>(&ukf))
-      kind = stepAndRecord(*f6, dt, gyro, accel, faults);
+      kind = stepAndRecord(*f6, dt, mean_gyro, accel, interval_faults);
     else
-      kind = stepAndRecord(std::get<QuaternionUkf<3>>(ukf), dt, gyro, accel, faults);
+      kind = stepAndRecord(std::get<QuaternionUkf<3>>(ukf), dt, mean_gyro, accel, interval_faults);
     last.t = t;
     record(kind);
     return last;

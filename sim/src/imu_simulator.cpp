@@ -13,8 +13,7 @@ namespace {
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-/// Substeps per sample interval on which the motion is integrated (random) or sampled
-/// (capture): the gyro reports the mean rate over the interval, not a point value.
+/// Substeps per sample interval on which the random motion is integrated.
 constexpr int kSubsteps = 16;
 
 /// Smooth band-limited signal: a sum of sinusoids with fixed random phases.
@@ -131,11 +130,11 @@ CapturePose makeCapturePose(const SimulatorOptions& o, std::mt19937& rng) {
   return p;
 }
 
-/// Samples a motion as the ESE650 would: jittered sample times, the mean rate over each
-/// interval, gravity plus linear acceleration, through the inverse calibration, with noise,
-/// 10-bit quantisation and the stuck channels. `advance(q, t, dt)` moves q_world_body over
-/// [t, t + dt] and returns its mean body rate (rad/s); `linear_world_g(t)` is the linear
-/// acceleration (g).
+/// Samples a motion as the ESE650 would: jittered sample times, the body rate at each sample
+/// time (a sampled gyro, not an integrating one), gravity plus linear acceleration, through the
+/// inverse calibration, with noise, 10-bit quantisation and the stuck channels.
+/// `advance(q, t, dt)` moves q_world_body over [t, t + dt] and returns the body rate (rad/s)
+/// at t + dt; `linear_world_g(t)` is the linear acceleration (g).
 template <class Advance, class LinearAccel>
 SimulatedRecording sampleImu(const SimulatorOptions& o, std::mt19937& rng, Quat q, Advance advance,
                              LinearAccel linear_world_g) {
@@ -149,11 +148,11 @@ SimulatedRecording sampleImu(const SimulatorOptions& o, std::mt19937& rng, Quat 
   double t = 0.0;
   while (t <= o.duration_s) {
     const double dt = period * (1.0 + jitter(rng));
-    const Vec3 mean_rate = advance(q, t, dt);
+    const Vec3 rate = advance(q, t, dt);
     t += dt;
     const Vec3 up_body = q.conjugate() * Vec3::UnitZ();
     const Vec3 specific_force = up_body + q.conjugate() * linear_world_g(t);
-    const Vec3 gyro_counts = G_inv * mean_rate + o.gyro_bias_counts;
+    const Vec3 gyro_counts = G_inv * rate + o.gyro_bias_counts;
     const Vec3 accel_counts = A_inv * (specific_force - o.sensor.accel_offset_g);
     Vec6 c;
     for (int i = 0; i < 3; ++i) {
@@ -181,16 +180,13 @@ SimulatedRecording simulateRandomMotion(const SimulatorOptions& o, std::mt19937&
   auto omega = [&](double t) -> Vec3 {
     return Vec3(rate[0](t), rate[1](t), rate[2](t)) * fadeIn(t, o.static_s);
   };
-  // Integrated with the exact exponential on the substeps.
+  // Integrated with the exact exponential on the substeps (midpoint rates).
   auto advance = [&](Quat& q, double t, double dt) {
-    Vec3 mean_rate = Vec3::Zero();
     for (int s = 0; s < kSubsteps; ++s) {
       const double h = dt / kSubsteps;
-      const Vec3 w = omega(t + (s + 0.5) * h);
-      q = boxplus(q, w * h).normalized();
-      mean_rate += w / kSubsteps;
+      q = boxplus(q, omega(t + (s + 0.5) * h) * h).normalized();
     }
-    return mean_rate;
+    return omega(t + dt);
   };
   return sampleImu(o, rng, fromRollPitchYaw(0.1, -0.05, 0.3), advance,
                    [&](double t) { return linearAccelWorld(lin, o, t); });
@@ -201,16 +197,12 @@ SimulatedRecording simulatePanoramaCapture(const SimulatorOptions& o, std::mt199
   const std::array<Smooth, 3> lin = {makeSmooth(rng, o.linear_accel_g),
                                      makeSmooth(rng, o.linear_accel_g),
                                      makeSmooth(rng, o.linear_accel_g)};
-  // The pose is known in closed form: the mean rate over the interval is the sum of the
-  // substeps' rotation vectors over dt.
+  // The pose is known in closed form: the body rate at t + dt by a central difference over
+  // +-0.1 ms (its error is O(h^2), far below the gyro's quantisation).
   auto advance = [&](Quat& q, double t, double dt) {
-    Vec3 rotation_rad = Vec3::Zero();
-    for (int s = 1; s <= kSubsteps; ++s) {
-      const Quat next = pose(t + dt * s / kSubsteps);
-      rotation_rad += boxminus(next, q);
-      q = next;
-    }
-    return Vec3(rotation_rad / dt);
+    constexpr double h = 1e-4;
+    q = pose(t + dt);
+    return Vec3(boxminus(pose(t + dt + h), pose(t + dt - h)) / (2 * h));
   };
   return sampleImu(o, rng, pose(0.0), advance,
                    [&](double t) { return linearAccelWorld(lin, o, t); });

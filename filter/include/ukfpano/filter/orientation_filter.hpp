@@ -49,7 +49,9 @@ class OrientationFilter {
   void initialize(double t, const Quat& q_world_body);
 
   /// One sample at time t (s, increasing; equal times are allowed and predict over dt = 0):
-  /// gyro in rad/s and specific force in g, both in the body frame. `faults` marks unusable
+  /// gyro in rad/s and specific force in g, both in the body frame, each the value at t (the
+  /// prediction from the previous sample integrates the mean of the two gyro samples, the
+  /// trapezoid rule; docs/filter.md#filter). `faults` marks unusable
   /// channels (bit c: Channel c, as in ChannelFaultMask): a stuck gyro axis is propagated at
   /// zero true rate with FilterParams::fault_rate_noise, a faulty accelerometer skips the
   /// correction.
