@@ -217,7 +217,7 @@ struct OrientationFilter::Impl {
       }
       return last;
     }
-    constexpr std::uint8_t kGyroBits = 0x38u;  // channels kWx..kWz
+    constexpr std::uint8_t kGyroBits = (1u << kWx) | (1u << kWy) | (1u << kWz);
     if (std::holds_alternative<std::monostate>(ukf)) {
       initialize(t, attitudeFromGravity(accel));
       interval_start_gyro = gyro;

@@ -180,7 +180,7 @@ SimulatedRecording simulateRandomMotion(const SimulatorOptions& o, std::mt19937&
   auto omega = [&](double t) -> Vec3 {
     return Vec3(rate[0](t), rate[1](t), rate[2](t)) * fadeIn(t, o.static_s);
   };
-  // Integrated with the exact exponential on the substeps (midpoint rates).
+  // Integrated on the substeps, each turned at its midpoint rate.
   auto advance = [&](Quat& q, double t, double dt) {
     for (int s = 0; s < kSubsteps; ++s) {
       const double h = dt / kSubsteps;
