@@ -10,7 +10,9 @@ namespace {
 using test::IsNear;
 
 /// Geodesic mean error of the streaming filter against the simulated truth (seed 7). Measured
-/// 0.434 deg (2026-12-15); 15 % margin (was 5 deg).
+/// 0.424 deg (2026-12-22, the simulator's gyro sampling the rate at each stamp; 0.434 deg with an
+/// integrating gyro); 15 % margin (was 5 deg). Each interval at its end rate instead of the
+/// trapezoid rule misses it.
 constexpr double kStreamingGeodesicMeanDeg = 0.5;
 
 /// The streaming filter on the simulated recording, sample by sample in calibrated units,
@@ -143,6 +145,33 @@ TEST(OrientationFilter, PredictModeIntegratesTheGyroExactly) {
   for (int k = 1; k <= 100; ++k) filter.update(0.01 * k, w, Vec3(1, 0, 0));
   EXPECT_TRUE(IsNear(filter.estimate().q_world_body, expMap(w * 1.0), 1e-12));
   EXPECT_EQ(filter.updates(), 0u);
+}
+
+/// The gyro samples the rate at its stamps: each interval turns by the mean of its two samples
+/// (the trapezoid rule), exact for a rate ramping about a fixed axis. The rate at the
+/// interval's end alone would turn 1.01 rad here instead of 1.
+TEST(OrientationFilter, TurnsEachIntervalByTheMeanOfItsTwoGyroSamples) {
+  OrientationFilter filter({}, FilterMode::kPredict);
+  filter.update(0.0, Vec3::Zero(), Vec3::UnitZ());  // the first sample starts the first interval
+  const Quat q0 = filter.estimate().q_world_body;
+  const Vec3 axis = Vec3(1.0, -2.0, 0.5).normalized();
+  constexpr double kRampRadS2 = 2.0;  // turned: kRampRadS2 t^2 / 2 = 1 rad at t = 1 s
+  for (int k = 1; k <= 100; ++k)
+    filter.update(0.01 * k, axis * (kRampRadS2 * 0.01 * k), Vec3::UnitZ());
+  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, q0 * expMap(axis * 1.0), 1e-12));
+}
+
+/// An interval is stuck on an axis when either of its samples is: the first good sample after a
+/// fault does not turn the interval that starts on the stuck reading.
+TEST(OrientationFilter, IntervalWithAStuckEndIsPropagatedAtZeroRate) {
+  OrientationFilter filter({}, FilterMode::kPredict);
+  const Vec3 w(0.0, 0.0, 3.0);
+  filter.update(0.0, w, Vec3::UnitZ());
+  const Quat q0 = filter.estimate().q_world_body;
+  for (int k = 1; k <= 50; ++k)
+    filter.update(0.01 * k, w, Vec3::UnitZ(), k <= 25 ? std::uint8_t(1u << kWz) : 0);
+  // Intervals 0-1 ... 25-26 are stuck; 26-27 ... 49-50 turn: 24 x 0.01 s x 3 rad/s.
+  EXPECT_TRUE(IsNear(filter.estimate().q_world_body, q0 * expMap(w * 0.24), 1e-12));
 }
 
 }  // namespace
