@@ -274,7 +274,9 @@ void bindFilter(nb::module_& m) {
             return f.update(t, vec3Arg(gyro, "gyro"), vec3Arg(accel, "accel"), faults);
           },
           nb::arg("t"), nb::arg("gyro"), nb::arg("accel"), nb::arg("faults") = 0,
-          "One sample; faults: bit c marks channel c (ax, ay, az, wx, wy, wz) unusable.")
+          "One sample, gyro (rad/s) and accel (g) the values at t; each interval turns by the "
+          "mean of its two gyro samples. faults: bit c marks channel c (ax, ay, az, wx, wy, wz) "
+          "unusable.")
       .def_prop_ro("initialized", &OrientationFilter::initialized)
       .def_prop_ro("estimate", &OrientationFilter::estimate)
       .def_prop_ro("updates", &OrientationFilter::updates)
