@@ -1,5 +1,7 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "synth_frames.hpp"
 #include "ukfpano/core/ensure.hpp"
@@ -61,22 +63,32 @@ FrameStack synthesizeCpu(const SynthJob& job, unsigned threads) {
   FrameStack out = framesFor(job);
   const CameraModel& cam = job.camera;
   const int s = job.supersample;
-  parallelFor(out.count() * std::size_t(cam.height), threads, [&](std::size_t r) {
-    const std::size_t k = r / cam.height;
-    const int y = int(r % cam.height);
-    const glm::mat3& R = job.R_world_cam[k];
-    for (int x = 0; x < cam.width; ++x) {
-      glm::vec4 sum(0.0f);
+  const std::size_t rays_per_pixel = std::size_t(s) * std::size_t(s);
+  // A pixel's rays are the same in every frame (and cameraRay is the costly part for lenses
+  // that need Newton steps): each row's are computed once, then turned into every frame.
+  parallelFor(std::size_t(cam.height), threads, [&](std::size_t r) {
+    const int y = int(r);
+    std::vector<glm::vec3> rays;
+    rays.reserve(std::size_t(cam.width) * rays_per_pixel);
+    for (int x = 0; x < cam.width; ++x)
       for (int sy = 0; sy < s; ++sy)
         for (int sx = 0; sx < s; ++sx) {
           const glm::vec2 uv = glm::vec2(x, y) - 0.5f + (glm::vec2(sx, sy) + 0.5f) / float(s);
-          sum += sampleWorld(*job.world, R * cameraRay(cam, uv.x, uv.y));
+          rays.push_back(cameraRay(cam, uv.x, uv.y));
         }
-      const glm::vec3 c = glm::vec3(sum) / float(s * s);
-      std::uint8_t* p = out.frame(k) + (std::size_t(y) * cam.width + x) * 4;
-      for (int i = 0; i < 3; ++i)
-        p[i] = std::uint8_t(std::lround(std::clamp(c[i], 0.0f, 1.0f) * 255.0f));
-      p[3] = 255;
+    for (std::size_t k = 0; k < out.count(); ++k) {
+      const glm::mat3& R = job.R_world_cam[k];
+      std::uint8_t* row = out.frame(k) + std::size_t(y) * std::size_t(cam.width) * 4;
+      for (int x = 0; x < cam.width; ++x) {
+        glm::vec4 sum(0.0f);
+        for (std::size_t i = 0; i < rays_per_pixel; ++i)
+          sum += sampleWorld(*job.world, R * rays[std::size_t(x) * rays_per_pixel + i]);
+        const glm::vec3 c = glm::vec3(sum) / float(s * s);
+        std::uint8_t* p = row + std::size_t(x) * 4;
+        for (int i = 0; i < 3; ++i)
+          p[i] = std::uint8_t(std::lround(std::clamp(c[i], 0.0f, 1.0f) * 255.0f));
+        p[3] = 255;
+      }
     }
   });
   return out;
