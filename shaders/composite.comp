@@ -1,8 +1,9 @@
 #version 450
 // Inverse-maps every pixel of a panorama region into the camera frames of its tile's list and
 // composites them. One workgroup per 32x32 tile (binning.hpp); each invocation keeps
-// kPixelsX * kPixelsY pixels (directions and accumulators) in registers and loops over the
-// tile's frames once (see shared/notes/lavapipe-performance.md for why this shape).
+// kPixelsX * kPixelsY pixels (directions and accumulators) in arrays indexed by constants once
+// the loops unroll (registers and stack slots, not per-lane memory) and loops over the tile's
+// frames once (see shared/notes/lavapipe-performance.md and docs/rendering.md for this shape).
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 8, local_size_y = 4, local_size_z = 1) in;
