@@ -5,6 +5,7 @@
 // the loops unroll (registers and stack slots, not per-lane memory) and loops over the tile's
 // frames once (see shared/notes/lavapipe-performance.md and docs/rendering.md for this shape).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 
 layout(local_size_x = 8, local_size_y = 4, local_size_z = 1) in;
 
@@ -182,25 +183,41 @@ void main() {
     const vec4 t2 = texelFetch(uRotations, 3 * local + 2);
     const vec3 r0 = t0.xyz, r1 = t1.xyz, r2 = t2.xyz;
     const vec3 invGain = vec3(t0.w, t1.w, t2.w);
-    for (uint i = 0u; i < kPixels; ++i) {
-      vec2 uv;
-      vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
-      if (!projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv) || !insideFrame(uv, pc.frameSize))
-        continue;
-      vec4 c = sampleBilinear(uv, local);
-      bool clipped = false;
-      if (kPhotometric != 0u) {
-        float v = vignettingFactor(uv, pc.camera, pc.vignetting);
-        vec3 k = invGain / v;
-        clipped = clippedSample(c.rgb, k);
-        c.rgb = c.rgb * k;
+    // A row of the invocation's pixels at a time, in three passes: project, fetch, blend. With
+    // a row's texel fetches issued together, before any arithmetic on them, the CPU overlaps
+    // their latencies on llvmpipe (docs/rendering.md, "Fetches first"). [[unroll]]: the
+    // arrays must be indexed by constants.
+    [[unroll]] for (uint y = 0u; y < kPixelsY; ++y) {
+      vec2 uv[kPixelsX];
+      bool seen[kPixelsX];
+      vec4 c[kPixelsX];
+      [[unroll]] for (uint x = 0u; x < kPixelsX; ++x) {
+        const uint i = y * kPixelsX + x;
+        vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
+        seen[x] = projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv[x]) &&
+                  insideFrame(uv[x], pc.frameSize);
       }
-      if (kBlend == 0u) {
-        acc[i] = vec4(c.rgb, 1.0);
-      } else {
-        float w = featherWeight(uv, pc.frameSize);
-        if (clipped) w *= kClippedWeight;
-        acc[i] += vec4(c.rgb * w, w);
+      [[unroll]] for (uint x = 0u; x < kPixelsX; ++x) {
+        c[x] = vec4(0.0);
+        if (seen[x]) c[x] = sampleBilinear(uv[x], local);
+      }
+      [[unroll]] for (uint x = 0u; x < kPixelsX; ++x) {
+        const uint i = y * kPixelsX + x;
+        if (!seen[x]) continue;
+        bool clipped = false;
+        if (kPhotometric != 0u) {
+          float v = vignettingFactor(uv[x], pc.camera, pc.vignetting);
+          vec3 k = invGain / v;
+          clipped = clippedSample(c[x].rgb, k);
+          c[x].rgb = c[x].rgb * k;
+        }
+        if (kBlend == 0u) {
+          acc[i] = vec4(c[x].rgb, 1.0);
+        } else {
+          float w = featherWeight(uv[x], pc.frameSize);
+          if (clipped) w *= kClippedWeight;
+          acc[i] += vec4(c[x].rgb * w, w);
+        }
       }
     }
   }
