@@ -155,17 +155,28 @@ void main() {
       const float scale = t0.w;
       const vec3 r1 = texelFetch(uRotations, 3 * local + 1).xyz;
       const vec3 r2 = texelFetch(uRotations, 3 * local + 2).xyz;
-      for (uint i = 0u; i < kPixels; ++i) {
-        vec2 uv;
-        vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
-        if (!projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv) ||
-            !(uv.x >= lo.x && uv.x <= hi.x && uv.y >= lo.y && uv.y <= hi.y))
-          continue;
-        float w = featherWeight(uv, pc.frameSize);
-        vec3 c = sampleBand((uv + 0.5) * levelScale - 0.5, local) * scale;
-        vec2 wk = bandWeights(w);
-        acc[i] += vec4(c * wk.x, wk.x);
-        accFiner[i] += vec4(c * wk.y, wk.y);
+      // Rows in three passes, as in the feather loop below.
+      [[unroll]] for (uint y = 0u; y < kPixelsY; ++y) {
+        vec2 uv[kPixelsX];
+        bool seen[kPixelsX];
+        vec3 c[kPixelsX];
+        [[unroll]] for (uint x = 0u; x < kPixelsX; ++x) {
+          const uint i = y * kPixelsX + x;
+          vec3 d = vec3(dot(r0, dir[i]), dot(r1, dir[i]), dot(r2, dir[i]));
+          seen[x] = projectToCamera(d, pc.camera, pc.lensK, pc.lensL, uv[x]) &&
+                    uv[x].x >= lo.x && uv[x].x <= hi.x && uv[x].y >= lo.y && uv[x].y <= hi.y;
+        }
+        [[unroll]] for (uint x = 0u; x < kPixelsX; ++x) {
+          c[x] = vec3(0.0);
+          if (seen[x]) c[x] = sampleBand((uv[x] + 0.5) * levelScale - 0.5, local);
+        }
+        [[unroll]] for (uint x = 0u; x < kPixelsX; ++x) {
+          const uint i = y * kPixelsX + x;
+          if (!seen[x]) continue;
+          vec2 wk = bandWeights(featherWeight(uv[x], pc.frameSize));
+          acc[i] += vec4(c[x] * scale * wk.x, wk.x);
+          accFiner[i] += vec4(c[x] * scale * wk.y, wk.y);
+        }
       }
     }
     for (uint i = 0u; i < kPixels; ++i) {
