@@ -8,6 +8,7 @@
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "streamed_render.hpp"
+#include "ukfpano/core/memory.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/gains_file.hpp"
@@ -131,6 +132,7 @@ int runRender(const RenderArgs& a) {
     if (needs.photometric)
       exposure = estimateExposure(a.exposure, digest, log, time_offset_s, camera);
     digest = align::FrameDigest{};
+    releaseFreedMemory();
     if (a.video.path.empty())
       return renderStreamed(a.cam, a.out, out, camera, log, a.backend, streamOptions(time_offset_s),
                             a.bands, std::move(reader));

@@ -68,6 +68,7 @@ nlohmann::json exposureJson(const ExposureResult& e, const render::CameraModel& 
   j["frames_linked"] = r.linked;
   j["pairs"] = r.pairs;
   j["samples"] = r.samples;
+  j["fall_off_pairs"] = r.fall_off_pairs;
   j["log_ratio_rms_before"] = r.rms_before;
   j["log_ratio_rms_after"] = r.rms_after;
   j["iterations"] = r.iterations;
@@ -100,12 +101,15 @@ void printExposure(std::FILE* out, const ExposureResult& e, const render::Camera
     std::snprintf(gains, sizeof gains, "%.3f-%.3f", double(lo.r), double(hi.r));
   const render::Vignetting& v = p.model.vignetting;
   const align::PhotometricReport& r = p.report;
+  char fall_off[48] = "";
+  if (r.fall_off_pairs > 0)
+    std::snprintf(fall_off, sizeof fall_off, " (the fall-off from %zu)", r.fall_off_pairs);
   std::fprintf(out,
                "exposure: gains %s over %zu frames (%zu linked), vignetting 1 %+.3f r^2 %+.3f r^4 "
-               "%+.3f r^6 (%.3f at the corners); log-ratio RMS %.3f -> %.3f over %zu pairs, "
+               "%+.3f r^6 (%.3f at the corners); log-ratio RMS %.3f -> %.3f over %zu pairs%s, "
                "%.2f s\n",
                gains, r.frames, r.linked, double(v.a), double(v.b), double(v.c),
-               cornerFactor(v, camera), r.rms_before, r.rms_after, r.pairs, r.solve_s);
+               cornerFactor(v, camera), r.rms_before, r.rms_after, r.pairs, fall_off, r.solve_s);
 }
 
 }  // namespace ukfpano::app

@@ -325,6 +325,52 @@ TEST(PhotometricEstimate, RecoversLogNormalGainsAndTheFallOff) {
   EXPECT_LT(e->report.rms_after, e->report.rms_before);
 }
 
+// What a long recording gets (the defaults reach it beyond about 1200 frames): samples that do
+// not fit one solve (the fall-off from every k-th pair, then the gains from each pair's mean
+// ratio), and, beyond about 2000 frames, cones too full to measure every frame of.
+TEST(PhotometricEstimate, MeetsTheTargetsInTwoStepsAndWithSampledCones) {
+  const CameraModel cam = defaultPinhole();
+  const Rgba8Image world = sim::proceduralWorld(2048);
+  const auto R = sweepRotations();
+  FrameStack frames = test::framesOf(cam, world, R);
+  const PhotometricModel truth{.gains = sim::logNormalGains(R.size(), 0.15, 3),
+                               .vignetting = {-0.35f, 0.0f, 0.0f}};
+  sim::applyPhotometric(frames, cam, truth, 2);
+  const align::FrameDigest digest = gridDigest(frames);
+  const auto one_solve = align::estimatePhotometric(digest, allFrames(R), cam);
+  ASSERT_TRUE(one_solve) << one_solve.reason();
+  EXPECT_EQ(one_solve->report.fall_off_pairs, 0u);
+  align::PhotometricOptions o;
+  o.max_samples = int(one_solve->report.samples / 4);
+  for (const bool sampled_cones : {false, true}) {
+    if (sampled_cones) {
+      o.max_measured_partners = 6;  // fewer than a frame's cone holds here
+      o.sampled_partners = 4;
+    }
+    const auto e = align::estimatePhotometric(digest, allFrames(R), cam, o);
+    ASSERT_TRUE(e) << e.reason();
+    const double gain_error = worstGainError(e->model.gains, truth.gains);
+    const double corner_error = cornerVignettingError(cam, e->model.vignetting, truth.vignetting);
+    std::printf(
+        "%s: gains within %.2f %%, corner within %.2f %%; %zu pairs (fall-off from %zu), %zu "
+        "samples, log RMS %.4f -> %.4f\n",
+        sampled_cones ? "sampled cones, two steps" : "two steps", 100 * gain_error,
+        100 * corner_error, e->report.pairs, e->report.fall_off_pairs, e->report.samples,
+        e->report.rms_before, e->report.rms_after);
+    EXPECT_GT(e->report.fall_off_pairs, 0u);
+    EXPECT_LE(e->report.fall_off_pairs * 2 * std::size_t(o.max_samples_per_pair),
+              std::size_t(o.max_samples));
+    if (sampled_cones)
+      EXPECT_LT(e->report.pairs, one_solve->report.pairs);
+    else
+      EXPECT_EQ(e->report.samples, one_solve->report.samples);
+    EXPECT_EQ(e->report.linked, R.size());
+    EXPECT_LE(gain_error, kMaxGainError);
+    EXPECT_LE(corner_error, kMaxCornerVignettingError);
+    EXPECT_LT(e->report.rms_after, e->report.rms_before);
+  }
+}
+
 TEST(PhotometricEstimate, RecoversWhiteBalancePerChannel) {
   const CameraModel cam = defaultPinhole();
   const Rgba8Image world = sim::proceduralWorld(2048);

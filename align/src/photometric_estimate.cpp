@@ -94,15 +94,14 @@ double radius2(const render::CameraModel& cam, glm::vec2 uv) {
 /// Samples of frame a's grid seen in frame b (entries of `frames`), at most `cap`, spread
 /// over the overlap.
 void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& frames,
-                     const render::CameraModel& cam, const PhotometricOptions& o, std::uint32_t a,
-                     std::uint32_t b, std::vector<PhotometricSample>& out) {
+                     const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
+                     std::uint32_t a, std::uint32_t b, std::vector<PhotometricSample>& out) {
   constexpr int B = FrameDigest::kPhotometricBlock;
   const int gw = digest.photometricGridWidth(), gh = digest.photometricGridHeight();
   const std::vector<float>& ga = digest.photometric_grid[frames.frame_index[a]];
   const std::vector<float>& gb = digest.photometric_grid[frames.frame_index[b]];
   const glm::mat3 R_b_a = glm::transpose(frames.R_world_cam[b]) * frames.R_world_cam[a];
   std::vector<PhotometricSample> found;
-  const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));
   // NaN (clipped) fails the comparison too.
   const auto usable = [&](double v) { return v > double(o.min_level); };
   // Every block would cost a projection each for a few samples kept: a stride instead.
@@ -152,18 +151,41 @@ double logRatioRms(const std::vector<PhotometricSample>& samples,
   return terms ? std::sqrt(sum / double(terms)) : 0.0;
 }
 
+/// The priors on every log gain and on the fall-off; the fall-off held when o.vignetting is off
+/// or `hold_vignetting`.
 template <int G>
-Result<PhotometricEstimate> solvePhotometric(const FrameDigest& digest,
-                                             const render::MatchedFrames& frames,
-                                             const render::CameraModel& cam,
-                                             const PhotometricOptions& o,
-                                             const std::vector<PhotometricSample>& samples,
-                                             PhotometricReport report, const Stopwatch& watch) {
-  const std::size_t n = frames.frame_index.size();
-  std::vector<std::array<double, 3>> log_gain(n, {0.0, 0.0, 0.0});
-  double v[3] = {0.0, 0.0, 0.0};
-  report.rms_before = logRatioRms<G>(samples, log_gain, v);
+void addPriors(ceres::Problem& problem, std::vector<std::array<double, 3>>& log_gain, double v[3],
+               const PhotometricOptions& o, bool hold_vignetting) {
+  for (auto& g : log_gain)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPriorCost<G>, G, G>(
+                                 new PhotometricPriorCost<G>{1.0 / o.gain_prior_sigma}),
+                             nullptr, g.data());
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPriorCost<3>, 3, 3>(
+                               new PhotometricPriorCost<3>{1.0 / o.vignetting_prior_sigma}),
+                           nullptr, v);
+  if (!o.vignetting || hold_vignetting) problem.SetParameterBlockConstant(v);
+}
 
+/// Solves `problem`; the number of iterations, or why it failed. Sparse Cholesky while every
+/// sample is a residual; conjugate gradients for a long recording, whose random partners link
+/// distant frames so that the Cholesky factor of thousands of gains fills in.
+Result<int> solve(ceres::Problem& problem, const PhotometricOptions& o, bool long_recording) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = long_recording ? ceres::CGNR : ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = o.max_iterations;
+  so.num_threads = int(o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency()));
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return Failure{"photometric solve failed: " + summary.message};
+  return int(summary.iterations.size()) - 1;
+}
+
+/// Every sample a residual: the gains and the fall-off together.
+template <int G>
+Result<int> solveJoint(const std::vector<PhotometricSample>& samples, const PhotometricOptions& o,
+                       bool long_recording, std::vector<std::array<double, 3>>& log_gain,
+                       double v[3]) {
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -173,41 +195,75 @@ Result<PhotometricEstimate> solvePhotometric(const FrameDigest& digest,
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPairCost<G>, 3, G, G, 3>(
                                  new PhotometricPairCost<G>{s}),
                              &huber, log_gain[s.i].data(), log_gain[s.j].data(), v);
-  for (std::size_t k = 0; k < n; ++k)
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPriorCost<G>, G, G>(
-                                 new PhotometricPriorCost<G>{1.0 / o.gain_prior_sigma}),
-                             nullptr, log_gain[k].data());
-  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPriorCost<3>, 3, 3>(
-                               new PhotometricPriorCost<3>{1.0 / o.vignetting_prior_sigma}),
-                           nullptr, v);
-  if (!o.vignetting) problem.SetParameterBlockConstant(v);
+  addPriors<G>(problem, log_gain, v, o, false);
+  return solve(problem, o, long_recording);
+}
 
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  so.max_num_iterations = o.max_iterations;
-  so.num_threads = int(o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency()));
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) return Failure{"photometric solve failed: " + summary.message};
-  report.iterations = int(summary.iterations.size()) - 1;
+/// One pair's log ratios with the fall-off divided out, per gain (G = 1: all channels pooled):
+/// their Huber location (the pair's log gain ratio) and, for the RMS, their count, sum and sum
+/// of squares.
+struct PairRatio {
+  std::uint32_t i = 0, j = 0;
+  std::array<double, 3> location{}, count{}, sum{}, sum2{};
+};
 
-  // The gauge: mean log gain 0 (per channel) over the frames with a rotation. The data terms
-  // see only differences, so the shift changes nothing else.
+/// Huber M-estimate of location with scale `delta`, by reweighting from the median.
+double huberLocation(std::vector<double>& x, double delta) {
+  std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 2), x.end());
+  double mu = x[x.size() / 2];
+  constexpr int kRounds = 20;
+  constexpr double kTolerance = 1e-9;
+  for (int round = 0; round < kRounds; ++round) {
+    double wsum = 0, wx = 0;
+    for (const double xi : x) {
+      const double w = std::min(1.0, delta / std::max(std::abs(xi - mu), 1e-300));
+      wsum += w;
+      wx += w * xi;
+    }
+    const double next = wx / wsum;
+    const bool settled = std::abs(next - mu) < kTolerance;
+    mu = next;
+    if (settled) break;
+  }
+  return mu;
+}
+
+/// sqrt(count) x (location - (log g_i - log g_j)) per gain: a pair's samples' least-squares
+/// residuals, less their scatter about the location (a constant).
+template <int G>
+struct PairRatioCost {
+  std::array<double, 3> location, sqrt_count;
+  template <typename T>
+  bool operator()(const T* gi, const T* gj, T* r) const {
+    for (int g = 0; g < G; ++g) r[g] = sqrt_count[g] * (location[g] - (gi[g] - gj[g]));
+    return true;
+  }
+};
+
+/// The gauge: mean log gain 0 (per channel) over the frames with a rotation. The data terms
+/// see only differences, so the shift changes nothing else.
+template <int G>
+void fixGauge(std::vector<std::array<double, 3>>& log_gain) {
   for (int c = 0; c < G; ++c) {
     double mean = 0;
     for (const auto& g : log_gain) mean += g[std::size_t(c)];
-    mean /= double(n);
+    mean /= double(log_gain.size());
     for (auto& g : log_gain) g[std::size_t(c)] -= mean;
   }
-  report.rms_after = logRatioRms<G>(samples, log_gain, v);
+}
 
+template <int G>
+Result<PhotometricEstimate> finish(const FrameDigest& digest, const render::MatchedFrames& frames,
+                                   const render::CameraModel& cam,
+                                   const std::vector<std::array<double, 3>>& log_gain,
+                                   const double v[3], PhotometricReport report,
+                                   const Stopwatch& watch) {
   PhotometricEstimate e;
   e.model.vignetting = {float(v[0]), float(v[1]), float(v[2])};
   if (const auto problem_text = render::vignettingProblem(cam, e.model.vignetting))
     return Failure{"the estimated " + *problem_text};
   e.model.gains.assign(digest.count(), glm::vec3(1.0f));
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k = 0; k < log_gain.size(); ++k) {
     const auto& g = log_gain[k];
     e.model.gains[frames.frame_index[k]] =
         G == 3 ? glm::vec3(float(std::exp(g[0])), float(std::exp(g[1])), float(std::exp(g[2])))
@@ -218,6 +274,137 @@ Result<PhotometricEstimate> solvePhotometric(const FrameDigest& digest,
   return e;
 }
 
+/// Every sample of every pair a residual of one solve.
+template <int G>
+Result<PhotometricEstimate> solveAllSamples(const FrameDigest& digest,
+                                            const render::MatchedFrames& frames,
+                                            const render::CameraModel& cam,
+                                            const PhotometricOptions& o,
+                                            const std::vector<PhotometricSample>& samples,
+                                            PhotometricReport report, const Stopwatch& watch) {
+  std::vector<std::array<double, 3>> log_gain(frames.frame_index.size(), {0.0, 0.0, 0.0});
+  double v[3] = {0.0, 0.0, 0.0};
+  report.rms_before = logRatioRms<G>(samples, log_gain, v);
+  const Result<int> iterations = solveJoint<G>(samples, o, false, log_gain, v);
+  if (!iterations) return Failure{iterations.reason()};
+  report.iterations = *iterations;
+  fixGauge<G>(log_gain);
+  report.rms_after = logRatioRms<G>(samples, log_gain, v);
+  return finish<G>(digest, frames, cam, log_gain, v, report, watch);
+}
+
+/// A long recording, whose samples would not fit o.max_samples: the fall-off from the samples
+/// of every k-th pair (a joint solve that fits the budget), then, with it held, each pair's
+/// log gain ratio from all its samples and the gains from those ratios. With the fall-off
+/// held, a pair's samples enter the solve only through their mean (their least-squares
+/// residuals are the scatter about it, a constant, plus count x the mean's), so the gains
+/// see every sample at a residual per pair.
+template <int G>
+Result<PhotometricEstimate> solvePairRatios(
+    const FrameDigest& digest, const render::MatchedFrames& frames, const render::CameraModel& cam,
+    const PhotometricOptions& o, const std::vector<detail::FramePair>& pairs, std::size_t cap,
+    PhotometricReport report, const Stopwatch& watch) {
+  const std::size_t n = frames.frame_index.size();
+  std::vector<std::array<double, 3>> log_gain(n, {0.0, 0.0, 0.0});
+  double v[3] = {0.0, 0.0, 0.0};
+  if (o.vignetting) {
+    const std::size_t stride =
+        (pairs.size() * 2 * cap + std::size_t(o.max_samples) - 1) / std::size_t(o.max_samples);
+    std::vector<PhotometricSample> samples;
+    for (std::size_t k = 0; k < pairs.size(); k += stride) {
+      sampleDirection(digest, frames, cam, o, cap, pairs[k].i, pairs[k].j, samples);
+      sampleDirection(digest, frames, cam, o, cap, pairs[k].j, pairs[k].i, samples);
+      ++report.fall_off_pairs;
+    }
+    if (samples.empty()) return Failure{"no pair sampled for the fall-off has samples"};
+    const Result<int> fitted = solveJoint<G>(samples, o, true, log_gain, v);
+    if (!fitted) return Failure{fitted.reason()};
+    log_gain.assign(n, {0.0, 0.0, 0.0});
+  }
+
+  std::vector<PairRatio> ratios;
+  std::vector<bool> linked(n, false);
+  std::vector<PhotometricSample> samples;
+  std::array<std::vector<double>, 3> x;
+  double before2 = 0;
+  std::size_t terms = 0;
+  for (const detail::FramePair& p : pairs) {
+    samples.clear();
+    sampleDirection(digest, frames, cam, o, cap, p.i, p.j, samples);
+    sampleDirection(digest, frames, cam, o, cap, p.j, p.i, samples);
+    for (auto& xs : x) xs.clear();
+    for (const PhotometricSample& s : samples) {
+      double lv_i, lv_j;
+      if (!logVignetting(v, s.s_i, lv_i) || !logVignetting(v, s.s_j, lv_j)) continue;
+      // The second direction's samples see the pair from frame j.
+      const double sign = s.i == p.i ? 1.0 : -1.0;
+      for (int c = 0; c < 3; ++c) {
+        if (!((s.channels >> c) & 1u)) continue;
+        const double raw = s.log_i[c] - s.log_j[c];
+        before2 += raw * raw;
+        ++terms;
+        x[std::size_t(G == 3 ? c : 0)].push_back(sign * (raw - lv_i + lv_j));
+      }
+    }
+    report.samples += samples.size();
+    PairRatio r{.i = p.i, .j = p.j};
+    bool any = false;
+    for (std::size_t g = 0; g < std::size_t(G); ++g) {
+      if (x[g].empty()) continue;
+      any = true;
+      r.count[g] = double(x[g].size());
+      for (const double xi : x[g]) {
+        r.sum[g] += xi;
+        r.sum2[g] += xi * xi;
+      }
+      r.location[g] = huberLocation(x[g], o.huber_log);
+    }
+    if (!any) continue;
+    ratios.push_back(r);
+    ++report.pairs;
+    linked[p.i] = linked[p.j] = true;
+  }
+  report.sample_s = watch.seconds() - report.pairs_s;
+  report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
+  if (ratios.empty())
+    return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs.size()) +
+                   " pairs tried)"};
+  report.rms_before = terms ? std::sqrt(before2 / double(terms)) : 0.0;
+
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (const PairRatio& r : ratios) {
+    PairRatioCost<G> cost{.location = r.location, .sqrt_count = {}};
+    double count = 0;
+    for (int g = 0; g < G; ++g) {
+      cost.sqrt_count[std::size_t(g)] = std::sqrt(r.count[std::size_t(g)]);
+      count += r.count[std::size_t(g)];
+    }
+    // Huber on the pair: quadratic while its ratio is within huber_log of the gains'.
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PairRatioCost<G>, G, G, G>(new PairRatioCost<G>(cost)),
+        new ceres::HuberLoss(o.huber_log * std::sqrt(count)), log_gain[r.i].data(),
+        log_gain[r.j].data());
+  }
+  addPriors<G>(problem, log_gain, v, o, true);
+  const Result<int> iterations = solve(problem, o, true);
+  if (!iterations) return Failure{iterations.reason()};
+  report.iterations = *iterations;
+  fixGauge<G>(log_gain);
+
+  double after2 = 0, count = 0;
+  for (const PairRatio& r : ratios)
+    for (std::size_t g = 0; g < std::size_t(G); ++g) {
+      const double d = log_gain[r.i][g] - log_gain[r.j][g];
+      after2 += r.sum2[g] - 2.0 * d * r.sum[g] + r.count[g] * d * d;
+      count += r.count[g];
+    }
+  report.rms_after = count > 0 ? std::sqrt(std::max(0.0, after2) / count) : 0.0;
+  return finish<G>(digest, frames, cam, log_gain, v, report, watch);
+}
+
 }  // namespace
 
 Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
@@ -226,6 +413,7 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
                                                 const PhotometricOptions& o) {
   UKFPANO_ENSURE(frames.frame_index.size() == frames.R_world_cam.size());
   UKFPANO_ENSURE(digest.width == camera.width && digest.height == camera.height);
+  UKFPANO_ENSURE(o.max_samples > 0);
   const Stopwatch watch;
   if (digest.photometric_grid.size() != digest.count())
     return Failure{"the frame digest holds no photometric grids"};
@@ -242,17 +430,24 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
   pair_options.min_overlap = o.min_overlap;
   pair_options.best_partners = o.best_partners;
   pair_options.random_partners = o.random_partners;
+  pair_options.max_measured_partners = o.max_measured_partners;
+  pair_options.sampled_partners = o.sampled_partners;
   std::vector<bool> overlapping;
   const std::vector<detail::FramePair> pairs =
       detail::candidatePairs(R, detail::Lens{camera, std::nullopt}, pair_options, overlapping);
-
   report.pairs_s = watch.seconds();
+
+  const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));
+  if (pairs.size() * 2 * cap > std::size_t(o.max_samples)) {
+    return o.per_channel ? solvePairRatios<3>(digest, frames, camera, o, pairs, cap, report, watch)
+                         : solvePairRatios<1>(digest, frames, camera, o, pairs, cap, report, watch);
+  }
   std::vector<PhotometricSample> samples;
   std::vector<bool> linked(report.frames, false);
   for (const detail::FramePair& p : pairs) {
     const std::size_t before = samples.size();
-    sampleDirection(digest, frames, camera, o, p.i, p.j, samples);
-    sampleDirection(digest, frames, camera, o, p.j, p.i, samples);
+    sampleDirection(digest, frames, camera, o, cap, p.i, p.j, samples);
+    sampleDirection(digest, frames, camera, o, cap, p.j, p.i, samples);
     if (samples.size() == before) continue;
     ++report.pairs;
     linked[p.i] = linked[p.j] = true;
@@ -263,8 +458,8 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
   if (samples.empty())
     return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs.size()) +
                    " pairs tried)"};
-  return o.per_channel ? solvePhotometric<3>(digest, frames, camera, o, samples, report, watch)
-                       : solvePhotometric<1>(digest, frames, camera, o, samples, report, watch);
+  return o.per_channel ? solveAllSamples<3>(digest, frames, camera, o, samples, report, watch)
+                       : solveAllSamples<1>(digest, frames, camera, o, samples, report, watch);
 }
 
 }  // namespace ukfpano::align

@@ -35,9 +35,17 @@ struct PhotometricOptions {
   double min_overlap = 0.15;
   int best_partners = 6;
   int random_partners = 3;
+  int max_measured_partners = 2048;
+  int sampled_partners = 256;
   /// Grid samples used per pair and direction, spread over the overlap; the grid is walked
   /// with a stride that tries about 4 times as many blocks.
   int max_samples_per_pair = 24;
+  /// The most samples one solve takes as residuals (each about 0.5 kB with Ceres's share). A
+  /// recording with more than max_samples / (2 max_samples_per_pair) pairs (about 1200
+  /// frames) is solved in two steps instead: the fall-off from the samples of every k-th pair,
+  /// then the gains from each pair's mean log ratio with the fall-off held, so its memory grows
+  /// by a residual per pair, not per sample.
+  int max_samples = 1 << 19;
   /// Grid values at or below this (levels, 0..255) are too dark for a log ratio.
   float min_level = 8.0f;
   int max_iterations = 50;
@@ -48,13 +56,16 @@ struct PhotometricReport {
   std::size_t frames = 0;   ///< with a rotation
   std::size_t linked = 0;   ///< of them, in at least one sampled pair
   std::size_t pairs = 0;    ///< pairs with samples
-  std::size_t samples = 0;  ///< residual blocks (both directions of every pair)
-  double rms_before = 0;    ///< log-ratio RMS at gain 1, no fall-off
-  double rms_after = 0;     ///< at the estimate
-  int iterations = 0;       ///< Ceres iterations
-  double solve_s = 0;       ///< pairs, samples and the solve, in all
-  double pairs_s = 0;       ///< of it, choosing the pairs
-  double sample_s = 0;      ///< of it, sampling the grids
+  std::size_t samples = 0;  ///< grid samples (both directions of every pair)
+  /// Pairs the fall-off was fitted on, when a long recording's samples did not fit one solve
+  /// (PhotometricOptions::max_samples); 0 when every sample was a residual.
+  std::size_t fall_off_pairs = 0;
+  double rms_before = 0;  ///< log-ratio RMS at gain 1, no fall-off
+  double rms_after = 0;   ///< at the estimate
+  int iterations = 0;     ///< Ceres iterations
+  double solve_s = 0;     ///< pairs, samples and the solve, in all
+  double pairs_s = 0;     ///< of it, choosing the pairs
+  double sample_s = 0;    ///< of it, sampling the grids
 };
 
 struct PhotometricEstimate {
