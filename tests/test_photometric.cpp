@@ -300,18 +300,38 @@ double cornerVignettingError(const CameraModel& cam, const Vignetting& est,
 /// 2026-12-22 on the sweep below: gains within 0.21 %, the corners within 0.05 %.
 constexpr double kMaxGainError = 0.02, kMaxCornerVignettingError = 0.02;
 
+/// The sweep's frames under log-normal gains (sigma 0.15) and a 35 % fall-off at the corners.
+struct PerturbedSweep {
+  CameraModel cam = defaultPinhole();
+  std::vector<glm::mat3> R = sweepRotations();
+  PhotometricModel truth{.gains = sim::logNormalGains(R.size(), 0.15, 3),
+                         .vignetting = {-0.35f, 0.0f, 0.0f}};
+  FrameStack frames;
+};
+
+/// The estimate's worst gain error and its fall-off's error at the corners.
+struct EstimateErrors {
+  double gain = 0, corner = 0;
+};
+
+EstimateErrors estimateErrors(const align::PhotometricEstimate& e, const PhotometricModel& truth,
+                              const CameraModel& cam) {
+  return {worstGainError(e.model.gains, truth.gains),
+          cornerVignettingError(cam, e.model.vignetting, truth.vignetting)};
+}
+
+PerturbedSweep perturbedSweep() {
+  PerturbedSweep s;
+  s.frames = test::framesOf(s.cam, sim::proceduralWorld(2048), s.R);
+  sim::applyPhotometric(s.frames, s.cam, s.truth, 2);
+  return s;
+}
+
 TEST(PhotometricEstimate, RecoversLogNormalGainsAndTheFallOff) {
-  const CameraModel cam = defaultPinhole();
-  const Rgba8Image world = sim::proceduralWorld(2048);
-  const auto R = sweepRotations();
-  FrameStack frames = test::framesOf(cam, world, R);
-  const PhotometricModel truth{.gains = sim::logNormalGains(R.size(), 0.15, 3),
-                               .vignetting = {-0.35f, 0.0f, 0.0f}};
-  sim::applyPhotometric(frames, cam, truth, 2);
+  const auto [cam, R, truth, frames] = perturbedSweep();
   const auto e = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam);
   ASSERT_TRUE(e) << e.reason();
-  const double gain_error = worstGainError(e->model.gains, truth.gains);
-  const double corner_error = cornerVignettingError(cam, e->model.vignetting, truth.vignetting);
+  const auto [gain_error, corner_error] = estimateErrors(*e, truth, cam);
   std::printf(
       "gains within %.2f %%, corner fall-off within %.2f %% (a b c %.3f %.3f %.3f); %zu "
       "pairs, %zu samples, log RMS %.4f -> %.4f, %d iterations, %.2f s\n",
@@ -329,13 +349,7 @@ TEST(PhotometricEstimate, RecoversLogNormalGainsAndTheFallOff) {
 // not fit one solve (the fall-off from every k-th pair, then the gains from each pair's mean
 // ratio), and, beyond about 2000 frames, cones too full to measure every frame of.
 TEST(PhotometricEstimate, MeetsTheTargetsInTwoStepsAndWithSampledCones) {
-  const CameraModel cam = defaultPinhole();
-  const Rgba8Image world = sim::proceduralWorld(2048);
-  const auto R = sweepRotations();
-  FrameStack frames = test::framesOf(cam, world, R);
-  const PhotometricModel truth{.gains = sim::logNormalGains(R.size(), 0.15, 3),
-                               .vignetting = {-0.35f, 0.0f, 0.0f}};
-  sim::applyPhotometric(frames, cam, truth, 2);
+  const auto [cam, R, truth, frames] = perturbedSweep();
   const align::FrameDigest digest = gridDigest(frames);
   const auto one_solve = align::estimatePhotometric(digest, allFrames(R), cam);
   ASSERT_TRUE(one_solve) << one_solve.reason();
@@ -349,8 +363,7 @@ TEST(PhotometricEstimate, MeetsTheTargetsInTwoStepsAndWithSampledCones) {
     }
     const auto e = align::estimatePhotometric(digest, allFrames(R), cam, o);
     ASSERT_TRUE(e) << e.reason();
-    const double gain_error = worstGainError(e->model.gains, truth.gains);
-    const double corner_error = cornerVignettingError(cam, e->model.vignetting, truth.vignetting);
+    const auto [gain_error, corner_error] = estimateErrors(*e, truth, cam);
     std::printf(
         "%s: gains within %.2f %%, corner within %.2f %%; %zu pairs (fall-off from %zu), %zu "
         "samples, log RMS %.4f -> %.4f\n",
