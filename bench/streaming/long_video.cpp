@@ -1,7 +1,8 @@
 // Usage: long_video SHORT.mat LONG.mp4 K (docs/benchmarks.md, "Streaming"); not built by CMake:
 // g++ -std=c++20 -O2 -Icore/include -Iio/include -Ifilter/include -Ibuild/filter/include \
 //   -isystem /usr/include/eigen3 -isystem /usr/include/opencv4 bench/streaming/long_video.cpp \
-//   build/io/libukfpano_io.a build/filter/libukfpano_filter.a -lmatio -lopencv_videoio -lopencv_imgproc -lopencv_core -lz
+//   build/io/libukfpano_io.a build/filter/libukfpano_filter.a -lmatio -lopencv_videoio \
+//   -lopencv_imgproc -lopencv_core -lz
 // Long test video from a camera file: frame j of K is source frame round(j (n-1)/(K-1)), at fps
 // chosen so that the video spans the source's time range.
 #include <cmath>
