@@ -394,13 +394,19 @@ TEST(PhotometricEstimate, RecoversWhiteBalancePerChannel) {
              blue = sim::logNormalGains(R.size(), 0.1, 5);
   for (std::size_t k = 0; k < R.size(); ++k) truth.gains.emplace_back(red[k].r, 1.0f, blue[k].b);
   sim::applyPhotometric(frames, cam, truth, 2);
+  const align::FrameDigest digest = gridDigest(frames);
   align::PhotometricOptions o;
   o.per_channel = true;
-  const auto e = align::estimatePhotometric(gridDigest(frames), allFrames(R), cam, o);
-  ASSERT_TRUE(e) << e.reason();
-  EXPECT_LE(worstGainError(e->model.gains, truth.gains), kMaxGainError);
-  EXPECT_LE(cornerVignettingError(cam, e->model.vignetting, truth.vignetting),
-            kMaxCornerVignettingError);
+  // One solve, then the two steps of a long recording (each channel's pair ratios apart).
+  for (const int max_samples : {o.max_samples, 2000}) {
+    o.max_samples = max_samples;
+    const auto e = align::estimatePhotometric(digest, allFrames(R), cam, o);
+    ASSERT_TRUE(e) << e.reason();
+    EXPECT_EQ(e->report.fall_off_pairs > 0, max_samples == 2000);
+    const auto [gain_error, corner_error] = estimateErrors(*e, truth, cam);
+    EXPECT_LE(gain_error, kMaxGainError);
+    EXPECT_LE(corner_error, kMaxCornerVignettingError);
+  }
 }
 
 // A frame over a dark blue sea has its red below min_level everywhere: its green and blue still
