@@ -8,7 +8,6 @@
 #include "inputs.hpp"
 #include "render_setup.hpp"
 #include "streamed_render.hpp"
-#include "ukfpano/core/memory.hpp"
 #include "ukfpano/io/cam_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/gains_file.hpp"
