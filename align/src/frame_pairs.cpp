@@ -13,13 +13,16 @@ namespace {
 
 constexpr int kGridCols = 8, kGridRows = 6;
 
-/// Grid points over frame i that frame j sees (of kGridCols x kGridRows).
+/// Grid points over frame i that frame j sees (of kGridCols x kGridRows), or any count at most
+/// `floor` once the count cannot exceed it.
 int overlapCount(const std::vector<Eigen::Vector3f>& grid, const Eigen::Matrix3f& R_j_i,
-                 const Lens& lens) {
-  int seen = 0;
+                 const Lens& lens, int floor = -1) {
+  int seen = 0, left = int(grid.size());
   for (const Eigen::Vector3f& r : grid) {
+    if (seen + left <= floor) break;
     const auto uv = lens.project(R_j_i * r);
     seen += uv && lens.inside(*uv);
+    --left;
   }
   return seen;
 }
@@ -87,6 +90,10 @@ std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_worl
 
   // Each pair is measured once, in the row of its smaller frame, or in the only row that
   // lists it. Its overlap, the larger of the two directions', is the same seen from either.
+  // min_seen: the fewest grid points that make min_overlap (the same test as on the fraction).
+  int min_seen = 0;
+  while (min_seen <= int(grid.size()) && double(min_seen) / double(grid.size()) < o.min_overlap)
+    ++min_seen;
   std::vector<std::vector<std::pair<std::uint32_t, int>>> seen(n);  // (j, grid points)
   parallelFor(n, o.threads, [&](std::size_t i) {
     for (const std::uint32_t j : measured[i]) {
@@ -94,8 +101,11 @@ std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_worl
         continue;
       const Eigen::Matrix3f R_j_i = (R_world_cam[j].transpose() * R_world_cam[i]).cast<float>();
       const Eigen::Matrix3f R_i_j = R_j_i.transpose();
-      const int s = std::max(overlapCount(grid, R_j_i, lens), overlapCount(grid, R_i_j, lens));
-      if (double(s) / double(grid.size()) >= o.min_overlap) seen[i].emplace_back(j, s);
+      // The larger direction's count, when it reaches min_seen: the second direction stops
+      // as soon as it cannot exceed both the first and min_seen - 1.
+      const int first = overlapCount(grid, R_j_i, lens);
+      const int s = std::max(first, overlapCount(grid, R_i_j, lens, std::max(first, min_seen - 1)));
+      if (s >= min_seen) seen[i].emplace_back(j, s);
     }
   });
   measured = {};

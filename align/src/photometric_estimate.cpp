@@ -12,6 +12,7 @@
 #include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/align/photometric.hpp"
 #include "ukfpano/core/ensure.hpp"
+#include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
 
 namespace ukfpano::align {
@@ -205,6 +206,9 @@ Result<int> solveJoint(const std::vector<PhotometricSample>& samples, const Phot
 struct PairRatio {
   std::uint32_t i = 0, j = 0;
   std::array<double, 3> location{}, count{}, sum{}, sum2{};
+  std::size_t samples = 0;  ///< grid samples of both directions
+  double raw2 = 0;          ///< sum of the squared log ratios as sampled (no gains, no fall-off)
+  std::size_t terms = 0;    ///< channels in raw2
 };
 
 /// Huber M-estimate of location with scale `delta`, by reweighting from the median.
@@ -293,6 +297,44 @@ Result<PhotometricEstimate> solveAllSamples(const FrameDigest& digest,
   return finish<G>(digest, frames, cam, log_gain, v, report, watch);
 }
 
+/// Pair p's samples (both directions, at most `cap` each) reduced to its PairRatio under the
+/// fall-off v; all counts 0 when it has none.
+template <int G>
+PairRatio pairRatio(const FrameDigest& digest, const render::MatchedFrames& frames,
+                    const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
+                    const detail::FramePair& p, const double v[3]) {
+  std::vector<PhotometricSample> samples;
+  sampleDirection(digest, frames, cam, o, cap, p.i, p.j, samples);
+  sampleDirection(digest, frames, cam, o, cap, p.j, p.i, samples);
+  PairRatio r{.i = p.i, .j = p.j, .samples = samples.size()};
+  std::array<std::vector<double>, 3> x;
+  for (const PhotometricSample& s : samples) {
+    for (int c = 0; c < 3; ++c)
+      if ((s.channels >> c) & 1u) {
+        const double raw = s.log_i[c] - s.log_j[c];
+        r.raw2 += raw * raw;
+        ++r.terms;
+      }
+    double lv_i, lv_j;
+    if (!logVignetting(v, s.s_i, lv_i) || !logVignetting(v, s.s_j, lv_j)) continue;
+    // The second direction's samples see the pair from frame j.
+    const double sign = s.i == p.i ? 1.0 : -1.0;
+    for (int c = 0; c < 3; ++c)
+      if ((s.channels >> c) & 1u)
+        x[std::size_t(G == 3 ? c : 0)].push_back(sign * (s.log_i[c] - s.log_j[c] - lv_i + lv_j));
+  }
+  for (std::size_t g = 0; g < std::size_t(G); ++g) {
+    if (x[g].empty()) continue;
+    r.count[g] = double(x[g].size());
+    for (const double xi : x[g]) {
+      r.sum[g] += xi;
+      r.sum2[g] += xi * xi;
+    }
+    r.location[g] = huberLocation(x[g], o.huber_log);
+  }
+  return r;
+}
+
 /// A long recording, whose samples would not fit o.max_samples: the fall-off from the samples
 /// of every k-th pair (a joint solve that fits the budget), then, with it held, each pair's
 /// log gain ratio from all its samples and the gains from those ratios. With the fall-off
@@ -322,48 +364,25 @@ Result<PhotometricEstimate> solvePairRatios(
     log_gain.assign(n, {0.0, 0.0, 0.0});
   }
 
+  // Each pair on its own (in parallel), gathered in pair order.
+  std::vector<PairRatio> each(pairs.size());
+  parallelFor(pairs.size(), o.threads, [&](std::size_t k) {
+    each[k] = pairRatio<G>(digest, frames, cam, o, cap, pairs[k], v);
+  });
   std::vector<PairRatio> ratios;
   std::vector<bool> linked(n, false);
-  std::vector<PhotometricSample> samples;
-  std::array<std::vector<double>, 3> x;
   double before2 = 0;
   std::size_t terms = 0;
-  for (const detail::FramePair& p : pairs) {
-    samples.clear();
-    sampleDirection(digest, frames, cam, o, cap, p.i, p.j, samples);
-    sampleDirection(digest, frames, cam, o, cap, p.j, p.i, samples);
-    for (auto& xs : x) xs.clear();
-    for (const PhotometricSample& s : samples) {
-      double lv_i, lv_j;
-      if (!logVignetting(v, s.s_i, lv_i) || !logVignetting(v, s.s_j, lv_j)) continue;
-      // The second direction's samples see the pair from frame j.
-      const double sign = s.i == p.i ? 1.0 : -1.0;
-      for (int c = 0; c < 3; ++c) {
-        if (!((s.channels >> c) & 1u)) continue;
-        const double raw = s.log_i[c] - s.log_j[c];
-        before2 += raw * raw;
-        ++terms;
-        x[std::size_t(G == 3 ? c : 0)].push_back(sign * (raw - lv_i + lv_j));
-      }
-    }
-    report.samples += samples.size();
-    PairRatio r{.i = p.i, .j = p.j};
-    bool any = false;
-    for (std::size_t g = 0; g < std::size_t(G); ++g) {
-      if (x[g].empty()) continue;
-      any = true;
-      r.count[g] = double(x[g].size());
-      for (const double xi : x[g]) {
-        r.sum[g] += xi;
-        r.sum2[g] += xi * xi;
-      }
-      r.location[g] = huberLocation(x[g], o.huber_log);
-    }
-    if (!any) continue;
+  for (const PairRatio& r : each) {
+    report.samples += r.samples;
+    before2 += r.raw2;
+    terms += r.terms;
+    if (r.count[0] + r.count[1] + r.count[2] == 0) continue;
     ratios.push_back(r);
     ++report.pairs;
-    linked[p.i] = linked[p.j] = true;
+    linked[r.i] = linked[r.j] = true;
   }
+  each = {};
   report.sample_s = watch.seconds() - report.pairs_s;
   report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
   if (ratios.empty())
