@@ -138,6 +138,19 @@ void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& fra
   for (std::size_t k = 0; k < cap; ++k) out.push_back(found[k * found.size() / cap]);
 }
 
+/// Both directions of pair p.
+void samplePair(const FrameDigest& digest, const render::MatchedFrames& frames,
+                const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
+                const detail::FramePair& p, std::vector<PhotometricSample>& out) {
+  sampleDirection(digest, frames, cam, o, cap, p.i, p.j, out);
+  sampleDirection(digest, frames, cam, o, cap, p.j, p.i, out);
+}
+
+Failure noSamples(std::size_t pairs) {
+  return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs) +
+                 " pairs tried)"};
+}
+
 template <int G>
 double logRatioRms(const std::vector<PhotometricSample>& samples,
                    const std::vector<std::array<double, 3>>& log_gain, const double v[3]) {
@@ -304,8 +317,7 @@ PairRatio pairRatio(const FrameDigest& digest, const render::MatchedFrames& fram
                     const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
                     const detail::FramePair& p, const double v[3]) {
   std::vector<PhotometricSample> samples;
-  sampleDirection(digest, frames, cam, o, cap, p.i, p.j, samples);
-  sampleDirection(digest, frames, cam, o, cap, p.j, p.i, samples);
+  samplePair(digest, frames, cam, o, cap, p, samples);
   PairRatio r{.i = p.i, .j = p.j, .samples = samples.size()};
   std::array<std::vector<double>, 3> x;
   for (const PhotometricSample& s : samples) {
@@ -354,8 +366,7 @@ Result<PhotometricEstimate> solvePairRatios(
         (pairs.size() * 2 * cap + std::size_t(o.max_samples) - 1) / std::size_t(o.max_samples);
     std::vector<PhotometricSample> samples;
     for (std::size_t k = 0; k < pairs.size(); k += stride) {
-      sampleDirection(digest, frames, cam, o, cap, pairs[k].i, pairs[k].j, samples);
-      sampleDirection(digest, frames, cam, o, cap, pairs[k].j, pairs[k].i, samples);
+      samplePair(digest, frames, cam, o, cap, pairs[k], samples);
       ++report.fall_off_pairs;
     }
     if (samples.empty()) return Failure{"no pair sampled for the fall-off has samples"};
@@ -385,9 +396,7 @@ Result<PhotometricEstimate> solvePairRatios(
   each = {};
   report.sample_s = watch.seconds() - report.pairs_s;
   report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
-  if (ratios.empty())
-    return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs.size()) +
-                   " pairs tried)"};
+  if (ratios.empty()) return noSamples(pairs.size());
   report.rms_before = terms ? std::sqrt(before2 / double(terms)) : 0.0;
 
   ceres::Problem::Options po;
@@ -465,8 +474,7 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
   std::vector<bool> linked(report.frames, false);
   for (const detail::FramePair& p : pairs) {
     const std::size_t before = samples.size();
-    sampleDirection(digest, frames, camera, o, cap, p.i, p.j, samples);
-    sampleDirection(digest, frames, camera, o, cap, p.j, p.i, samples);
+    samplePair(digest, frames, camera, o, cap, p, samples);
     if (samples.size() == before) continue;
     ++report.pairs;
     linked[p.i] = linked[p.j] = true;
@@ -474,9 +482,7 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
   report.samples = samples.size();
   report.sample_s = watch.seconds() - report.pairs_s;
   report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
-  if (samples.empty())
-    return Failure{"no overlapping frames share unclipped pixels (" + std::to_string(pairs.size()) +
-                   " pairs tried)"};
+  if (samples.empty()) return noSamples(pairs.size());
   return o.per_channel ? solveAllSamples<3>(digest, frames, camera, o, samples, report, watch)
                        : solveAllSamples<1>(digest, frames, camera, o, samples, report, watch);
 }

@@ -65,7 +65,7 @@ struct PhotometricReport {
   int iterations = 0;     ///< Ceres iterations
   double solve_s = 0;     ///< pairs, samples and the solve, in all
   double pairs_s = 0;     ///< of it, choosing the pairs
-  double sample_s = 0;    ///< of it, sampling the grids
+  double sample_s = 0;  ///< of it, sampling the grids (a long recording: and fitting its fall-off)
 };
 
 struct PhotometricEstimate {
