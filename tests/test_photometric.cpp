@@ -345,7 +345,7 @@ TEST(PhotometricEstimate, RecoversLogNormalGainsAndTheFallOff) {
   EXPECT_LT(e->report.rms_after, e->report.rms_before);
 }
 
-// What a long recording gets (the defaults reach it beyond about 1200 frames): samples that do
+// What a long recording gets (the defaults reach it beyond about 1300 frames): samples that do
 // not fit one solve (the fall-off from every k-th pair, then the gains from each pair's mean
 // ratio), and, beyond about 2000 frames, cones too full to measure every frame of.
 TEST(PhotometricEstimate, MeetsTheTargetsInTwoStepsAndWithSampledCones) {
