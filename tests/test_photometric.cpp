@@ -358,8 +358,8 @@ TEST(PhotometricEstimate, MeetsTheTargetsInTwoStepsAndWithSampledCones) {
   o.max_samples = int(one_solve->report.samples / 4);
   for (const bool sampled_cones : {false, true}) {
     if (sampled_cones) {
-      o.max_measured_partners = 6;  // fewer than a frame's cone holds here
-      o.sampled_partners = 4;
+      o.pairs.max_measured_partners = 6;  // fewer than a frame's cone holds here
+      o.pairs.sampled_partners = 4;
     }
     const auto e = align::estimatePhotometric(digest, allFrames(R), cam, o);
     ASSERT_TRUE(e) << e.reason();

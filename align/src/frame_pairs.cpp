@@ -28,16 +28,16 @@ int overlapCount(const std::vector<Eigen::Vector3f>& grid, const Eigen::Matrix3f
 }
 
 /// Cuts frame i's cone `m` (ascending) to o.sampled_partners frames, ascending: the nearer
-/// half by relative rotation, then a random half of the rest (seeded by o.seed and i).
+/// half by relative rotation, then a random half of the rest (seeded by `seed` and i).
 void sampleCone(const std::vector<Eigen::Matrix3d>& R_world_cam, std::size_t i,
-                const RegistrationOptions& o, std::vector<std::uint32_t>& m) {
+                const PairOptions& o, std::uint32_t seed, std::vector<std::uint32_t>& m) {
   // trace(R_i^T R_j) = 1 + 2 cos(angle of R_j_i): larger is nearer; ties by frame index.
   std::vector<std::pair<double, std::uint32_t>> by_angle(m.size());
   for (std::size_t k = 0; k < m.size(); ++k)
     by_angle[k] = {-(R_world_cam[i].array() * R_world_cam[m[k]].array()).sum(), m[k]};
   const std::size_t nearest = std::size_t(o.sampled_partners) / 2;
   std::nth_element(by_angle.begin(), by_angle.begin() + std::ptrdiff_t(nearest), by_angle.end());
-  std::mt19937 rng(o.seed ^ std::uint32_t(i * 2654435761u));
+  std::mt19937 rng(seed ^ std::uint32_t(i * 2654435761u));
   const std::size_t keep = std::size_t(o.sampled_partners);
   for (std::size_t k = nearest; k < keep; ++k)  // a partial Fisher-Yates shuffle of the rest
     std::swap(by_angle[k],
@@ -51,8 +51,8 @@ void sampleCone(const std::vector<Eigen::Matrix3d>& R_world_cam, std::size_t i,
 }  // namespace
 
 std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_world_cam,
-                                      const Lens& lens, const RegistrationOptions& o,
-                                      std::vector<bool>& overlapping) {
+                                      const Lens& lens, const PairOptions& o, unsigned threads,
+                                      std::uint32_t seed, std::vector<bool>& overlapping) {
   UKFPANO_ENSURE(o.sampled_partners >= 2 && o.sampled_partners <= o.max_measured_partners);
   const std::size_t n = R_world_cam.size();
   std::vector<Eigen::Vector3f> grid;
@@ -81,11 +81,11 @@ std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_worl
   // measured[i]: the frames whose overlap with frame i is measured, ascending. Without
   // sampling the relation is symmetric.
   std::vector<std::vector<std::uint32_t>> measured(n);
-  parallelFor(n, o.threads, [&](std::size_t i) {
+  parallelFor(n, threads, [&](std::size_t i) {
     std::vector<std::uint32_t>& m = measured[i];
     for (std::size_t j = 0; j < n; ++j)
       if (j != i && axes[i].dot(axes[j]) >= min_axis_dot) m.push_back(std::uint32_t(j));
-    if (m.size() > std::size_t(o.max_measured_partners)) sampleCone(R_world_cam, i, o, m);
+    if (m.size() > std::size_t(o.max_measured_partners)) sampleCone(R_world_cam, i, o, seed, m);
   });
 
   // Each pair is measured once, in the row of its smaller frame, or in the only row that
@@ -95,7 +95,7 @@ std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_worl
   while (min_seen <= int(grid.size()) && double(min_seen) / double(grid.size()) < o.min_overlap)
     ++min_seen;
   std::vector<std::vector<std::pair<std::uint32_t, int>>> seen(n);  // (j, grid points)
-  parallelFor(n, o.threads, [&](std::size_t i) {
+  parallelFor(n, threads, [&](std::size_t i) {
     for (const std::uint32_t j : measured[i]) {
       if (j < i && std::binary_search(measured[j].begin(), measured[j].end(), std::uint32_t(i)))
         continue;
@@ -121,13 +121,13 @@ std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_worl
     }
     seen[i] = {};
   }
-  parallelFor(n, o.threads, [&](std::size_t i) {
+  parallelFor(n, threads, [&](std::size_t i) {
     std::stable_sort(partners[i].begin(), partners[i].end(),
                      [](const auto& a, const auto& b) { return a.first > b.first; });
   });
 
   std::vector<FramePair> pairs;
-  std::mt19937 rng(o.seed);
+  std::mt19937 rng(seed);
   overlapping.assign(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     auto& p = partners[i];

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "lens.hpp"
-#include "ukfpano/align/registration.hpp"
+#include "ukfpano/align/pair_options.hpp"
 
 namespace ukfpano::align::detail {
 
@@ -15,10 +15,11 @@ struct FramePair {
 };
 
 /// Each frame's best_partners best-overlapping partners and random_partners random others
-/// among those overlapping by at least min_overlap, each pair once, sorted by (i, j).
+/// among those overlapping by at least min_overlap, each pair once, sorted by (i, j); the
+/// same for any thread count (0: one per core), `seed` drawing the random ones.
 /// `overlapping[k]` is set when frame k overlaps any other.
 std::vector<FramePair> candidatePairs(const std::vector<Eigen::Matrix3d>& R_world_cam,
-                                      const Lens& lens, const RegistrationOptions& o,
-                                      std::vector<bool>& overlapping);
+                                      const Lens& lens, const PairOptions& o, unsigned threads,
+                                      std::uint32_t seed, std::vector<bool>& overlapping);
 
 }  // namespace ukfpano::align::detail

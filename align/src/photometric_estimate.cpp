@@ -11,6 +11,7 @@
 #include "lens.hpp"
 #include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/align/photometric.hpp"
+#include "ukfpano/align/registration.hpp"
 #include "ukfpano/core/ensure.hpp"
 #include "ukfpano/core/parallel.hpp"
 #include "ukfpano/core/stopwatch.hpp"
@@ -454,15 +455,10 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
   for (std::size_t k = 0; k < R.size(); ++k)
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) R[k](r, c) = double(frames.R_world_cam[k][c][r]);
-  RegistrationOptions pair_options;
-  pair_options.min_overlap = o.min_overlap;
-  pair_options.best_partners = o.best_partners;
-  pair_options.random_partners = o.random_partners;
-  pair_options.max_measured_partners = o.max_measured_partners;
-  pair_options.sampled_partners = o.sampled_partners;
   std::vector<bool> overlapping;
   const std::vector<detail::FramePair> pairs =
-      detail::candidatePairs(R, detail::Lens{camera, std::nullopt}, pair_options, overlapping);
+      detail::candidatePairs(R, detail::Lens{camera, std::nullopt}, o.pairs, o.threads,
+                             RegistrationOptions{}.seed, overlapping);
   report.pairs_s = watch.seconds();
 
   const std::size_t cap = std::size_t(std::max(1, o.max_samples_per_pair));

@@ -326,7 +326,8 @@ Result<Registration> registerFrames(const FrameDigest& frames, const render::Cam
   }
 
   std::vector<bool> overlapping;
-  std::vector<FramePair> pairs = detail::candidatePairs(R0, lens, o, overlapping);
+  std::vector<FramePair> pairs =
+      detail::candidatePairs(R0, lens, o.pairs, o.threads, o.seed, overlapping);
   rep.pairs_tried = pairs.size();
   rep.stages.pairs_s = watch.seconds();
 
@@ -353,7 +354,7 @@ Result<Registration> registerFrames(const FrameDigest& frames, const render::Cam
     rep.lens->coarse_focal_px = coarse->focal_px;
     rep.stages.calibrate_s = watch.seconds();
     watch.restart();
-    pairs = detail::candidatePairs(R0, lens, o, overlapping);
+    pairs = detail::candidatePairs(R0, lens, o.pairs, o.threads, o.seed, overlapping);
     rep.pairs_tried = pairs.size();
     rep.stages.pairs_s += watch.seconds();
   }
@@ -393,7 +394,7 @@ Result<Registration> registerFrames(const FrameDigest& frames, const render::Cam
     if (o.hold_lens || change < o.calibration_focal_tolerance || round >= o.calibration_rounds)
       break;
     watch.restart();
-    pairs = detail::candidatePairs(R0, lens, o, overlapping);
+    pairs = detail::candidatePairs(R0, lens, o.pairs, o.threads, o.seed, overlapping);
     rep.pairs_tried = pairs.size();
     rep.stages.pairs_s += watch.seconds();
   }

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "ukfpano/align/pair_options.hpp"
 #include "ukfpano/core/result.hpp"
 #include "ukfpano/render/frame_rotations.hpp"
 #include "ukfpano/render/geometry.hpp"
@@ -31,12 +32,8 @@ struct PhotometricOptions {
   double gain_prior_sigma = 1.0;
   /// Prior on a, b, c towards 0 (no fall-off).
   double vignetting_prior_sigma = 1.0;
-  /// Pairs as registration picks them (frame_pairs.hpp): partners overlapping at least this.
-  double min_overlap = 0.15;
-  int best_partners = 6;
-  int random_partners = 3;
-  int max_measured_partners = 2048;
-  int sampled_partners = 256;
+  /// Pairs as registration picks them (frame_pairs.hpp).
+  PairOptions pairs;
   /// Grid samples used per pair and direction, spread over the overlap; the grid is walked
   /// with a stride that tries about 4 times as many blocks.
   int max_samples_per_pair = 24;

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "ukfpano/align/pair_options.hpp"
 #include "ukfpano/core/image.hpp"
 #include "ukfpano/core/result.hpp"
 #include "ukfpano/filter/imu_types.hpp"
@@ -46,17 +47,7 @@ std::optional<LensFamily> parseLensFamily(const std::string& s);  ///< "fisheye"
 const char* toString(LensFamily f);
 
 struct RegistrationOptions {
-  // Pairs.
-  double min_overlap = 0.15;  ///< of a grid over frame i that frame j sees, by the prior
-  int best_partners = 6;
-  int random_partners = 3;
-  /// A frame whose cone (the optical axes that can overlap its view) holds more frames than
-  /// this has the overlap of only sampled_partners of them measured: the nearer half by
-  /// relative rotation and a seeded random half of the rest. So a long recording that keeps
-  /// returning to the same views costs time linear in its length; below it every frame in the
-  /// cone is measured (1113 frames of ESE650 set 1 hold up to 1045).
-  int max_measured_partners = 2048;
-  int sampled_partners = 256;
+  PairOptions pairs;
   // Features and matching.
   FeatureKind features = FeatureKind::kOrb;
   int max_features = 2000;
