@@ -377,24 +377,22 @@ Result<PhotometricEstimate> solvePairRatios(
   }
 
   // Each pair on its own (in parallel), gathered in pair order.
-  std::vector<PairRatio> each(pairs.size());
+  std::vector<PairRatio> ratios(pairs.size());
   parallelFor(pairs.size(), o.threads, [&](std::size_t k) {
-    each[k] = pairRatio<G>(digest, frames, cam, o, cap, pairs[k], v);
+    ratios[k] = pairRatio<G>(digest, frames, cam, o, cap, pairs[k], v);
   });
-  std::vector<PairRatio> ratios;
   std::vector<bool> linked(n, false);
   double before2 = 0;
   std::size_t terms = 0;
-  for (const PairRatio& r : each) {
+  for (const PairRatio& r : ratios) {
     report.samples += r.samples;
     before2 += r.raw2;
     terms += r.terms;
-    if (r.count[0] + r.count[1] + r.count[2] == 0) continue;
-    ratios.push_back(r);
-    ++report.pairs;
-    linked[r.i] = linked[r.j] = true;
   }
-  each = {};
+  std::erase_if(ratios,
+                [](const PairRatio& r) { return r.count[0] + r.count[1] + r.count[2] == 0; });
+  for (const PairRatio& r : ratios) linked[r.i] = linked[r.j] = true;
+  report.pairs = ratios.size();
   report.sample_s = watch.seconds() - report.pairs_s;
   report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
   if (ratios.empty()) return noSamples(pairs.size());
