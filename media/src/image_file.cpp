@@ -10,7 +10,6 @@
 #include "image_header.hpp"
 #include "opencv_codecs.hpp"
 #include "ukfpano/core/ensure.hpp"
-#include "ukfpano/io/atomic_file.hpp"
 #include "ukfpano/io/errors.hpp"
 #include "ukfpano/media/strip_writer.hpp"
 
@@ -65,32 +64,11 @@ void writeImage(const std::filesystem::path& path, const Rgba8Image& image, int 
                 const std::string& xmp) {
   if (!isSupportedImagePath(path))
     throw io::InputError(path.string(), "unsupported image type (use .png, .jpg or .tif)");
-  const std::string ext = lowerExtension(path);
-  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
-  if (jpeg) {  // libjpeg directly: OpenCV cannot embed XMP
-    StripWriter w(path, image.width, image.height, jpeg_quality, xmp);
-    w.write(image);
-    w.commit();
-    return;
-  }
-  cv::Mat converted;
-  cv::cvtColor(wrap(image), converted, cv::COLOR_RGBA2BGRA);
-  io::writeAtomically(path, [&](const std::filesystem::path& tmp) {
-    // OpenCV picks the encoder from the extension, so the temporary keeps it.
-    const std::filesystem::path named = tmp.string() + ext;
-    bool ok = false;
-    try {
-      ok = detail::openCvCodecs().imwrite(named.string(), converted);
-    } catch (const cv::Exception& e) {
-      std::filesystem::remove(named);
-      throw io::InputError(path.string(), std::string("cannot encode image: ") + e.what());
-    }
-    if (!ok) {
-      std::filesystem::remove(named);
-      throw io::InputError(path.string(), "cannot write image (disk full or no permission?)");
-    }
-    std::filesystem::rename(named, tmp);
-  });
+  // libpng, libtiff and libjpeg directly, as the banded writes: OpenCV cannot embed XMP, and
+  // loading its codecs module took 0.16-0.19 s (docs/benchmarks.md, "Writing the panorama").
+  StripWriter w(path, image.width, image.height, jpeg_quality, xmp);
+  w.write(image);
+  w.commit();
 }
 
 std::string photoSphereXmp(int width, int height) {

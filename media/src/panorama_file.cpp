@@ -22,10 +22,6 @@ PanoramaFile::PanoramaFile(std::filesystem::path path, const render::PanoramaSpe
 
 void PanoramaFile::write(const Rgba8Image& rows) {
   UKFPANO_ENSURE(rows.width == pano_.width);
-  if (!strips_ && rows.height == pano_.height) {
-    writeImage(path_, rows, jpeg_quality_, panoramaXmp(pano_));
-    return;
-  }
   if (!strips_)
     strips_.emplace(path_, pano_.width, pano_.height, jpeg_quality_, panoramaXmp(pano_));
   strips_->write(rows);

@@ -42,7 +42,10 @@ class PngEncoder : public StripWriter::Encoder {
     png_init_io(png_, file_);
     png_set_IHDR(png_, info_, png_uint_32(w), png_uint_32(h), 8, PNG_COLOR_TYPE_RGBA,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_set_compression_level(png_, 3);
+    // The SUB filter alone at zlib level 1: the fastest of the settings measured, for files a
+    // few per cent larger (docs/benchmarks.md, "Writing the panorama").
+    png_set_filter(png_, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+    png_set_compression_level(png_, 1);
     png_write_info(png_, info_);
   }
   ~PngEncoder() override {

@@ -1,5 +1,5 @@
 #pragma once
-/// Image files through OpenCV: panoramas out (PNG, JPEG, TIFF), world photos in.
+/// Image files: world photos in through OpenCV, images out through StripWriter (PNG, JPEG, TIFF).
 #include <filesystem>
 #include <string>
 

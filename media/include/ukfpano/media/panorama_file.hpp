@@ -1,7 +1,7 @@
 #pragma once
-/// A panorama image file as the stitcher's RowSink: written at once when the rows arrive whole
-/// (writeImage), else band by band (StripWriter). Equirectangular JPEGs carry Photo Sphere XMP,
-/// so that 360-degree viewers open them as a sphere.
+/// A panorama image file as the stitcher's RowSink: written band by band as the rows arrive,
+/// whole or in bands (StripWriter). Equirectangular JPEGs carry Photo Sphere XMP, so that
+/// 360-degree viewers open them as a sphere.
 #include <filesystem>
 #include <optional>
 #include <string>
