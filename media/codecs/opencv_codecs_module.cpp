@@ -12,8 +12,6 @@ using ukfpano::media::detail::OpenCvCodecs;
 
 cv::Mat imread(const std::string& path, int flags) { return cv::imread(path, flags); }
 
-bool imwrite(const std::string& path, const cv::Mat& image) { return cv::imwrite(path, image); }
-
 class Capture final : public ukfpano::media::detail::VideoCapture {
  public:
   Capture(const std::string& path, int api) { capture_.open(path, api); }
@@ -52,7 +50,7 @@ std::unique_ptr<ukfpano::media::detail::VideoWriter> openWriter(const std::strin
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const OpenCvCodecs* ukfpano_opencv_codecs_v1() {
-  static const OpenCvCodecs table{imread, imwrite, openCapture, openWriter};
+extern "C" __attribute__((visibility("default"))) const OpenCvCodecs* ukfpano_opencv_codecs_v2() {
+  static const OpenCvCodecs table{imread, openCapture, openWriter};
   return &table;
 }

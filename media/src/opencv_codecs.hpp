@@ -36,7 +36,6 @@ class VideoWriter {
 /// The module's entry points. Each may throw cv::Exception, as the OpenCV call it wraps.
 struct OpenCvCodecs {
   cv::Mat (*imread)(const std::string& path, int flags);
-  bool (*imwrite)(const std::string& path, const cv::Mat& image);
   /// An opened (or not: see isOpened()) capture.
   std::unique_ptr<VideoCapture> (*openCapture)(const std::string& path, int api);
   /// An opened (or not) writer.
@@ -45,7 +44,7 @@ struct OpenCvCodecs {
 };
 
 /// The name of the module's one exported function, versioned with OpenCvCodecs' layout.
-inline constexpr const char* kOpenCvCodecsEntry = "ukfpano_opencv_codecs_v1";
+inline constexpr const char* kOpenCvCodecsEntry = "ukfpano_opencv_codecs_v2";
 
 /// The module's table, loaded on the first call (thread-safe) and kept to the end of the
 /// process. Throws std::runtime_error naming the places it looked when it cannot load it.
