@@ -62,10 +62,9 @@ bool isSupportedImagePath(const std::filesystem::path& path) {
 
 void writeImage(const std::filesystem::path& path, const Rgba8Image& image, int jpeg_quality,
                 const std::string& xmp) {
-  if (!isSupportedImagePath(path))
-    throw io::InputError(path.string(), "unsupported image type (use .png, .jpg or .tif)");
-  // libpng, libtiff and libjpeg directly, as the banded writes: OpenCV cannot embed XMP, and
-  // loading its codecs module took 0.16-0.19 s (docs/benchmarks.md, "Writing the panorama").
+  // libpng, libtiff and libjpeg directly, as the banded writes (which refuse the other types):
+  // OpenCV cannot embed XMP, and loading its codecs module took 0.16-0.19 s
+  // (docs/benchmarks.md, "Writing the panorama").
   StripWriter w(path, image.width, image.height, jpeg_quality, xmp);
   w.write(image);
   w.commit();
