@@ -18,6 +18,7 @@ ukfpano_library(align
   src/image_rotations.cpp
   src/imu_to_camera.cpp
   src/photometric_estimate.cpp
+  src/photometric_residuals.cpp
 )
 target_link_libraries(ukfpano_align PUBLIC ukfpano::filter ukfpano::render
   PRIVATE Ceres::ceres ukfpano::opencv)

@@ -3,9 +3,11 @@
 // an identity model gives the bits of no model).
 #include <cmath>
 #include <fstream>
+#include <random>
 
 #include "lens_support.hpp"
 #include "render_support.hpp"
+#include "ukfpano/align/detail/photometric_residuals.hpp"
 #include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/align/photometric.hpp"
 #include "ukfpano/io/errors.hpp"
@@ -480,6 +482,118 @@ TEST(PhotometricEstimate, GridLeavesClippedChannelsOut) {
   EXPECT_FLOAT_EQ(d.photometric_grid[0][3], 100.0f);  // red and blue are not clipped there
   EXPECT_TRUE(std::isnan(d.photometric_grid[0][4]));
   EXPECT_FLOAT_EQ(d.photometric_grid[0][5], 100.0f);
+}
+
+/// A pair's samples at random (seeded): both directions, each with a random subset of its
+/// channels, log levels and radii as the grids give them; and parameters near a solution.
+struct RandomPair {
+  std::vector<align::detail::PhotometricSample> samples;
+  double gi[3], gj[3], v[3];
+};
+
+RandomPair randomPair(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  RandomPair p;
+  constexpr int kSamples = 48;
+  for (int k = 0; k < kSamples; ++k) {
+    align::detail::PhotometricSample s;
+    s.i = k % 3 == 0 ? 8 : 5;  // both directions, in no particular order
+    s.j = s.i == 8 ? 5 : 8;
+    for (int c = 0; c < 3; ++c) {
+      s.log_i[c] = std::log(120.0) + 0.1 * normal(rng);
+      s.log_j[c] = std::log(120.0) + 0.1 * normal(rng);
+    }
+    s.s_i = 2.0 * unit(rng);
+    s.s_j = 2.0 * unit(rng);
+    s.channels = std::uint8_t(1 + rng() % 7);
+    p.samples.push_back(s);
+  }
+  for (int k = 0; k < 3; ++k) {
+    p.gi[k] = 0.05 * normal(rng);
+    p.gj[k] = 0.05 * normal(rng);
+    p.v[k] = 0.05 * normal(rng);
+  }
+  return p;
+}
+
+/// Central differences of step kStep on residuals that are smooth (C1 across the Huber scale)
+/// agree with an exact Jacobian to about 1e-9 (measured 2026-12-25: at most 1e-8).
+constexpr double kStep = 1e-7, kMaxJacobianError = 1e-6;
+
+/// The worst difference between pairSampleResiduals<G>'s Jacobian and central differences of
+/// its residuals, relative to max(1, |derivative|).
+template <int G>
+double worstJacobianError(RandomPair p, double huber) {
+  const std::size_t rows = 3 * p.samples.size();
+  const int cols[3] = {G, G, 3};
+  double* params[3] = {p.gi, p.gj, p.v};
+  std::vector<double> residuals(rows), plus(rows), minus(rows);
+  std::vector<double> J[3] = {std::vector<double>(rows * G), std::vector<double>(rows * G),
+                              std::vector<double>(rows * 3)};
+  double* jacobians[3] = {J[0].data(), J[1].data(), J[2].data()};
+  EXPECT_TRUE(
+      align::detail::pairSampleResiduals<G>(p.samples, params, huber, residuals.data(), jacobians));
+  double worst = 0;
+  for (int b = 0; b < 3; ++b)
+    for (int q = 0; q < cols[b]; ++q) {
+      const double x = params[b][q];
+      params[b][q] = x + kStep;
+      align::detail::pairSampleResiduals<G>(p.samples, params, huber, plus.data(), nullptr);
+      params[b][q] = x - kStep;
+      align::detail::pairSampleResiduals<G>(p.samples, params, huber, minus.data(), nullptr);
+      params[b][q] = x;
+      for (std::size_t r = 0; r < rows; ++r) {
+        const double numeric = (plus[r] - minus[r]) / (2 * kStep);
+        const double exact = J[b][r * std::size_t(cols[b]) + std::size_t(q)];
+        worst = std::max(worst, std::abs(numeric - exact) / std::max(1.0, std::abs(exact)));
+      }
+    }
+  return worst;
+}
+
+// The solver sees a pair's samples as one residual block with its own Huber scaling: its
+// Jacobian must be the scaling's, inside the Huber scale (every sample), across it (the
+// default 5 % on these residuals) and far beyond it (every sample robust).
+TEST(PhotometricResiduals, PairJacobianMatchesCentralDifferences) {
+  for (const double huber : {1e3, 0.05, 1e-4}) {
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+      EXPECT_LE(worstJacobianError<1>(randomPair(seed), huber), kMaxJacobianError)
+          << "grey gains, huber " << huber << ", seed " << seed;
+      EXPECT_LE(worstJacobianError<3>(randomPair(seed), huber), kMaxJacobianError)
+          << "per channel, huber " << huber << ", seed " << seed;
+    }
+  }
+}
+
+// The scaled residuals' squares sum to Huber's rho of each sample's squared norm, the cost that
+// a ceres::HuberLoss on a block per sample gives; a sample's channels left out add nothing.
+TEST(PhotometricResiduals, SquaresSumToHubersCostPerSample) {
+  constexpr double kHuber = 0.05, kCostTolerance = 1e-15;
+  align::detail::PhotometricSample inside, beyond, dropped;
+  inside.channels = beyond.channels = 0b111;
+  dropped.channels = 0b101;
+  inside.j = beyond.j = dropped.j = 1;
+  for (int c = 0; c < 3; ++c) {
+    inside.log_i[c] = 0.01;  // |r| = 0.01 sqrt(3), inside the scale
+    beyond.log_i[c] = 0.2;   // |r| = 0.2 sqrt(3), beyond it
+    dropped.log_i[c] = c == 1 ? 10.0 : 0.02;
+  }
+  const double zero[3] = {0.0, 0.0, 0.0};
+  const double* params[3] = {zero, zero, zero};
+  const auto cost = [&](const align::detail::PhotometricSample& s) {
+    double r[3];
+    EXPECT_TRUE(align::detail::pairSampleResiduals<1>({&s, 1}, params, kHuber, r, nullptr));
+    return r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+  };
+  const auto rho = [&](double sq) {
+    return sq <= kHuber * kHuber ? sq : 2.0 * kHuber * std::sqrt(sq) - kHuber * kHuber;
+  };
+  EXPECT_NEAR(cost(inside), rho(3 * 0.01 * 0.01), kCostTolerance);
+  EXPECT_NEAR(cost(beyond), rho(3 * 0.2 * 0.2), kCostTolerance);
+  EXPECT_NEAR(cost(dropped), rho(2 * 0.02 * 0.02), kCostTolerance);
+  EXPECT_LT(cost(beyond), 3 * 0.2 * 0.2);
 }
 
 /// A world to synthesise the frames from.

@@ -5,10 +5,12 @@
 #include <bit>
 #include <cmath>
 #include <numeric>
+#include <span>
 #include <thread>
 
 #include "frame_pairs.hpp"
 #include "lens.hpp"
+#include "ukfpano/align/detail/photometric_residuals.hpp"
 #include "ukfpano/align/frame_digest.hpp"
 #include "ukfpano/align/photometric.hpp"
 #include "ukfpano/align/registration.hpp"
@@ -19,42 +21,33 @@
 namespace ukfpano::align {
 namespace {
 
-/// One grid sample seen in two frames: the log of each channel in each, and r^2 (half-
-/// diagonals^2) at each. A channel that is clipped or dark in either frame is left out on its
-/// own (bit c of `channels` clear), so a frame over a dark blue sea, whose red is below
-/// `min_level` everywhere, is still linked by its green and blue.
-struct PhotometricSample {
-  std::uint32_t i = 0, j = 0;  ///< entries of MatchedFrames
-  double log_i[3] = {}, log_j[3] = {};
-  double s_i = 0, s_j = 0;
-  std::uint8_t channels = 0;  ///< bit c: channel c is usable in both frames
-};
+using detail::logVignetting;
+using detail::PhotometricSample;
+using detail::sampleResiduals;
 
-/// log V(s) = log(1 + a s + b s^2 + c s^3), s = r^2; false where V <= 0 (Ceres rejects the
-/// step).
-template <typename T>
-bool logVignetting(const T* v, double s, T& out) {
-  const T V = T(1.0) + s * (v[0] + s * (v[1] + s * v[2]));
-  if (!(V > T(render::kMinVignetting))) return false;
-  out = log(V);
-  return true;
-}
-
-/// The three channels' log-ratio residuals of a sample; G = 1 (grey gains) or 3 (per channel).
+/// A pair's samples, both directions, as one residual block (detail::pairSampleResiduals)
+/// over the log gains of samples.front()'s frames i and j (G each) and the fall-off (3). A
+/// block per pair, not per sample: Ceres's cost per residual block (building the problem,
+/// evaluating, forming J^T J) was most of the estimate's time
+/// (docs/rendering.md#exposure-and-vignetting).
 template <int G>
-struct PhotometricPairCost {
-  PhotometricSample s;
-  template <typename T>
-  bool operator()(const T* gi, const T* gj, const T* v, T* r) const {
-    T lv_i, lv_j;
-    if (!logVignetting(v, s.s_i, lv_i) || !logVignetting(v, s.s_j, lv_j)) return false;
-    for (int c = 0; c < 3; ++c) {
-      const int g = G == 3 ? c : 0;
-      const bool kept = (s.channels >> c) & 1u;
-      r[c] = kept ? (s.log_i[c] - gi[g] - lv_i) - (s.log_j[c] - gj[g] - lv_j) : T(0.0);
-    }
-    return true;
+class PairSamplesCost final : public ceres::CostFunction {
+ public:
+  /// `samples` outlives the cost (the solve).
+  PairSamplesCost(std::span<const PhotometricSample> samples, double huber)
+      : samples_(samples), huber_(huber) {
+    set_num_residuals(int(3 * samples_.size()));
+    *mutable_parameter_block_sizes() = {G, G, 3};
   }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    return detail::pairSampleResiduals<G>(samples_, parameters, huber_, residuals, jacobians);
+  }
+
+ private:
+  std::span<const PhotometricSample> samples_;
+  double huber_;
 };
 
 /// x / sigma: the weak priors.
@@ -94,10 +87,11 @@ double radius2(const render::CameraModel& cam, glm::vec2 uv) {
 }
 
 /// Samples of frame a's grid seen in frame b (entries of `frames`), at most `cap`, spread
-/// over the overlap.
-void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& frames,
-                     const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
-                     std::uint32_t a, std::uint32_t b, std::vector<PhotometricSample>& out) {
+/// over the overlap, written from out[0]; their number.
+std::size_t sampleDirection(const FrameDigest& digest, const render::MatchedFrames& frames,
+                            const render::CameraModel& cam, const PhotometricOptions& o,
+                            std::size_t cap, std::uint32_t a, std::uint32_t b,
+                            PhotometricSample* out) {
   constexpr int B = FrameDigest::kPhotometricBlock;
   const int gw = digest.photometricGridWidth(), gh = digest.photometricGridHeight();
   const std::vector<float>& ga = digest.photometric_grid[frames.frame_index[a]];
@@ -131,20 +125,27 @@ void sampleDirection(const FrameDigest& digest, const render::MatchedFrames& fra
       s.s_j = radius2(cam, *q);
       found.push_back(s);
     }
-  if (found.size() <= cap) {
-    out.insert(out.end(), found.begin(), found.end());
-    return;
-  }
+  if (found.size() <= cap) return std::size_t(std::copy(found.begin(), found.end(), out) - out);
   // Evenly through the overlap (row-major order spreads them over its rows).
-  for (std::size_t k = 0; k < cap; ++k) out.push_back(found[k * found.size() / cap]);
+  for (std::size_t k = 0; k < cap; ++k) out[k] = found[k * found.size() / cap];
+  return cap;
 }
 
-/// Both directions of pair p.
-void samplePair(const FrameDigest& digest, const render::MatchedFrames& frames,
+/// Both directions of pair p, written from out[0] (room for 2 cap); their number.
+std::size_t samplePair(const FrameDigest& digest, const render::MatchedFrames& frames,
+                       const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
+                       const detail::FramePair& p, PhotometricSample* out) {
+  const std::size_t n = sampleDirection(digest, frames, cam, o, cap, p.i, p.j, out);
+  return n + sampleDirection(digest, frames, cam, o, cap, p.j, p.i, out + n);
+}
+
+/// Both directions of pair p, appended to `out`.
+void appendPair(const FrameDigest& digest, const render::MatchedFrames& frames,
                 const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
                 const detail::FramePair& p, std::vector<PhotometricSample>& out) {
-  sampleDirection(digest, frames, cam, o, cap, p.i, p.j, out);
-  sampleDirection(digest, frames, cam, o, cap, p.j, p.i, out);
+  const std::size_t n = out.size();
+  out.resize(n + 2 * cap);
+  out.resize(n + samplePair(digest, frames, cam, o, cap, p, out.data() + n));
 }
 
 Failure noSamples(std::size_t pairs) {
@@ -159,7 +160,7 @@ double logRatioRms(const std::vector<PhotometricSample>& samples,
   std::size_t terms = 0;
   for (const PhotometricSample& s : samples) {
     double r[3];
-    if (!PhotometricPairCost<G>{s}(log_gain[s.i].data(), log_gain[s.j].data(), v, r)) continue;
+    if (!sampleResiduals<G>(s, log_gain[s.i].data(), log_gain[s.j].data(), v, r)) continue;
     sum += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
     terms += std::size_t(std::popcount(s.channels));
   }
@@ -196,20 +197,26 @@ Result<int> solve(ceres::Problem& problem, const PhotometricOptions& o, bool lon
   return int(summary.iterations.size()) - 1;
 }
 
-/// Every sample a residual: the gains and the fall-off together.
+/// Every sample a residual: the gains and the fall-off together. `samples` holds each pair's
+/// samples (both directions) next to each other, as samplePair writes them.
 template <int G>
 Result<int> solveJoint(const std::vector<PhotometricSample>& samples, const PhotometricOptions& o,
                        bool long_recording, std::vector<std::array<double, 3>>& log_gain,
                        double v[3]) {
   ceres::Problem::Options po;
-  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  ceres::HuberLoss huber(o.huber_log);
-  for (const PhotometricSample& s : samples)
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PhotometricPairCost<G>, 3, G, G, 3>(
-                                 new PhotometricPairCost<G>{s}),
-                             &huber, log_gain[s.i].data(), log_gain[s.j].data(), v);
+  const auto samePair = [](const PhotometricSample& a, const PhotometricSample& b) {
+    return std::minmax(a.i, a.j) == std::minmax(b.i, b.j);
+  };
+  for (std::size_t begin = 0, end = 0; begin < samples.size(); begin = end) {
+    for (end = begin + 1; end < samples.size() && samePair(samples[begin], samples[end]); ++end) {
+    }
+    const PhotometricSample& s = samples[begin];
+    problem.AddResidualBlock(
+        new PairSamplesCost<G>(std::span(samples).subspan(begin, end - begin), o.huber_log),
+        nullptr, log_gain[s.i].data(), log_gain[s.j].data(), v);
+  }
   addPriors<G>(problem, log_gain, v, o, false);
   return solve(problem, o, long_recording);
 }
@@ -318,7 +325,7 @@ PairRatio pairRatio(const FrameDigest& digest, const render::MatchedFrames& fram
                     const render::CameraModel& cam, const PhotometricOptions& o, std::size_t cap,
                     const detail::FramePair& p, const double v[3]) {
   std::vector<PhotometricSample> samples;
-  samplePair(digest, frames, cam, o, cap, p, samples);
+  appendPair(digest, frames, cam, o, cap, p, samples);
   PairRatio r{.i = p.i, .j = p.j, .samples = samples.size()};
   std::array<std::vector<double>, 3> x;
   for (const PhotometricSample& s : samples) {
@@ -367,7 +374,7 @@ Result<PhotometricEstimate> solvePairRatios(
         (pairs.size() * 2 * cap + std::size_t(o.max_samples) - 1) / std::size_t(o.max_samples);
     std::vector<PhotometricSample> samples;
     for (std::size_t k = 0; k < pairs.size(); k += stride) {
-      samplePair(digest, frames, cam, o, cap, pairs[k], samples);
+      appendPair(digest, frames, cam, o, cap, pairs[k], samples);
       ++report.fall_off_pairs;
     }
     if (samples.empty()) return Failure{"no pair sampled for the fall-off has samples"};
@@ -464,15 +471,26 @@ Result<PhotometricEstimate> estimatePhotometric(const FrameDigest& digest,
     return o.per_channel ? solvePairRatios<3>(digest, frames, camera, o, pairs, cap, report, watch)
                          : solvePairRatios<1>(digest, frames, camera, o, pairs, cap, report, watch);
   }
-  std::vector<PhotometricSample> samples;
+  // Each pair on its own (in parallel) into its slot of 2 cap samples, then packed in pair
+  // order. One allocation, here: vectors grown by the worker threads stayed resident in their
+  // malloc arenas after the estimate (about 86 MB more under the render pass for 1113 frames).
+  std::vector<PhotometricSample> samples(pairs.size() * 2 * cap);
+  std::vector<std::size_t> found(pairs.size());
+  parallelFor(pairs.size(), o.threads, [&](std::size_t k) {
+    found[k] = samplePair(digest, frames, camera, o, cap, pairs[k], &samples[k * 2 * cap]);
+  });
   std::vector<bool> linked(report.frames, false);
-  for (const detail::FramePair& p : pairs) {
-    const std::size_t before = samples.size();
-    samplePair(digest, frames, camera, o, cap, p, samples);
-    if (samples.size() == before) continue;
+  std::size_t packed = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (found[k] == 0) continue;
+    if (packed != k * 2 * cap)  // std::copy_n's ranges must not overlap at their start
+      std::copy_n(samples.begin() + std::ptrdiff_t(k * 2 * cap), found[k],
+                  samples.begin() + std::ptrdiff_t(packed));
+    packed += found[k];
     ++report.pairs;
-    linked[p.i] = linked[p.j] = true;
+    linked[pairs[k].i] = linked[pairs[k].j] = true;
   }
+  samples.resize(packed);
   report.samples = samples.size();
   report.sample_s = watch.seconds() - report.pairs_s;
   report.linked = std::size_t(std::count(linked.begin(), linked.end(), true));
