@@ -37,7 +37,7 @@ struct PhotometricOptions {
   /// Grid samples used per pair and direction, spread over the overlap; the grid is walked
   /// with a stride that tries about 4 times as many blocks.
   int max_samples_per_pair = 24;
-  /// The most samples one solve takes as residuals (each about 0.5 kB with Ceres's share). A
+  /// The most samples one solve takes as residuals (each about 0.2 kB with Ceres's share). A
   /// recording with more than max_samples / (2 max_samples_per_pair) pairs (about 1300
   /// frames) is solved in two steps instead: the fall-off from the samples of every k-th pair,
   /// then the gains from each pair's mean log ratio with the fall-off held, so its memory grows
