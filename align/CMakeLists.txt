@@ -7,6 +7,7 @@ ukfpano_library(align
   src/features.cpp
   src/rotation_ransac.cpp
   src/rotation_solve.cpp
+  src/ray_residuals.cpp
   src/lens.cpp
   src/coarse_focal.cpp
   src/calibration_frames.cpp

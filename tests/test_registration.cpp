@@ -5,6 +5,7 @@
 #include <random>
 
 #include "render_support.hpp"
+#include "ukfpano/align/detail/ray_residuals.hpp"
 #include "ukfpano/align/detail/rotation_ransac.hpp"
 #include "ukfpano/align/frame_agreement.hpp"
 #include "ukfpano/align/registration.hpp"
@@ -61,6 +62,71 @@ TEST(RotationRansac, RefusesDegenerateRays) {
   const Rays same(10, Vec3::UnitX());
   EXPECT_FALSE(fitRotation(same, same, {0, 1}));
   EXPECT_FALSE(fitRotationRansac(same, same, 0.01, 50, 1));
+}
+
+/// Central differences of step kRayStep (rad) on the smooth ray residuals (C1 across the
+/// Huber scale): their round-off, about 1e-16 of residuals up to some 500 px over the step, is
+/// about 1e-7, and their truncation less.
+constexpr double kRayStep = 1e-6, kMaxRayJacobianError = 1e-6;
+
+/// The worst difference between pairRayResiduals' Jacobian at corrections (d_i, d_j) and
+/// central differences of its residuals, relative to max(1, |derivative|).
+double worstRayJacobianError(const std::vector<align::detail::RayMatch>& matches, Vec3 d_i,
+                             Vec3 d_j, double huber_px) {
+  constexpr double kFocalPx = 277.1;
+  const std::size_t rows = 3 * matches.size();
+  std::vector<double> residuals(rows), plus(rows), minus(rows), J_i(rows * 3), J_j(rows * 3);
+  double* jacobians[2] = {J_i.data(), J_j.data()};
+  align::detail::pairRayResiduals(matches, d_i.data(), d_j.data(), kFocalPx, huber_px,
+                                  residuals.data(), jacobians);
+  double worst = 0;
+  for (int side = 0; side < 2; ++side)
+    for (int q = 0; q < 3; ++q) {
+      Vec3& d = side == 0 ? d_i : d_j;
+      const double x = d[q];
+      d[q] = x + kRayStep;
+      align::detail::pairRayResiduals(matches, d_i.data(), d_j.data(), kFocalPx, huber_px,
+                                      plus.data(), nullptr);
+      d[q] = x - kRayStep;
+      align::detail::pairRayResiduals(matches, d_i.data(), d_j.data(), kFocalPx, huber_px,
+                                      minus.data(), nullptr);
+      d[q] = x;
+      for (std::size_t r = 0; r < rows; ++r) {
+        const double numeric = (plus[r] - minus[r]) / (2 * kRayStep);
+        const double exact = jacobians[side][r * 3 + std::size_t(q)];
+        worst = std::max(worst, std::abs(numeric - exact) / std::max(1.0, std::abs(exact)));
+      }
+    }
+  return worst;
+}
+
+// The solve's ray residuals come a pair to a block with their own Jacobian: it must be the
+// derivative of the residuals at no correction, a tiny one, a large one and near a half turn,
+// inside the Huber scale (every match), across it (the default 1 px on these residuals) and
+// far beyond it.
+TEST(RayResiduals, PairJacobianMatchesCentralDifferences) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g;
+  const Rays u = randomRays(40, 4);
+  std::vector<align::detail::RayMatch> matches;
+  for (const Vec3& ray : u) {
+    align::detail::RayMatch m;
+    m.i = 2;
+    m.j = 7;
+    m.u = ray;
+    // v a few pixels' angle off u: residuals of a few pixels at f 277.
+    m.v = expMap(Vec3(g(rng), g(rng), g(rng)) * (2.0 / 277.1)) * ray;
+    m.weight = 0.5 + std::abs(g(rng));
+    matches.push_back(m);
+  }
+  const std::pair<Vec3, Vec3> corrections[] = {{Vec3::Zero(), Vec3::Zero()},
+                                               {Vec3(1e-8, -2e-8, 0.5e-8), Vec3(-1e-8, 0, 3e-8)},
+                                               {Vec3(0.02, -0.01, 0.03), Vec3(-0.015, 0.02, 0.01)},
+                                               {Vec3(0.0, 0.0, 3.1), Vec3(1.5, -0.5, 0.2)}};
+  for (const auto& [d_i, d_j] : corrections)
+    for (const double huber_px : {1e3, 1.0, 1e-3})
+      EXPECT_LE(worstRayJacobianError(matches, d_i, d_j, huber_px), kMaxRayJacobianError)
+          << "d_i " << d_i.transpose() << ", d_j " << d_j.transpose() << ", huber " << huber_px;
 }
 
 TEST(GaugeFreeErrors, RemovesOneGlobalRotationAndNothingElse) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "ukfpano/align/detail/huber_scaling.hpp"
 #include "ukfpano/render/photometric.hpp"
 
 namespace ukfpano::align::detail {
@@ -46,34 +47,24 @@ bool pairSampleResiduals(std::span<const PhotometricSample> samples, const doubl
     const int bi = s.i == first ? 0 : 1, bj = 1 - bi;
     double r[3], dr_dv[3];
     if (!sampleResiduals<G>(s, params[bi], params[bj], params[2], r, dr_dv)) return false;
-    const double sq = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    // scale = sqrt(rho(sq) / sq) and its derivative in sq; 1 and 0 within the Huber scale.
-    double scale = 1.0, dscale = 0.0;
-    if (sq > huber * huber) {
-      const double norm = std::sqrt(sq), rho = 2.0 * huber * norm - huber * huber;
-      scale = std::sqrt(rho / sq);
-      dscale = (huber / norm * sq - rho) / (2.0 * scale * sq * sq);
-    }
-    for (int c = 0; c < 3; ++c) residuals[3 * k + std::size_t(c)] = scale * r[c];
-    if (!jacobians) continue;
-    // d(scale r)/dp = scale J + r dscale 2 r^T J, with J the unscaled residuals' Jacobian.
-    for (int b = 0; b < 3; ++b) {
-      if (!jacobians[b]) continue;
-      double J[3][3] = {};  // [channel][column of block b]
-      for (int c = 0; c < 3; ++c) {
-        if (!((s.channels >> c) & 1u)) continue;
-        if (b == 2)
-          for (int q = 0; q < 3; ++q) J[c][q] = dr_dv[q];
-        else
-          J[c][G == 3 ? c : 0] = b == bi ? -1.0 : 1.0;
-      }
-      for (int q = 0; q < kCols[b]; ++q) {
-        const double rJ = r[0] * J[0][q] + r[1] * J[1][q] + r[2] * J[2][q];
+    const HuberScaling h(r[0] * r[0] + r[1] * r[1] + r[2] * r[2], huber);
+    if (jacobians)
+      for (int b = 0; b < 3; ++b) {
+        if (!jacobians[b]) continue;
+        double* J = jacobians[b] + 3 * k * std::size_t(kCols[b]);  // this sample's 3 rows
         for (int c = 0; c < 3; ++c)
-          jacobians[b][(3 * k + std::size_t(c)) * std::size_t(kCols[b]) + std::size_t(q)] =
-              scale * J[c][q] + 2.0 * dscale * r[c] * rJ;
+          for (int q = 0; q < kCols[b]; ++q) {
+            const bool kept = (s.channels >> c) & 1u;
+            const bool gain = b < 2 && q == (G == 3 ? c : 0);
+            J[c * kCols[b] + q] = !kept    ? 0.0
+                                  : b == 2 ? dr_dv[q]
+                                  : gain   ? (b == bi ? -1.0 : 1.0)
+                                           : 0.0;
+          }
+        h.scaleJacobian<3>(r, J, kCols[b]);
       }
-    }
+    h.scaleResiduals<3>(r);
+    for (int c = 0; c < 3; ++c) residuals[3 * k + std::size_t(c)] = r[c];
   }
   return true;
 }

@@ -5,25 +5,35 @@
 
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include "ukfpano/core/ensure.hpp"
 
 namespace ukfpano::align::detail {
 namespace {
 
-struct RayResidual {
-  Eigen::Vector3d u, v;
-  double focal_px;
-  template <typename T>
-  bool operator()(const T* d_i, const T* d_j, T* r) const {
-    const T u_t[3] = {T(u.x()), T(u.y()), T(u.z())};
-    const T v_t[3] = {T(v.x()), T(v.y()), T(v.z())};
-    T ru[3], rv[3];
-    ceres::AngleAxisRotatePoint(d_i, u_t, ru);
-    ceres::AngleAxisRotatePoint(d_j, v_t, rv);
-    for (int k = 0; k < 3; ++k) r[k] = T(focal_px) * (ru[k] - rv[k]);
+/// A pair's matches as one residual block over the corrections of its two frames
+/// (pairRayResiduals). A block per pair, not per match: the rotations and their Jacobians are
+/// computed once a pair, and Ceres's cost per block is paid once a pair.
+class PairRayCost final : public ceres::CostFunction {
+ public:
+  /// `matches` outlives the cost (the solve).
+  PairRayCost(std::span<const RayMatch> matches, double focal_px, double huber_px)
+      : matches_(matches), focal_px_(focal_px), huber_px_(huber_px) {
+    set_num_residuals(int(3 * matches_.size()));
+    *mutable_parameter_block_sizes() = {3, 3};
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    pairRayResiduals(matches_, parameters[0], parameters[1], focal_px_, huber_px_, residuals,
+                     jacobians);
     return true;
   }
+
+ private:
+  std::span<const RayMatch> matches_;
+  double focal_px_, huber_px_;
 };
 
 /// The symmetric transfer error of a match in pixels, through the lens (focal f, k1) being
@@ -112,7 +122,7 @@ constexpr double kMaxAbsK1 = 1.0;
 /// The solve's problem over the corrections `d` (and `lens` when self-calibrating) with the
 /// loss functions its blocks share; the self-calibrating ray loss scaled by ray_loss_scale.
 struct SolveProblem {
-  ceres::HuberLoss ray_loss, relative_loss;
+  ceres::HuberLoss relative_loss;
   ceres::ScaledLoss lens_ray_loss;
   ceres::Problem problem;
 
@@ -125,21 +135,27 @@ struct SolveProblem {
 
   SolveProblem(const SolveInput& in, std::vector<Eigen::Vector3d>& d, double* lens,
                double ray_loss_scale)
-      : ray_loss(in.ray_huber_px),
-        relative_loss(in.relative_huber_sigmas),
+      : relative_loss(in.relative_huber_sigmas),
         lens_ray_loss(new ceres::HuberLoss(in.ray_huber_px), ray_loss_scale, ceres::TAKE_OWNERSHIP),
         problem(options()) {
-    for (const RayMatch& m : in.matches) {
-      if (in.lens)
+    if (in.lens) {
+      for (const RayMatch& m : in.matches)
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<LensTransferResidual, 4, 3, 3, 2>(
                 new LensTransferResidual{in.R0[m.i], in.R0[m.j], m.px_i, m.px_j, m.weight,
                                          in.lens->family, in.lens->cx, in.lens->cy}),
             &lens_ray_loss, d[m.i].data(), d[m.j].data(), lens);
-      else
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RayResidual, 3, 3, 3>(
-                                     new RayResidual{m.u, m.v, m.weight * in.focal_px}),
-                                 &ray_loss, d[m.i].data(), d[m.j].data());
+    } else {
+      // The matches of a pair are contiguous (registration gathers them pair by pair).
+      const std::span<const RayMatch> all(in.matches);
+      for (std::size_t begin = 0, end = 0; begin < all.size(); begin = end) {
+        const RayMatch& m = all[begin];
+        for (end = begin + 1; end < all.size() && all[end].i == m.i && all[end].j == m.j; ++end) {
+        }
+        problem.AddResidualBlock(
+            new PairRayCost(all.subspan(begin, end - begin), in.focal_px, in.ray_huber_px), nullptr,
+            d[m.i].data(), d[m.j].data());
+      }
     }
     if (in.lens && in.hold_lens && problem.HasParameterBlock(lens)) {
       problem.SetParameterBlockConstant(lens);
@@ -172,8 +188,11 @@ double residualPx(const SolveInput& in, const SolveOutput& out, const RayMatch& 
       return std::numeric_limits<double>::infinity();
     return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
   }
+  RayMatch unweighted = m;
+  unweighted.weight = 1.0;
   double r[3];
-  RayResidual{m.u, m.v, in.focal_px}(out.d[m.i].data(), out.d[m.j].data(), r);
+  pairRayResiduals({&unweighted, 1}, out.d[m.i].data(), out.d[m.j].data(), in.focal_px,
+                   std::numeric_limits<double>::infinity(), r, nullptr);
   return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
 }
 

@@ -7,20 +7,10 @@
 #include <vector>
 
 #include "lens_math.hpp"
+#include "ukfpano/align/detail/ray_residuals.hpp"
 #include "ukfpano/core/result.hpp"
 
 namespace ukfpano::align::detail {
-
-/// One verified match: the rays of frames i and j, already turned into the world by the
-/// prior rotations (u = R0_i a, v = R0_j b), so the residual is w f (Exp(d_i) u - Exp(d_j) v).
-struct RayMatch {
-  std::uint32_t i = 0, j = 0;
-  Eigen::Vector3d u, v;
-  double weight = 1;  ///< 1 / the keypoints' localisation scale
-  /// The keypoints (pixels) of the two rays: self-calibration unprojects them with the lens
-  /// being solved for, u = R0_i ray(px_i), v = R0_j ray(px_j).
-  Eigen::Vector2d px_i = Eigen::Vector2d::Zero(), px_j = Eigen::Vector2d::Zero();
-};
 
 /// Keep the prior's relative rotation of frames i and j: residual Log(Exp(-d_i) Exp(d_j)) /
 /// sigma_rad, robust at huber_sigmas.
