@@ -8,10 +8,11 @@ namespace ukfpano::align::detail {
 void pairRayResiduals(std::span<const RayMatch> matches, const double* d_i, const double* d_j,
                       double focal_px, double huber_px, double* residuals,
                       double* const* jacobians) {
-  // Once a pair, not once a match: the rotations and their left Jacobians.
+  // Once a pair, not once a match: the rotations and, when asked for, their left Jacobians.
   const Vec3 di(d_i[0], d_i[1], d_i[2]), dj(d_j[0], d_j[1], d_j[2]);
   const Mat3 R_i = expMap(di).toRotationMatrix(), R_j = expMap(dj).toRotationMatrix();
-  const Mat3 Jl_i = rightJacobian(di).transpose(), Jl_j = rightJacobian(dj).transpose();
+  const Mat3 Jl_i = jacobians ? Mat3(rightJacobian(di).transpose()) : Mat3::Identity();
+  const Mat3 Jl_j = jacobians ? Mat3(rightJacobian(dj).transpose()) : Mat3::Identity();
   for (std::size_t k = 0; k < matches.size(); ++k) {
     const RayMatch& m = matches[k];
     const double wf = m.weight * focal_px;
