@@ -65,12 +65,14 @@ TEST(RotationRansac, RefusesDegenerateRays) {
 }
 
 /// Central differences of step kRayStep (rad) on the smooth ray residuals (C1 across the
-/// Huber scale): their round-off, about 1e-16 of residuals up to some 500 px over the step, is
-/// about 1e-7, and their truncation less.
-constexpr double kRayStep = 1e-6, kMaxRayJacobianError = 1e-6;
+/// Huber scale) err by their round-off, about 1e-16 of residuals up to some 700 px over the
+/// step, and by their truncation, largest for robust matches with small residuals (the
+/// scaling's third derivative grows as |r|^-2.5): measured 2026-12-25 at most 9e-8 of the
+/// Jacobian's largest entry here.
+constexpr double kRayStep = 3e-7, kMaxRayJacobianError = 1e-6;
 
 /// The worst difference between pairRayResiduals' Jacobian at corrections (d_i, d_j) and
-/// central differences of its residuals, relative to max(1, |derivative|).
+/// central differences of its residuals, relative to the Jacobian's largest entry (at least 1).
 double worstRayJacobianError(const std::vector<align::detail::RayMatch>& matches, Vec3 d_i,
                              Vec3 d_j, double huber_px) {
   constexpr double kFocalPx = 277.1;
@@ -79,7 +81,9 @@ double worstRayJacobianError(const std::vector<align::detail::RayMatch>& matches
   double* jacobians[2] = {J_i.data(), J_j.data()};
   align::detail::pairRayResiduals(matches, d_i.data(), d_j.data(), kFocalPx, huber_px,
                                   residuals.data(), jacobians);
-  double worst = 0;
+  double scale = 1.0, worst = 0.0;
+  for (const std::vector<double>* J : {&J_i, &J_j})
+    for (const double x : *J) scale = std::max(scale, std::abs(x));
   for (int side = 0; side < 2; ++side)
     for (int q = 0; q < 3; ++q) {
       Vec3& d = side == 0 ? d_i : d_j;
@@ -93,11 +97,10 @@ double worstRayJacobianError(const std::vector<align::detail::RayMatch>& matches
       d[q] = x;
       for (std::size_t r = 0; r < rows; ++r) {
         const double numeric = (plus[r] - minus[r]) / (2 * kRayStep);
-        const double exact = jacobians[side][r * 3 + std::size_t(q)];
-        worst = std::max(worst, std::abs(numeric - exact) / std::max(1.0, std::abs(exact)));
+        worst = std::max(worst, std::abs(numeric - jacobians[side][r * 3 + std::size_t(q)]));
       }
     }
-  return worst;
+  return worst / scale;
 }
 
 // The solve's ray residuals come a pair to a block with their own Jacobian: it must be the
@@ -114,8 +117,10 @@ TEST(RayResiduals, PairJacobianMatchesCentralDifferences) {
     m.i = 2;
     m.j = 7;
     m.u = ray;
-    // v a few pixels' angle off u: residuals of a few pixels at f 277.
-    m.v = expMap(Vec3(g(rng), g(rng), g(rng)) * (2.0 / 277.1)) * ray;
+    // v a few pixels' angle off u: residuals of a few pixels at f 277. (One draw a
+    // statement: the order of a call's arguments is unspecified.)
+    const double x = g(rng), y = g(rng), z = g(rng);
+    m.v = expMap(Vec3(x, y, z) * (2.0 / 277.1)) * ray;
     m.weight = 0.5 + std::abs(g(rng));
     matches.push_back(m);
   }
