@@ -70,7 +70,7 @@ std::vector<detail::RelativePrior> relativePriors(const std::vector<double>& t,
 /// matches agree with each other, not with the other pairs).
 Result<detail::SolveOutput> solveRejecting(detail::SolveInput& in, std::vector<PairLink>& links,
                                            const std::vector<FramePair>& pairs,
-                                           const std::vector<Eigen::Matrix3d>& R0, double focal_px,
+                                           const std::vector<Eigen::Matrix3d>& R0,
                                            double rejection_px) {
   if (in.lens) in.R0 = R0;
   for (int round = 0;; ++round) {
@@ -92,13 +92,7 @@ Result<detail::SolveOutput> solveRejecting(detail::SolveInput& in, std::vector<P
     std::vector<double> sum(pairs.size(), 0.0);
     std::vector<int> count(pairs.size(), 0);
     for (std::size_t m = 0; m < in.matches.size(); ++m) {
-      const detail::RayMatch& x = in.matches[m];
-      if (in.lens) {
-        sum[pair_of_match[m]] += std::pow(detail::residualPx(in, *solved, x), 2);
-      } else {
-        const Vec3 d = expMap(solved->d[x.i]) * x.u - expMap(solved->d[x.j]) * x.v;
-        sum[pair_of_match[m]] += d.squaredNorm() * focal_px * focal_px;
-      }
+      sum[pair_of_match[m]] += std::pow(detail::residualPx(in, *solved, in.matches[m]), 2);
       ++count[pair_of_match[m]];
     }
     std::vector<double> rms;
@@ -383,7 +377,7 @@ Result<Registration> registerFrames(const FrameDigest& frames, const render::Cam
     in.focal_px = lens.focalPx();
     in.lens = lens.intrinsics;
     in.hold_lens = o.hold_lens;
-    solved = solveRejecting(in, links, pairs, R0, lens.focalPx(), o.pair_rejection_px);
+    solved = solveRejecting(in, links, pairs, R0, o.pair_rejection_px);
     if (!solved) return Failure{solved.reason()};
     if (o.progress) o.progress("solve", 1, 1);
     rep.stages.solve_s += watch.seconds();
