@@ -1,5 +1,6 @@
 #include "ukfpano/align/detail/photometric_residuals.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "ukfpano/align/detail/huber_scaling.hpp"
@@ -52,15 +53,14 @@ bool pairSampleResiduals(std::span<const PhotometricSample> samples, const doubl
       for (int b = 0; b < 3; ++b) {
         if (!jacobians[b]) continue;
         double* J = jacobians[b] + 3 * k * std::size_t(kCols[b]);  // this sample's 3 rows
-        for (int c = 0; c < 3; ++c)
-          for (int q = 0; q < kCols[b]; ++q) {
-            const bool kept = (s.channels >> c) & 1u;
-            const bool gain = b < 2 && q == (G == 3 ? c : 0);
-            J[c * kCols[b] + q] = !kept    ? 0.0
-                                  : b == 2 ? dr_dv[q]
-                                  : gain   ? (b == bi ? -1.0 : 1.0)
-                                           : 0.0;
-          }
+        std::fill_n(J, 3 * kCols[b], 0.0);
+        for (int c = 0; c < 3; ++c) {
+          if (!((s.channels >> c) & 1u)) continue;  // a channel left out: a zero row
+          if (b == 2)
+            std::copy_n(dr_dv, 3, J + 3 * c);
+          else
+            J[c * kCols[b] + (G == 3 ? c : 0)] = b == bi ? -1.0 : 1.0;
+        }
         h.scaleJacobian<3>(r, J, kCols[b]);
       }
     h.scaleResiduals<3>(r);
